@@ -79,11 +79,12 @@ def test_inhouse_multiprocessing_localcluster_and_scheduler_pair_give_one_datase
 
 
 def test_jsbsim_on_the_scheduler_pair_equals_multiprocessing(dask_pair, tmp_path):
-    """JSBSim (the default backend) on remote workers: each finds the aircraft itself. Scope
-    'chunk': a JSBSim solver reused per worker leaks round-off history between trims (issue 10
-    item 11), so a reused solver's rows depend on which chunks a worker ran before."""
-    cfg = BuildConfig(samples=24, chunk_size=12, batch_size=6, backend="jsbsim", fidelity="paper",
-                      solver_scope="chunk")
+    """JSBSim (the default backend) on remote workers: each finds the aircraft itself. The
+    default solver scope, one solver reused per worker: every trim starts from the canonical
+    initial condition (issue 10 item 11), so which chunks a worker ran before does not show,
+    and the rows equal the process pool's bit for bit (6-sample chunks on 2 workers of each
+    engine: the chunk-to-worker assignment differs between them)."""
+    cfg = BuildConfig(samples=24, chunk_size=6, batch_size=6, backend="jsbsim", fidelity="full")
     mp = _build(cfg, tmp_path / "mp.parquet")
     pair = _build(replace(cfg, engine="dask", dask_address=dask_pair), tmp_path / "pair.parquet")
     assert _same(mp.out, pair.out)
