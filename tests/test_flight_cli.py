@@ -68,3 +68,19 @@ def test_existing_output_is_kept(tmp_path, capsys):
         main(["--mission", str(m), "--out", str(out)])
     assert e.value.code == 2 and "--overwrite" in capsys.readouterr().err
     assert out.read_bytes() == b"precious"
+
+
+def test_flight_that_fails_while_flown_is_exit_1_and_keeps_files(tmp_path, capsys):
+    """A well-formed mission whose first leg cannot trim (at 8 m/s and 150 m Maraal needs more
+    up-elevator than its -25 deg stop; the lowest level trim at full fidelity is 12 m/s, run
+    1 m/s apart) fails while being flown: one
+    line, exit 1, the same code as a flight that fails in a worker (BuildFailed), not the bad-input
+    2; an existing file under --out is left as it was."""
+    m = write_mission(tmp_path / "m.toml", "[[leg]]\ntrack_deg = 0\nairspeed_mps = 8\naltitude_m = 150\n"
+                                           "duration_s = 2\n")
+    out = tmp_path / "f.parquet"
+    out.write_bytes(b"keep me")
+    assert main(["--mission", str(m), "--out", str(out), "--overwrite"]) == 1
+    err = capsys.readouterr().err
+    assert "the first leg does not trim" in err and err.count("\n") == 1
+    assert out.read_bytes() == b"keep me"

@@ -34,7 +34,7 @@ from .autopilot import LONGITUDINAL_MODES
 from .fleet import MP_CONTEXT, Randomize, check_randomize, flight_config, flight_path, fly_to
 from .mission import MissionError, resolve_mission
 from .noise import NoiseError
-from .simulate import FIDELITIES, FlightConfig, FlightError
+from .simulate import FIDELITIES, FlightConfig, FlightError, FlightFailed
 
 
 def build_parser() -> Parser:
@@ -132,6 +132,10 @@ def main(argv: list[str] | None = None) -> int:
     except FactoryError as exc:  # the Dask scheduler cannot be reached, or has no workers
         sys.stderr.write(f"simulate_flight: error: {' '.join(error_line(exc).split())}\n")
         return 2
+    except FlightFailed as exc:  # flown in this process: exit 1, as BuildFailed from a worker
+        sys.stderr.write(f"simulate_flight: error: {' '.join(str(exc).split())} "
+                         f"(the flights written so far are complete)\n")
+        return 1
     except (MissionError, FlightError, NoiseError, AircraftLoadError, ValueError) as exc:
         sys.stderr.write(f"simulate_flight: error: {' '.join(str(exc).split())}\n")
         return 2

@@ -49,6 +49,12 @@ class FlightError(ValueError):
     """A flight that cannot be flown as configured (one line)."""
 
 
+class FlightFailed(FlightError):
+    """A well-formed flight that failed while being flown: its first leg does not trim or the
+    flight diverged (one line). The command line exits 1 for it, as for a flight that fails in
+    a worker, and 2 for bad input."""
+
+
 @dataclass(frozen=True)
 class FlightConfig:
     """Everything one flight depends on, with its flight index and seed."""
@@ -125,7 +131,7 @@ class Simulator:
                         latitude_deg=cfg.latitude_deg, longitude_deg=cfg.longitude_deg)
         res = self._solver(cfg.aircraft, cfg.fidelity).solve(spec)
         if not res.converged:
-            raise FlightError(f"the first leg does not trim ({leg.airspeed_mps:g} m/s at "
+            raise FlightFailed(f"the first leg does not trim ({leg.airspeed_mps:g} m/s at "
                               f"{mission.start_altitude_m:g} m in wind {tuple(cfg.wind_ned_mps)}): {res.fail_reason}")
         return res
 
@@ -198,7 +204,7 @@ def _fly_loop(sim: FlightFDM, ap: Autopilot, mission: Mission, n_sub: int, dt: f
             if report is not None and (i % every == 0 or i == n_samples):
                 report(i, 0)
         if not all(math.isfinite(c) for c in st):
-            raise FlightError(f"the flight diverged at t = {t:.2f} s (state not finite)")
+            raise FlightFailed(f"the flight diverged at t = {t:.2f} s (state not finite)")
         V, fy, rho = sim.fast_airdata()
         leg = legs[li]
         meas = Measured(airspeed=V, v_n=st[0], v_e=st[1], v_d=st[2], phi=st[3], theta=st[4], psi=st[5],
