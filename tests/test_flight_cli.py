@@ -84,3 +84,33 @@ def test_flight_that_fails_while_flown_is_exit_1_and_keeps_files(tmp_path, capsy
     err = capsys.readouterr().err
     assert "the first leg does not trim" in err and err.count("\n") == 1
     assert out.read_bytes() == b"keep me"
+
+
+def test_resume_flies_only_the_missing_flights_and_refuses_another_runs_file(tmp_path, capsys):
+    """--resume after a run cut short: the files there are kept byte for byte (not flown
+    again), the missing ones are flown and equal an uninterrupted run's; a file of another run
+    (another seed, so another config hash) is one line, exit 2, and is left as it was."""
+    m = write_mission(tmp_path / "m.toml")
+    args = ["--mission", str(m), "--flights", "3", "--wind-random", "4", "0.3"]
+    full, part = tmp_path / "full", tmp_path / "part"
+    assert main([*args, "--out", str(full)]) == 0
+    names = sorted(p.name for p in full.glob("*.parquet"))
+    part.mkdir()
+    (part / names[1]).write_bytes((full / names[1]).read_bytes())  # flight 1 done, 0 and 2 missing
+    stamp = (part / names[1]).stat().st_mtime_ns
+    capsys.readouterr()
+    assert main([*args, "--out", str(part), "--resume"]) == 0
+    assert "1 already there, kept" in capsys.readouterr().out
+    assert (part / names[1]).stat().st_mtime_ns == stamp
+    for n in names:
+        assert (part / n).read_bytes() == (full / n).read_bytes()
+    assert main([*args, "--out", str(part), "--resume"]) == 0
+    assert "nothing to fly" in capsys.readouterr().out
+    before = {n: (part / n).read_bytes() for n in names}
+    assert main([*args, "--seed", "1", "--out", str(part), "--resume"]) == 2
+    err = capsys.readouterr().err
+    assert "holds another flight" in err and err.count("\n") == 1
+    assert {n: (part / n).read_bytes() for n in names} == before
+    with pytest.raises(SystemExit) as e:
+        main([*args, "--out", str(part), "--resume", "--overwrite"])
+    assert e.value.code == 2

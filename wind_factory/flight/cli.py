@@ -31,7 +31,7 @@ from ..jsbsim.errors import AircraftLoadError
 from . import log as flog
 from . import turbulence as turb
 from .autopilot import LONGITUDINAL_MODES
-from .fleet import MP_CONTEXT, Randomize, check_randomize, flight_config, flight_path, fly_to
+from .fleet import MP_CONTEXT, Randomize, check_randomize, flight_config, flight_path, fly_to, still_to_fly
 from .mission import MissionError, resolve_mission
 from .noise import NoiseError
 from .simulate import FIDELITIES, FlightConfig, FlightError, FlightFailed
@@ -66,6 +66,9 @@ def build_parser() -> Parser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--out", default=None, help="output .parquet (one flight) or folder (several)")
     p.add_argument("--overwrite", action="store_true", help="replace existing output files")
+    p.add_argument("--resume", action="store_true",
+                   help="fly only the flights whose file is not under --out yet (a file there must be that "
+                        "flight of this run, else one line and exit 2)")
     p.add_argument("--schema", action="store_true", help="print the log's columns and exit")
     return p
 
@@ -78,6 +81,8 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.out is None:
         parser.error("--out is required")
+    if args.resume and args.overwrite:
+        parser.error("--resume and --overwrite exclude each other")
     if args.wind_random is not None and min(args.wind_random) < 0:
         parser.error("--wind-random: H_MAX and V_MAX must be >= 0")
     out = Path(args.out)
@@ -97,14 +102,14 @@ def main(argv: list[str] | None = None) -> int:
         if args.flights == 1:
             if out.suffix != ".parquet":
                 parser.error(f"--out {out}: one flight is written to a .parquet file")
-            if out.exists() and not args.overwrite:
+            if out.exists() and not (args.overwrite or args.resume):
                 parser.error(f"--out {out} exists (use --overwrite to replace it)")
         else:
             if out.suffix == ".parquet" or out.is_file():
                 parser.error(f"--out {out}: several flights need a folder")
             clash = [flight_path(out, c.flight_id) for c in configs if flight_path(out, c.flight_id).exists()]
-            if clash and not args.overwrite:
-                parser.error(f"--out {out} already holds {len(clash)} of these flights (use --overwrite)")
+            if clash and not (args.overwrite or args.resume):
+                parser.error(f"--out {out} already holds {len(clash)} of these flights (use --resume or --overwrite)")
         if args.dask_address is not None:
             if args.engine != "dask":
                 parser.error("--dask-address: needs --engine dask")
@@ -113,6 +118,12 @@ def main(argv: list[str] | None = None) -> int:
             except ValueError as e:
                 parser.error(f"--dask-address: {e}")
         paths = {c.flight_id: out if args.flights == 1 else flight_path(out, c.flight_id) for c in configs}
+        n_all = len(configs)
+        if args.resume:
+            configs = still_to_fly(configs, paths)  # FlightError (exit 2) for a file of another run
+            if not configs:
+                print(f"all {n_all} flight(s) are already in {out}: nothing to fly")
+                return 0
         engine = None
         if args.engine == "dask" or (args.workers > 1 and len(configs) > 1):
             engine = make_engine(args.engine, workers=min(args.workers, len(configs)), mp_context=MP_CONTEXT,
@@ -148,7 +159,8 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     flown = sum(c.flown_mission().duration_s for c in configs)
     again = f", {fleet.restarts} flown again after a lost worker" if fleet.restarts else ""
-    print(f"{len(fleet.paths)} flight(s), {flown:.0f} s flown in {wall:.1f} s wall "
+    kept = f" ({n_all - len(configs)} already there, kept)" if len(configs) < n_all else ""
+    print(f"{len(fleet.paths)} flight(s){kept}, {flown:.0f} s flown in {wall:.1f} s wall "
           f"({flown / wall:.0f}x real time, {fleet.where}{again}) -> {out}")
     return 0
 

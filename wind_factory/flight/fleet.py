@@ -41,7 +41,7 @@ import polars as pl
 from . import log as flog
 from .noise import apply_noise
 from .seeds import flight_rng
-from .simulate import FlightConfig, Simulator, model_name, n_log_samples
+from .simulate import FlightConfig, FlightError, Simulator, config_sha256, model_name, n_log_samples
 
 #: the start method of the pool's worker processes (see the module docstring)
 MP_CONTEXT = "spawn"
@@ -70,6 +70,28 @@ def flight_config(base: FlightConfig, k: int, randomize: Randomize = Randomize()
     if randomize.rotate_mission:
         cfg = replace(cfg, mission=cfg.mission.rotated(2 * math.pi * u[3]))
     return cfg
+
+
+def still_to_fly(configs: Iterable[FlightConfig], paths: Mapping[int, str | os.PathLike]) -> list[FlightConfig]:
+    """The configs whose file is not there yet (`--resume`). A file that is there must be that
+    very flight (its metadata's ``config_sha256`` equals the config's), else `FlightError`
+    naming it: a resume never replaces a file, and never skips one of another run. Files are
+    written whole (atomically), so one that is there is complete."""
+    todo = []
+    for cfg in configs:
+        path = Path(paths[cfg.flight_id])
+        if not path.exists():
+            todo.append(cfg)
+            continue
+        try:
+            written = flog.read_log_metadata(path).get("config_sha256")
+        except Exception as exc:  # not a Parquet file, or no flight metadata in it
+            raise FlightError(f"--resume: {path} is not a flight log ({' '.join(str(exc).split())[:120]})") from None
+        if written != config_sha256(cfg):
+            raise FlightError(f"--resume: {path} holds another flight than flight {cfg.flight_id} of this run "
+                              f"(different config{'' if written else ', or written before --resume existed'}; "
+                              f"use --overwrite to replace it)")
+    return todo
 
 
 def fly_one(sim: Simulator, cfg: FlightConfig,

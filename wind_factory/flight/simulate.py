@@ -15,6 +15,8 @@ FGFDMExec: flight k depends only on its config, the seed and k.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 from dataclasses import asdict, dataclass, field
 from importlib import metadata as _im
@@ -254,9 +256,17 @@ def _version() -> str:
         return "unknown"
 
 
+def config_sha256(cfg: FlightConfig) -> str:
+    """SHA-256 of the flight's whole config (mission legs, wind, seed and flight index
+    included) as canonical JSON: what `--resume` compares a file already written against."""
+    text = json.dumps(asdict(cfg), sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
 def flight_metadata(cfg: FlightConfig, mission: Mission, model: str, n_sub: int, dt: float, gains, seeds) -> dict:
     t = turb.setting(cfg.turbulence, cfg.turbulence_model)
     return {
+        "config_sha256": config_sha256(cfg),
         "package_version": _version(), "jsbsim_version": _im.version("jsbsim"),
         "aircraft": cfg.aircraft, "model": model, "fidelity": cfg.fidelity,
         "mission": {"name": mission.name, "start_altitude_m": mission.start_altitude_m,
