@@ -223,8 +223,11 @@ def test_ixz_sign_in_house_vs_jsbsim(paper, fdm_paper, monkeypatch):
 # The two fidelity levels
 def test_full_and_paper_models_share_coefficients(paper, full, fdm_paper, fdm_full):
     assert full.name == "maraal" and full.fidelity == "full"
-    for part in ("geometry", "mass", "aero", "limits", "thrust"):
+    for part in ("geometry", "mass", "aero", "limits", "balance"):
         assert getattr(full, part) == getattr(paper, part), part
+    # the thrust law: the same family and numbers, each level its own member of it
+    assert dataclasses.replace(full.thrust, propeller_fraction=0.0) == paper.thrust
+    assert (full.thrust.propeller_fraction, paper.thrust.propeller_fraction) == (1.0, 0.0)
     # and JSBSim loads the same numbers into both models
     names = [_aero_property(x.name) for x in dataclasses.fields(AeroCoefficients)] + [
         _declared(s) for s in (Declared.elevator_max_rad, Declared.aileron_max_rad,

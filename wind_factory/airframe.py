@@ -106,8 +106,58 @@ class ControlLimits:
 
 @dataclass(frozen=True)
 class Thrust:
-    """Paper level: T = throttle x T_max (Eq. 16 with thrust proportional to throttle)."""
+    """The thrust-law family of ``thrust.xml`` (`wind_factory.propulsion.thrust_N`):
+    T = (1 - f) throttle T_max + f 0.5 rho S_prop C_prop ((k_motor throttle)^2 - V^2);
+    f = 0 is the paper level (Eq. 16, thrust proportional to throttle), f = 1 the full
+    level's Beard & McLain propeller. The propeller terms default to 0 for an airframe that
+    declares only T_max."""
     T_max_N: float
+    propeller_fraction: float = 0.0
+    disk_area_m2: float = 0.0
+    C_prop: float = 0.0
+    k_motor_mps: float = 0.0
+
+
+@dataclass(frozen=True)
+class Balance:
+    """Where the masses and the force application points are, JSBSim's structural frame
+    (x aft, y right, z up) [m]: the empty airframe (mass, CG, inertia about its CG, the
+    in-house convention I_xz = integral of x z dm, body axes), the payload point mass, the
+    aerodynamic reference point and the thrust point. `mass_properties` and the arms are
+    what the dynamics use."""
+    empty: MassProperties
+    empty_cg_m: tuple[float, float, float]
+    payload_kg: float
+    payload_m: tuple[float, float, float]
+    aero_rp_m: tuple[float, float, float]
+    thrust_point_m: tuple[float, float, float]
+
+    @property
+    def cg_m(self) -> tuple[float, float, float]:
+        m0, mp = self.empty.m_kg, self.payload_kg
+        if mp == 0.0:
+            return self.empty_cg_m
+        return tuple((m0 * a + mp * b) / (m0 + mp) for a, b in zip(self.empty_cg_m, self.payload_m))
+
+    def body_arm_m(self, point_m) -> tuple[float, float, float]:
+        """A structural point relative to the CG, body axes (x fwd, y right, z down) [m]."""
+        cg = self.cg_m
+        return (-(point_m[0] - cg[0]), point_m[1] - cg[1], -(point_m[2] - cg[2]))
+
+    def mass_properties(self) -> MassProperties:
+        """Mass and inertia about the CG: the empty airframe's moved by the parallel-axis
+        theorem plus the payload point mass (what JSBSim's FGMassBalance does)."""
+        e, mp = self.empty, self.payload_kg
+        if mp == 0.0:
+            return e
+        terms = [(e.m_kg, self.body_arm_m(self.empty_cg_m)), (mp, self.body_arm_m(self.payload_m))]
+        Ixx, Iyy, Izz, Ixz = e.Ixx_kgm2, e.Iyy_kgm2, e.Izz_kgm2, e.Ixz_kgm2
+        for m, (x, y, z) in terms:
+            Ixx += m * (y * y + z * z)
+            Iyy += m * (x * x + z * z)
+            Izz += m * (x * x + y * y)
+            Ixz += m * x * z
+        return MassProperties(m_kg=e.m_kg + mp, Ixx_kgm2=Ixx, Iyy_kgm2=Iyy, Izz_kgm2=Izz, Ixz_kgm2=Ixz)
 
 
 @dataclass(frozen=True)
@@ -133,6 +183,17 @@ class Airframe:
     limits: ControlLimits
     thrust: Thrust
     planet: Planet | None      # None: JSBSim's default rotating WGS84 Earth
+    balance: Balance | None = None   # None: everything at the CG (no moment transfer)
+
+    @property
+    def aero_arm_b_m(self) -> tuple[float, float, float]:
+        """The aerodynamic reference point relative to the CG, body axes [m]."""
+        return (0.0, 0.0, 0.0) if self.balance is None else self.balance.body_arm_m(self.balance.aero_rp_m)
+
+    @property
+    def thrust_arm_b_m(self) -> tuple[float, float, float]:
+        """The thrust point relative to the CG, body axes [m]."""
+        return (0.0, 0.0, 0.0) if self.balance is None else self.balance.body_arm_m(self.balance.thrust_point_m)
 
     @property
     def k_induced(self) -> float:
@@ -188,14 +249,32 @@ def _load(xml_path: str) -> Airframe:
                           Iyy_kgm2=_number(mb, "iyy", "inertia", xml),
                           Izz_kgm2=_number(mb, "izz", "inertia", xml),
                           Ixz_kgm2=-ixz_xml if negated else ixz_xml)
-    if mb is not None and mb.find("pointmass") is not None:
-        raise AircraftLoadError(f"aircraft file {xml}: point masses are not supported by the in-house model")
+    pointmasses = [] if mb is None else mb.findall("pointmass")
+    if len(pointmasses) > 1:
+        raise AircraftLoadError(f"aircraft file {xml}: the in-house model supports one point mass "
+                                f"(the payload), found {len(pointmasses)}")
+    payload_kg, payload_m = 0.0, None
+    if pointmasses:
+        pm = pointmasses[0]
+        if pm.find("inertia") is not None or pm.find("form") is not None:
+            raise AircraftLoadError(f"aircraft file {xml}: the payload point mass must have no inertia of its own")
+        payload_kg = _number(pm, "weight", "mass", xml)
+        payload_m = _location(pm.find("location"), xml)
     aero = AeroCoefficients(**{k: _by_suffix(props, s, xml) for k, s in _AERO_SUFFIX.items()})
     limits = ControlLimits(elevator_max_rad=_by_suffix(props, Declared.elevator_max_rad, xml),
                            aileron_max_rad=_by_suffix(props, Declared.aileron_max_rad, xml),
                            rudder_max_rad=_by_suffix(props, Declared.rudder_max_rad, xml))
-    thrust = Thrust(T_max_N=_by_suffix(props, Declared.thrust_max_n, xml))
     systems = els.get("_systems")
+    sysprops = {} if systems is None else {p.text.strip(): float(p.get("value")) for p in systems.iter("property")
+                                           if p.text and p.get("value") is not None}
+    fraction = [v for k, v in sysprops.items() if k.endswith("/" + Declared.propeller_fraction)]
+    if fraction and not 0.0 <= fraction[0] <= 1.0:
+        raise AircraftLoadError(f"aircraft file {xml}: */{Declared.propeller_fraction} must be in [0, 1]")
+    propeller = ({k: _by_suffix(props, s, xml) for k, s in (
+        ("disk_area_m2", Declared.propeller_disk_area_m2), ("C_prop", Declared.propeller_c),
+        ("k_motor_mps", Declared.propeller_k_motor_mps))} if fraction else {})
+    thrust = Thrust(T_max_N=_by_suffix(props, Declared.thrust_max_n, xml),
+                    propeller_fraction=fraction[0] if fraction else 0.0, **propeller)
     full = None
     if systems is not None:
         for p in systems.iter("property"):
@@ -215,8 +294,30 @@ def _load(xml_path: str) -> Airframe:
                         GM_m3ps2=xml_value_si(float(planet_el.find("GM").text), planet_el.find("GM").get("unit"), "GM"),
                         rotation_radps=0.0 if rot is None else xml_value_si(float(rot.text), rot.get("unit"), "rate"),
                         J2=float(planet_el.findtext("J2", "0")))
+    cg = _location(_named(mb, "CG"), xml)
+    arp = _location(_named(metrics, "AERORP"), xml)
+    ext = els.get("external_reactions")
+    force = None if ext is None else ext.find("force")
+    tp = _location(force.find("location"), xml) if force is not None and force.find("location") is not None else cg
+    balance = Balance(empty=mass, empty_cg_m=cg, payload_kg=payload_kg, payload_m=payload_m or cg,
+                      aero_rp_m=arp, thrust_point_m=tp)
     return Airframe(name=xml.stem, xml_path=str(xml), fidelity="full" if full else "paper",
-                    geometry=geometry, mass=mass, aero=aero, limits=limits, thrust=thrust, planet=planet)
+                    geometry=geometry, mass=balance.mass_properties(), aero=aero, limits=limits,
+                    thrust=thrust, planet=planet, balance=balance)
+
+
+def _named(el: ET.Element | None, name: str) -> ET.Element | None:
+    if el is None:
+        return None
+    return next((loc for loc in el.findall("location") if loc.get("name") == name), None)
+
+
+def _location(el: ET.Element | None, xml: Path) -> tuple[float, float, float]:
+    """A <location> in the structural frame [m] (0 where absent)."""
+    if el is None:
+        return (0.0, 0.0, 0.0)
+    unit = el.get("unit", "IN")
+    return tuple(xml_value_si(float(el.findtext(a, "0")), unit, "length") for a in ("x", "y", "z"))
 
 
 def paper_model_name(aircraft: str) -> str:

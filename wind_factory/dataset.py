@@ -116,13 +116,26 @@ def engine_columns(columns: Iterable[str]) -> list[str]:
     return [c for *_, c in sorted(hits)]
 
 
+#: Prefix of the airframe-randomisation columns: ``param:<property path>`` holds the value of
+#: that airframe parameter the sample was trimmed with (SI; `wind_factory.randomise`).
+PARAM_PREFIX = "param:"
+
+
+def param_columns(columns: Iterable[str]) -> list[str]:
+    """The ``param:`` columns among ``columns``, in their order."""
+    return list(dict.fromkeys(c for c in columns if c.startswith(PARAM_PREFIX)))
+
+
 def column_docs(columns: Iterable[str]) -> dict[str, str]:
-    """Unit and meaning of ``columns`` (schema and per-engine ones), in that order."""
+    """Unit and meaning of ``columns`` (schema, per-engine and parameter ones), in that order."""
     cols = list(columns)
     out = {c: COLUMN_DOCS[c] for c in SCHEMA if c in cols}
     for c in engine_columns(cols):
         i, q = _ENGINE_COLUMN_RE.match(c).groups()
         out[c] = ENGINE_COLUMNS[q][1].format(i=i)
+    for c in param_columns(cols):
+        out[c] = (f"airframe parameter {c[len(PARAM_PREFIX):]} this sample was trimmed with "
+                  f"(airframe randomisation; SI, as the property declares it)")
     return out
 
 
@@ -144,14 +157,16 @@ def frame_from_rows(rows: Iterable[Mapping[str, Any]]) -> pl.DataFrame:
         if missing:
             raise ValueError(f"row is missing column(s): {', '.join(missing)}")
     engines = engine_columns({c for r in rows for c in r})
-    schema = {**SCHEMA, **{c: pl.Float64 for c in engines}}
+    params = param_columns(c for r in rows for c in r)
+    schema = {**SCHEMA, **{c: pl.Float64 for c in engines + params}}
     data = {c: [r.get(c, float("nan")) for r in rows] for c in schema}
     return pl.DataFrame(data, schema=schema)
 
 
 def dataset_schema(columns: Iterable[str]) -> dict[str, Any]:
     """Column -> dtype of a dataset with these columns: the schema, then its per-engine ones."""
-    return {**SCHEMA, **{c: pl.Float64 for c in engine_columns(columns)}}
+    columns = list(columns)
+    return {**SCHEMA, **{c: pl.Float64 for c in engine_columns(columns) + param_columns(columns)}}
 
 
 def validate_schema(schema: Mapping[str, Any], *, where: str = "dataset") -> None:

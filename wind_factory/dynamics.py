@@ -74,7 +74,16 @@ def body_accelerations_components(airframe: Airframe, *, u_b_mps, v_b_mps, w_b_m
     g = gravity_mps2(airframe, altitude_m)
     # Eq. 13: gravity in body axes, R_phi R_theta (0, 0, m g); Eq. 16: thrust along x
     ct = np.cos(theta)
-    Fx = Fx - m * g * np.sin(theta) + thrust_N(airframe, throttle)
+    T = thrust_N(airframe, throttle, Vt, rho_kgpm3)
+    ra, rt = airframe.aero_arm_b_m, airframe.thrust_arm_b_m
+    if any(ra):   # moment of the aerodynamic force about a CG off the reference point
+        l = l + ra[1] * Fz - ra[2] * Fy
+        M = M + ra[2] * Fx - ra[0] * Fz
+        n = n + ra[0] * Fy - ra[1] * Fx
+    if any(rt):   # thrust (T, 0, 0) applied off the CG
+        M = M + rt[2] * T
+        n = n - rt[1] * T
+    Fx = Fx - m * g * np.sin(theta) + T
     Fy = Fy + m * g * np.sin(phi) * ct
     Fz = Fz + m * g * np.cos(phi) * ct
     udot = r * v - q * w + Fx / m          # Eq. 1

@@ -20,6 +20,8 @@
   <system name="fidelity">
     <!-- 1: full level. The paper-equivalent model maraal_paper sets 0. -->
     <property value="1">maraal/fidelity/full</property>
+    <!-- the thrust law of this level in the family of thrust.xml (propeller) -->
+    <property value="1">maraal/thrust/propeller-fraction</property>
   </system>
   <flight_control file="flight_control.xml"/>
   <aerodynamics file="aerodynamics.xml"/>

@@ -10,4 +10,12 @@
   <ixz unit="KG*M2"> -0.12 </ixz>
   <emptywt unit="KG"> 12.0 </emptywt>
   <location name="CG" unit="M"> <x> 0.80 </x> <y> 0.0 </y> <z> 0.0 </z> </location>
+  <!-- A payload point mass, empty by default: its weight and location are set at run time
+       to move the mass, CG and inertia (airframe randomisation, wind_factory/randomise.py:
+       inertia/pointmass-weight-lbs[0], inertia/pointmass-location-{X,Z}-inches[0]). At
+       weight 0 JSBSim's mass, CG and inertia are those above bit for bit. -->
+  <pointmass name="payload">
+    <weight unit="KG"> 0.0 </weight>
+    <location unit="M"> <x> 0.80 </x> <y> 0.0 </y> <z> 0.0 </z> </location>
+  </pointmass>
 </mass_balance>

@@ -30,6 +30,8 @@
   <propulsion file="../maraal/propulsion.xml"/>
   <system name="fidelity">
     <property value="0">maraal/fidelity/full</property>
+    <!-- the thrust law of this level in the family of thrust.xml (T = throttle x T_max) -->
+    <property value="0">maraal/thrust/propeller-fraction</property>
   </system>
   <flight_control file="../maraal/flight_control.xml"/>
   <aerodynamics file="../maraal/aerodynamics.xml"/>

@@ -100,6 +100,12 @@ def build_parser() -> argparse.ArgumentParser:
                         "wind_direction_range_deg, wind_v_max_mps, track_mode, track_deg, "
                         "lateral, latitude_deg, longitude_deg), top level or under [sampling] "
                         "(default: none)")
+    s.add_argument("--randomise", type=Path, default=None, metavar="FILE.toml",
+                   help="airframe randomisation: each sample draws airframe parameters (aerodynamic "
+                        "coefficients, the thrust law, a payload mass and its location) from the "
+                        "file's distributions, trims that airframe and stores the values in "
+                        "param:<path> columns (format: wind_factory/randomise/spec.py; example: "
+                        "aircraft/maraal/randomise.toml) (default: none, the nominal airframe)")
     s.add_argument("--airspeed-range", **_pair("true airspeed V", "m/s", d.airspeed_range_mps))
     s.add_argument("--altitude-range", **_pair("altitude above sea level h", "m", d.altitude_range_m))
     s.add_argument("--gamma-range", **_pair("ground-referenced flight-path angle gamma", "deg, "
@@ -193,7 +199,7 @@ def config_from_args(args: argparse.Namespace) -> BuildConfig:
                        chunk_size=args.chunk_size, batch_size=args.batch_size,
                        solver_factory=args.solver_factory, solver_scope=args.solver_scope,
                        workers=args.workers, engine=args.engine, dask_address=args.dask_address,
-                       dask_timeout_s=args.dask_timeout_s)
+                       dask_timeout_s=args.dask_timeout_s, randomise=args.randomise)
 
 
 def error_line(e: FactoryError) -> str:

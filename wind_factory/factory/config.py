@@ -119,6 +119,10 @@ class BuildConfig:
                        LocalCluster of `workers` single-threaded processes on this machine)
     dask_timeout_s     engine 'dask': how long to try to reach the scheduler and to wait for
                        its first worker
+    randomise          None, or a randomisation TOML file (`wind_factory.randomise`): each sample
+                       draws airframe parameters from its distributions (sample i's depend only
+                       on seed and i), trims that airframe and stores them in ``param:<path>``
+                       columns
     """
 
     samples: int = DEFAULT_SAMPLES
@@ -138,6 +142,7 @@ class BuildConfig:
     engine: str = DEFAULT_ENGINE
     dask_address: str | None = None
     dask_timeout_s: float = 10.0
+    randomise: str | os.PathLike | None = None
 
     def __post_init__(self) -> None:
         for name in ("samples", "workers", "chunk_size", "batch_size"):
@@ -169,6 +174,8 @@ class BuildConfig:
         if not (isinstance(t, (int, float)) and not isinstance(t, bool) and math.isfinite(t) and t > 0):
             raise FactoryError(f"must be a positive number of seconds, got {t!r}",
                                field="dask_timeout_s")
+        if self.randomise is not None and not isinstance(self.randomise, (str, os.PathLike)):
+            raise FactoryError(f"expected a path to a TOML file, got {self.randomise!r}", field="randomise")
         if not isinstance(self.backend, str) or not self.backend:
             raise FactoryError(f"must be a name, got {self.backend!r}", field="backend")
         if self.solver_factory is None and self.backend not in BACKENDS:
@@ -212,13 +219,30 @@ class BuildConfig:
         method = self.method if self.method is not None else FACTORY_DEFAULT_METHOD.get(self.backend)
         sampling, source = self._settle_sampling(ac, fidelity)
         plan = BuildPlan(config=self, aircraft=ac, fidelity=fidelity, method=method,
-                         sampling=sampling, sampling_source=source, solver_factory=factory)
+                         sampling=sampling, sampling_source=source, solver_factory=factory,
+                         randomise=self._load_randomise(ac, fidelity))
         try:  # the solver must build here too, before anything is written
             probe = call_solver_factory(factory, plan.solver_kwargs)
         except (ValueError, ImportError) as e:
             msg = " ".join(str(e).split())
             raise FactoryError(f"cannot build the {self.backend} solver: {msg}") from None
         return replace(plan, solver_method=str(getattr(probe, "method", method)))
+
+    def _load_randomise(self, ac: ResolvedAircraft, fidelity: str):
+        """The randomisation file checked against the airframe the build flies (its paper
+        model for the in-house backend and the paper level)."""
+        if self.randomise is None:
+            return None
+        from ..airframe import load_airframe
+        from ..randomise import RandomiseError, load_randomise
+        try:
+            airframe = load_airframe(ac.solver_arg, fidelity="paper" if self.backend == "inhouse" else fidelity)
+        except ValueError as e:
+            raise FactoryError(f"aircraft {ac.name} cannot be randomised: {e}", field="randomise") from None
+        try:
+            return load_randomise(self.randomise, airframe, inhouse=self.backend == "inhouse")
+        except RandomiseError as e:
+            raise FactoryError(str(e), field="randomise") from None
 
     def _settle_sampling(self, ac: ResolvedAircraft, fidelity: str) -> tuple[SamplingConfig, dict]:
         """Built-in defaults < the airframe's envelope (JSBSim backend) < the given settings."""
@@ -267,6 +291,7 @@ class BuildPlan:
     sampling_source: dict[str, Any]
     solver_factory: Callable[..., Any]
     solver_method: str | None = None
+    randomise: Any = None        # a `wind_factory.randomise.RandomiseSpec`, or None
 
     @property
     def solver_kwargs(self) -> dict[str, Any]:
@@ -294,6 +319,8 @@ class BuildPlan:
             "sampling": self.sampling.to_dict(),
             "solver_factory": factory_name(self.solver_factory),
             "solver_scope": c.solver_scope,
+            # only when given: a build without it keeps the hash it always had
+            **({"randomise_sha256": self.randomise.sha256} if self.randomise is not None else {}),
         }
 
     @cached_property
@@ -306,7 +333,7 @@ class BuildPlan:
                         sampling=self.sampling, seed=c.seed, samples=c.samples,
                         chunk_size=c.chunk_size, batch_size=c.batch_size,
                         aircraft=self.aircraft.name, backend=c.backend, fidelity=self.fidelity,
-                        solver_scope=c.solver_scope)
+                        solver_scope=c.solver_scope, randomise=self.randomise)
 
     def default_output_path(self, base: str | Path = "data") -> Path:
         return default_output_path(self.aircraft.name, self.config.backend, self.fidelity,

@@ -125,4 +125,6 @@ def dataset_metadata(plan: "BuildPlan", converged: int, columns: list[str] | Non
         "columns": ds.column_docs(columns) if columns is not None else ds.COLUMN_DOCS,
         **({"engines": engines_metadata(plan)} if c.backend == "jsbsim" else {}),
         "sampling_source": plan.sampling_source,
+        # the airframe randomisation file: its contents, hash and every parameter's draw
+        **({"randomise": plan.randomise.metadata()} if plan.randomise is not None else {}),
     }

@@ -15,7 +15,7 @@ or attempt solved it (given a solver whose results depend on the spec alone, or
 from __future__ import annotations
 
 import inspect
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Callable, Sequence
 
 import polars as pl
@@ -56,6 +56,7 @@ class ChunkJob:
     backend: str
     fidelity: str
     solver_scope: str = "worker"
+    randomise: Any = None     # `wind_factory.randomise.RandomiseSpec`: per-sample airframes
 
     def sample_ids(self, chunk_id: int) -> range:
         return range(chunk_id * self.chunk_size, min((chunk_id + 1) * self.chunk_size, self.samples))
@@ -135,10 +136,13 @@ def solve_rows(solver: Any, job: ChunkJob, ids: Sequence[int],
     for b0 in range(0, len(ids), job.batch_size):
         bid = ids[b0:b0 + job.batch_size]
         specs = sample_specs(job.sampling, job.seed, bid)
-        for i, r in zip(bid, solve_batch(solver, specs)):
+        if job.randomise is not None:   # sample i's airframe: its own draws (seed, i)
+            specs = [replace(s, params=job.randomise.draw(job.seed, i)) for s, i in zip(specs, bid)]
+        for i, s, r in zip(bid, specs, solve_batch(solver, specs)):
             row = r.as_row()
             row.update(sample_id=int(i), aircraft=job.aircraft, backend=job.backend,
                        fidelity=job.fidelity)
+            row.update({ds.PARAM_PREFIX + k: v for k, v in s.params})
             rows.append(row)
         if on_batch is not None:
             on_batch(len(rows), sum(1 for r in rows if r["converged"]))

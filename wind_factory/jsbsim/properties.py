@@ -12,8 +12,8 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass
 
-from .units import (FT_TO_M, G0_FPS2, LBF_TO_N, LBFFT_TO_NM, PSF_TO_PA, RANKINE_TO_K, SLUG_TO_KG,
-                    SLUGFT2_TO_KGM2, SLUGFT3_TO_KGM3)
+from .units import (FT_TO_M, G0_FPS2, LB_TO_KG, LBF_TO_N, LBFFT_TO_NM, PSF_TO_PA, RANKINE_TO_K,
+                    SLUG_TO_KG, SLUGFT2_TO_KGM2, SLUGFT3_TO_KGM3)
 
 
 @dataclass(frozen=True)
@@ -164,6 +164,13 @@ class P:
     iyy = Prop("inertia/iyy-slugs_ft2", SLUGFT2_TO_KGM2, "[kg m^2]")
     izz = Prop("inertia/izz-slugs_ft2", SLUGFT2_TO_KGM2, "[kg m^2]")
     ixz = Prop("inertia/ixz-slugs_ft2", SLUGFT2_TO_KGM2, "JSBSim's <ixz> (minus the integral of x z dm) [kg m^2]")
+    cg_x = Prop("inertia/cg-x-in", 0.0254, "CG, structural frame x (aft) [m]")
+    cg_z = Prop("inertia/cg-z-in", 0.0254, "CG, structural frame z (up) [m]")
+    # the payload point mass (the airframe's first <pointmass>), set at run time to move the
+    # mass, CG and inertia (airframe randomisation, wind_factory/randomise)
+    payload_mass = Prop("inertia/pointmass-weight-lbs[0]", LB_TO_KG, "payload point mass [kg]")
+    payload_x = Prop("inertia/pointmass-location-X-inches[0]", 0.0254, "payload, structural x (aft) [m]")
+    payload_z = Prop("inertia/pointmass-location-Z-inches[0]", 0.0254, "payload, structural z (up) [m]")
     # propulsion
     set_running = Prop("propulsion/set-running", 1.0, "-1: start all engines")
     magneto_cmd = Prop("propulsion/magneto_cmd", 1.0, "piston magnetos (3: both)")
@@ -193,6 +200,13 @@ class P:
         return Prop(f"fcs/{leaf}[{int(i)}]", to_si, f"engine {int(i)}: {doc}")
 
     @staticmethod
+    def parameter(path: str) -> Prop:
+        """An airframe parameter set at run time (`wind_factory.randomise`): a property the
+        airframe declares (``maraal/aero/CD0``, already SI by the declaration's convention),
+        or one of `PAYLOAD`'s names, JSBSim's point-mass properties."""
+        return PAYLOAD.get(path) or Prop(path, 1.0, f"declared airframe parameter {path}")
+
+    @staticmethod
     def declared(airframe: str, suffix: str) -> Prop:
         """A property an airframe declares for the in-house model (`Declared`), as JSBSim
         holds it: under the airframe's own prefix (``maraal/limits/elevator-max-rad``)."""
@@ -207,6 +221,11 @@ class Declared:
     rudder_max_rad = "limits/rudder-max-rad"
     thrust_max_n = "thrust/max-N"
     fidelity_full = "fidelity/full"
+    # the thrust-law family (aircraft/maraal/thrust.xml, wind_factory.propulsion)
+    propeller_fraction = "thrust/propeller-fraction"
+    propeller_disk_area_m2 = "propeller/disk-area-m2"
+    propeller_c = "propeller/C-prop"
+    propeller_k_motor_mps = "propeller/k-motor-mps"
 
     @staticmethod
     def aero(coefficient: str) -> str:
@@ -214,6 +233,11 @@ class Declared:
         ``aero/oswald-e``."""
         return "aero/" + coefficient.replace("_", "-")
 
+
+#: wind-factory's names of the payload's parameters (SI; the airframe randomisation's keys)
+#: -> JSBSim's properties of the airframe's first point mass
+PAYLOAD: dict[str, Prop] = {"payload/mass-kg": P.payload_mass, "payload/x-m": P.payload_x,
+                            "payload/z-m": P.payload_z}
 
 ACCELERATIONS = (P.udot, P.vdot, P.wdot, P.pdot, P.qdot, P.rdot)
 

@@ -13,6 +13,7 @@ import numpy as np
 
 from . import engines as eng
 from .fdmexec import DONT_EXECUTE_RUN_IC, suspended
+from .parameters import write_parameters
 from .properties import ACCELERATIONS, P, get, has, put
 
 
@@ -62,6 +63,7 @@ class FrozenState:
     aileron_cmd: float = 0.0
     rudder_cmd: float = 0.0
     throttle: float = 0.0
+    params: tuple[tuple[str, float], ...] = ()   # airframe parameters (`parameters`)
 
 
 def set_controls(fdm, *, elevator_cmd: float, aileron_cmd: float, rudder_cmd: float, throttle: float,
@@ -97,7 +99,8 @@ def set_wind(fdm, wind_ned) -> None:
 
 
 def set_ic(fdm, *, altitude_m, latitude_deg, longitude_deg, phi, theta, psi, p, q, r,
-           u_b=None, v_b=None, w_b=None, v_ned=None, canonical: bool = True) -> None:
+           u_b=None, v_b=None, w_b=None, v_ned=None, canonical: bool = True,
+           params: tuple[tuple[str, float], ...] = ()) -> None:
     """Every IC item, every time. Attitude before velocity; the IC wind zeroed. Resets the
     FDM (commands and gusts included): set controls and wind after this.
 
@@ -109,6 +112,8 @@ def set_ic(fdm, *, altitude_m, latitude_deg, longitude_deg, phi, theta, psi, p, 
     # alpha-dot read) without running the previous case's IC (mode flag 2,
     # DONT_EXECUTE_RUN_IC): nothing of the case before survives.
     fdm.reset_to_initial_conditions(DONT_EXECUTE_RUN_IC)
+    # the reset put the declared properties back: this case's airframe parameters again
+    write_parameters(fdm, params)
     if canonical:
         load_canonical_ic(fdm)
     # FGInitialCondition derives each item from the ones already set (Euler angles
@@ -148,7 +153,7 @@ def evaluate(fdm, state: FrozenState, *, max_passes: int = 40, steady_engines: b
     set_ic(fdm, altitude_m=state.altitude_m, latitude_deg=state.latitude_deg,
            longitude_deg=state.longitude_deg, phi=state.phi_rad, theta=state.theta_rad, psi=state.psi_rad,
            p=state.p_radps, q=state.q_radps, r=state.r_radps, u_b=state.u_b_mps, v_b=state.v_b_mps, w_b=state.w_b_mps,
-           canonical=canonical)
+           canonical=canonical, params=state.params)
     set_controls(fdm, elevator_cmd=state.elevator_cmd, aileron_cmd=state.aileron_cmd,
                  rudder_cmd=state.rudder_cmd, throttle=state.throttle)
     set_wind(fdm, state.wind_ned_mps)

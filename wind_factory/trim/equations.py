@@ -22,6 +22,7 @@ import numpy as np
 from ..airframe import Airframe, ControlLimits
 from ..atmosphere import G0_MPS2
 from ..frames import ground_velocity_ned, ned_to_body, wrap_angle
+from ..propulsion import throttle_for_thrust
 
 UNKNOWNS = {
     "sideslip": ("theta", "phi", "elevator", "aileron", "rudder", "throttle"),
@@ -103,7 +104,8 @@ def initial_guess(airframe: Airframe, sa: SpecArrays, rho_kgpm3: np.ndarray) -> 
     al = ((CLreq - a.CL0) * a.Cmde + a.CLde * a.Cm0) / det
     de = (-a.Cm0 - a.Cmalpha * al) / a.Cmde
     D = qS * (a.CD0 + airframe.k_induced * CLreq ** 2)
-    thr = np.clip((D + W * np.sin(sa.gamma_rad)) / max(airframe.thrust.T_max_N, 1e-9), 0.02, 0.98)
+    thr = np.clip(throttle_for_thrust(airframe, D + W * np.sin(sa.gamma_rad), sa.airspeed_mps, rho_kgpm3),
+                  0.02, 0.98)
     # air-relative flight-path angle for theta
     air = sa.v_ground_ned_mps - sa.wind_ned_mps
     gamma_air = np.arctan2(-air[:, 2], np.hypot(air[:, 0], air[:, 1]))

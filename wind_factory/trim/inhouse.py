@@ -27,6 +27,7 @@ from scipy.optimize import minimize
 from .. import atmosphere
 from ..airframe import Airframe, load_airframe
 from ..dynamics import body_accelerations_components
+from ..randomise.parameters import airframe_with
 from ..frames import airdata, air_relative_body, ned_to_body_components, wrap_angle
 from . import equations as eq
 from .spec import TrimResult, TrimSpec
@@ -98,6 +99,15 @@ class InhouseSolver:
         specs = list(specs)
         if not specs:
             return []
+        if any(s.params for s in specs):   # each its own airframe (`TrimSpec.params`)
+            nominal, out = self.airframe, []
+            try:
+                for s in specs:
+                    self.airframe = airframe_with(nominal, s.params)
+                    out.extend(self._solve_batch([s]) if self.method != "slsqp" else [self._solve_slsqp(s)])
+            finally:
+                self.airframe = nominal
+            return out
         if self.method == "batched":
             return self._solve_batch(specs)
         out = []

@@ -17,14 +17,17 @@ from __future__ import annotations
 
 import math
 import time
+from contextlib import contextmanager
 from typing import Sequence
 
 import numpy as np
 
 from ..airframe import ControlLimits, load_airframe, paper_model_name
+from ..randomise.parameters import airframe_with, inhouse_field
 from ..frames import ground_velocity_ned, ned_to_body, wrap_angle
 from ..jsbsim import engines as jeng
 from ..jsbsim import fdmexec
+from ..jsbsim import parameters as jparams
 from ..jsbsim import state as jst
 from ..jsbsim.errors import AircraftLoadError
 from ..jsbsim.fixed_wing import fixed_wing_problem
@@ -80,13 +83,34 @@ class JSBSimSolver:
         except (AircraftLoadError, ValueError):
             self._guess_airframe = None
         self._polar: LevelPolar | None = None
+        self._nominal_params: dict[str, float] = {}
 
     # ---------------------------------------------------------------------------------
     def solve(self, spec: TrimSpec) -> TrimResult:
         return self.solve_many([spec])[0]
 
     def solve_many(self, specs: Sequence[TrimSpec]) -> list[TrimResult]:
-        return [self._solve_jsbsim(s) if self.method == "jsbsim" else self._solve_root(s) for s in specs]
+        out = []
+        for s in specs:
+            with self._airframe_parameters(s.params):
+                out.append(self._solve_jsbsim(s) if self.method == "jsbsim" else self._solve_root(s))
+        return out
+
+    @contextmanager
+    def _airframe_parameters(self, params):
+        """A spec's airframe parameters (`TrimSpec.params`) set on the FDM, and on the
+        in-house airframe of the initial guess, for its trim; the nominal airframe after."""
+        if not params:
+            yield
+            return
+        guess = self._guess_airframe
+        if guess is not None:
+            self._guess_airframe = airframe_with(guess, [(k, v) for k, v in params if inhouse_field(k)])
+        try:
+            with jparams.parameters_set(self.fdm, params, self._nominal_params):
+                yield
+        finally:
+            self._guess_airframe = guess
 
     # ---------------------------------------------------------------------------------
     def _start(self, spec: TrimSpec, G: np.ndarray, *, phi: float, theta: float, psi: float,
@@ -96,7 +120,7 @@ class JSBSimSolver:
         fdm = self.fdm
         jst.set_ic(fdm, altitude_m=spec.altitude_m, latitude_deg=spec.latitude_deg,
                    longitude_deg=spec.longitude_deg, phi=phi, theta=theta, psi=psi,
-                   p=0.0, q=0.0, r=0.0, v_ned=G)
+                   p=0.0, q=0.0, r=0.0, v_ned=G, params=spec.params)
         jst.set_controls(fdm, elevator_cmd=cmds[0], aileron_cmd=cmds[1], rudder_cmd=cmds[2],
                          throttle=throttle)
         jst.set_wind(fdm, spec.wind_ned_mps)
@@ -140,7 +164,8 @@ class JSBSimSolver:
             phi_rad=g(P.phi), theta_rad=g(P.theta), psi_rad=g(P.psi), u_b_mps=g(P.u), v_b_mps=g(P.v),
             w_b_mps=g(P.w), altitude_m=spec.altitude_m, latitude_deg=spec.latitude_deg,
             longitude_deg=spec.longitude_deg, wind_ned_mps=spec.wind_ned_mps, elevator_cmd=cmds[0],
-            aileron_cmd=cmds[1], rudder_cmd=cmds[2], throttle=g(P.engine_fcs(0, "throttle-cmd-norm")))
+            aileron_cmd=cmds[1], rudder_cmd=cmds[2], throttle=g(P.engine_fcs(0, "throttle-cmd-norm")),
+            params=spec.params)
         probe = fdmexec.open_fdm(self.model, self._root)
         acc = jst.evaluate(probe, state, steady_engines=True, engines=self.engines)
         if np.all(np.abs(acc) <= JSBSIM_ACC_TOL):
@@ -244,7 +269,7 @@ class JSBSimSolver:
                                 altitude_m=spec.altitude_m, latitude_deg=spec.latitude_deg,
                                 longitude_deg=spec.longitude_deg, wind_ned_mps=spec.wind_ned_mps,
                                 elevator_cmd=z[2] / lim[0], aileron_cmd=z[3] / lim[1],
-                                rudder_cmd=z[4] / lim[2], throttle=z[5])
+                                rudder_cmd=z[4] / lim[2], throttle=z[5], params=spec.params)
         return jst.evaluate(self.fdm, state, steady_engines=self.steady_engines, engines=self.engines,
                             canonical=False)
 

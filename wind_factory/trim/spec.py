@@ -40,6 +40,10 @@ class TrimSpec:
                   trimmed heading differs (nose into the wind)
     wind_ned_mps  steady wind (W_n, W_e, W_d), direction the air moves [m/s]
     lateral       'sideslip' (nose on track, bank free) or 'crab' (wings level, beta = 0)
+    params        airframe parameters of this trim, (property path, value) pairs
+                  (`wind_factory.randomise`): every solver trims the airframe with these set
+                  (JSBSim: at run time before the trim; in-house: `randomise.airframe_with`);
+                  () is the nominal airframe
     """
 
     airspeed_mps: float
@@ -50,8 +54,13 @@ class TrimSpec:
     lateral: LateralMode = "sideslip"
     latitude_deg: float = 0.0
     longitude_deg: float = 0.0
+    params: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
+        params = tuple((str(k), float(v)) for k, v in self.params)
+        if not all(math.isfinite(v) for _, v in params) or len({k for k, _ in params}) != len(params):
+            raise ValueError(f"params: expected distinct property paths with finite values, got {params}")
+        object.__setattr__(self, "params", params)
         w = tuple(float(x) for x in self.wind_ned_mps)
         if len(w) != 3:
             raise ValueError(f"wind_ned_mps: expected 3 components, got {len(w)}")
