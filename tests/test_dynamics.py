@@ -102,7 +102,7 @@ def test_equations_of_motion_match_jsbsim(sweep, airframe, monkeypatch):
         np.testing.assert_array_equal(np.asarray(h), h_asked)
         return rho_j
 
-    def thrust(af, throttle):
+    def thrust(af, throttle, airspeed_mps=None, rho_kgpm3=None):
         np.testing.assert_array_equal(np.asarray(throttle), u[:, 3])
         return T_j
 

@@ -20,12 +20,13 @@ from wind_factory.airframe import load_airframe
 from wind_factory.crosscheck import TOLERANCE, abs_difference, crosscheck_specs
 from wind_factory.jsbsim.fdmexec import open_fdm
 from wind_factory.jsbsim.parameters import write_parameters
-from wind_factory.jsbsim.properties import P, get
+from wind_factory.jsbsim.properties import Declared, P, get
 from wind_factory.propulsion import thrust_N, throttle_for_thrust
 from wind_factory.randomise import airframe_with
 from wind_factory.trim import make_solver
 
-FRACTION = "maraal/thrust/propeller-fraction"
+FRACTION = P.declared("maraal", Declared.propeller_fraction).name
+CD0 = P.declared("maraal", Declared.aero("CD0")).name
 SPECS = crosscheck_specs(12, 11)
 
 
@@ -79,7 +80,7 @@ def test_payload_moves_mass_cg_inertia_like_jsbsim():
     assert np.allclose(got, want, rtol=1e-9, atol=1e-12), (got, want)
     cg = inh.balance.cg_m
     assert math.isclose(get(fdm, P.cg_x), cg[0], rel_tol=1e-9) and math.isclose(get(fdm, P.cg_z), cg[2], abs_tol=1e-9)
-    worst = _agree(params + (("maraal/aero/CD0", 0.036),))
+    worst = _agree(params + ((CD0, 0.036),))
     assert all(worst[q] <= TOLERANCE[q] for q in TOLERANCE), worst
 
 

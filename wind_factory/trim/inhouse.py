@@ -18,6 +18,7 @@
 
 from __future__ import annotations
 
+import itertools
 import time
 from typing import Sequence
 
@@ -99,15 +100,18 @@ class InhouseSolver:
         specs = list(specs)
         if not specs:
             return []
-        if any(s.params for s in specs):   # each its own airframe (`TrimSpec.params`)
+        if any(s.params for s in specs):   # runs of specs of one airframe (`TrimSpec.params`)
             nominal, out = self.airframe, []
             try:
-                for s in specs:
-                    self.airframe = airframe_with(nominal, s.params)
-                    out.extend(self._solve_batch([s]) if self.method != "slsqp" else [self._solve_slsqp(s)])
+                for params, run in itertools.groupby(specs, key=lambda s: s.params):
+                    self.airframe = airframe_with(nominal, params)
+                    out.extend(self._solve_same_airframe(list(run)))
             finally:
                 self.airframe = nominal
             return out
+        return self._solve_same_airframe(specs)
+
+    def _solve_same_airframe(self, specs: list[TrimSpec]) -> list[TrimResult]:
         if self.method == "batched":
             return self._solve_batch(specs)
         out = []

@@ -17,13 +17,11 @@ from __future__ import annotations
 
 import math
 import time
-from contextlib import contextmanager
 from typing import Sequence
 
 import numpy as np
 
 from ..airframe import ControlLimits, load_airframe, paper_model_name
-from ..randomise.parameters import airframe_with, inhouse_field
 from ..frames import ground_velocity_ned, ned_to_body, wrap_angle
 from ..jsbsim import engines as jeng
 from ..jsbsim import fdmexec
@@ -96,21 +94,12 @@ class JSBSimSolver:
                 out.append(self._solve_jsbsim(s) if self.method == "jsbsim" else self._solve_root(s))
         return out
 
-    @contextmanager
     def _airframe_parameters(self, params):
-        """A spec's airframe parameters (`TrimSpec.params`) set on the FDM, and on the
-        in-house airframe of the initial guess, for its trim; the nominal airframe after."""
-        if not params:
-            yield
-            return
-        guess = self._guess_airframe
-        if guess is not None:
-            self._guess_airframe = airframe_with(guess, [(k, v) for k, v in params if inhouse_field(k)])
-        try:
-            with jparams.parameters_set(self.fdm, params, self._nominal_params):
-                yield
-        finally:
-            self._guess_airframe = guess
+        """A spec's airframe parameters (`TrimSpec.params`) set on the FDM for its trim (every
+        reset writes them again: `state.set_ic`), the nominal airframe after. The initial
+        guess stays the nominal airframe's, so a spec whose parameters are the nominal values
+        trims exactly as one without any."""
+        return jparams.parameters_set(self.fdm, params, self._nominal_params)
 
     # ---------------------------------------------------------------------------------
     def _start(self, spec: TrimSpec, G: np.ndarray, *, phi: float, theta: float, psi: float,

@@ -1,0 +1,167 @@
+"""Airframe randomisation in the factory (issue 13): ``build_dataset --randomise FILE``.
+
+- the ``param:<path>`` columns are there, within their distributions' support, and
+  reproducible (sample i's values depend on (seed, i) only: another chunking gives the same);
+- every converged trim of a small randomised build, re-evaluated in a fresh JSBSim with that
+  row's parameters set, has accelerations below JSBSim's trim tolerance (1e-3 ft/s^2,
+  1e-4 rad/s^2), for JSBSim at both levels and for the in-house backend (whose rows JSBSim's
+  paper level must fly: an independent check of the in-house parameter path); the same rows
+  replayed on the nominal airframe fail it (the check can fail);
+- a file whose every distribution sits on the nominal value gives rows equal to a build
+  without ``--randomise`` (all but the solve time);
+- bad input: one line, exit 2, nothing written.
+"""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import polars as pl
+import pytest
+
+from wind_factory import dataset as ds
+from wind_factory.airframe import load_airframe
+from wind_factory.factory import BuildConfig, build_dataset, cli
+from wind_factory.factory.aircraft import REPO_ROOT
+from wind_factory.jsbsim import state as jst
+from wind_factory.jsbsim.fdmexec import open_fdm
+from wind_factory.randomise import RandomiseError, load_randomise, nominal_parameters
+from wind_factory.trim.jsbsim_trim import JSBSIM_ACC_TOL
+
+EXAMPLE = REPO_ROOT / "aircraft" / "maraal" / "randomise.toml"
+PARAM = ds.PARAM_PREFIX
+
+
+def _build(tmp_path, name, **kw):
+    cfg = BuildConfig(workers=1, chunk_size=kw.pop("chunk_size", 10), **kw)
+    out = tmp_path / f"{name}.parquet"
+    build_dataset(cfg, out, progress=False)
+    return pl.read_parquet(out), ds.read_metadata(out)
+
+
+@pytest.fixture(scope="module")
+def spec():
+    return load_randomise(EXAMPLE, load_airframe("maraal"), inhouse=True)
+
+
+def test_columns_within_distributions_and_reproducible(tmp_path, spec):
+    a, meta = _build(tmp_path, "a", samples=30, backend="inhouse", randomise=str(EXAMPLE))
+    b, _ = _build(tmp_path, "b", samples=30, backend="inhouse", randomise=str(EXAMPLE), chunk_size=30)
+    cols = [c for c in a.columns if c.startswith(PARAM)]
+    assert cols == list(spec.columns)
+    for p in spec.parameters:
+        lo, hi = p.distribution.support(p.nominal)
+        x = a[PARAM + p.path].to_numpy()
+        assert np.all((x >= lo) & (x <= hi)), p.path
+        assert np.unique(x).size == 30, p.path     # drawn per sample
+    assert a.drop("solve_time_s").equals(b.drop("solve_time_s"))
+    # the file is in the metadata: contents and hash
+    assert meta["randomise"]["contents"] == EXAMPLE.read_text()
+    assert len(meta["randomise"]["sha256"]) == 64
+
+
+def test_draws_follow_the_distributions(spec):
+    """Over 4,000 samples each parameter's mean and sd are those of its distribution
+    (4 standard errors)."""
+    draws = np.array([[v for _, v in spec.draw(7, i)] for i in range(4000)])
+    for k, p in enumerate(spec.parameters):
+        m, s = p.distribution.mean_sd_of_d
+        if p.distribution.mode == "scale":
+            m, s = m * p.nominal, s * abs(p.nominal)
+        elif p.distribution.mode == "offset":
+            m = m + p.nominal
+        x = draws[:, k]
+        assert abs(x.mean() - m) <= 4 * s / math.sqrt(len(x)) + 1e-15, p.path
+        assert abs(x.std() - s) <= 0.05 * s + 1e-15, p.path
+
+
+def _replay(rows, model, *, with_params=True):
+    """Max |acceleration| / tolerance of each converged row, evaluated in a fresh JSBSim."""
+    fdm = open_fdm(model)
+    pcols = [c for c in rows.columns if c.startswith(PARAM)]
+    out = []
+    for r in rows.filter(pl.col("converged")).iter_rows(named=True):
+        st = jst.FrozenState(
+            phi_rad=r["phi_rad"], theta_rad=r["theta_rad"], psi_rad=r["psi_rad"],
+            u_b_mps=r["u_b_mps"], v_b_mps=r["v_b_mps"], w_b_mps=r["w_b_mps"],
+            altitude_m=r["altitude_m"], latitude_deg=r["latitude_deg"], longitude_deg=r["longitude_deg"],
+            wind_ned_mps=(r["wind_n_mps"], r["wind_e_mps"], r["wind_d_mps"]),
+            elevator_cmd=r["elevator_cmd"], aileron_cmd=r["aileron_cmd"], rudder_cmd=r["rudder_cmd"],
+            throttle=r["throttle"],
+            params=tuple((c[len(PARAM):], r[c]) for c in pcols) if with_params else ())
+        out.append(np.max(np.abs(jst.evaluate(fdm, st)) / JSBSIM_ACC_TOL))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("backend,fidelity,model", [("inhouse", "paper", "maraal_paper"),
+                                                    ("jsbsim", "paper", "maraal_paper"),
+                                                    ("jsbsim", "full", "maraal")])
+def test_every_converged_trim_is_a_trim_of_its_airframe(tmp_path, backend, fidelity, model):
+    rows, _ = _build(tmp_path, backend + fidelity, samples=12, backend=backend, fidelity=fidelity,
+                     randomise=str(EXAMPLE))
+    assert rows["converged"].sum() >= 9
+    ratio = _replay(rows, model)
+    assert np.all(ratio < 1.0), ratio
+    # the same rows on the nominal airframe are not trims: the check can fail
+    assert np.median(_replay(rows, model, with_params=False)) > 10.0
+
+
+def _nominal_file(tmp_path, fidelity):
+    af = load_airframe("maraal", fidelity=fidelity)
+    nom = nominal_parameters(af)
+    spec = load_randomise(EXAMPLE, af)
+    lines = []
+    for p in spec.parameters:
+        pair = "[1.0, 1.0]" if p.distribution.mode == "scale" else (
+            "[0.0, 0.0]" if p.distribution.mode == "offset" else f"[{nom[p.path]!r}, {nom[p.path]!r}]")
+        lines += [f'[randomise."{p.path}"]', 'dist = "uniform"',
+                  f"{'value' if p.distribution.mode == 'value' else p.distribution.mode} = {pair}", ""]
+    f = tmp_path / "nominal.toml"
+    f.write_text("\n".join(lines))
+    return f
+
+
+@pytest.mark.parametrize("backend", ["inhouse", "jsbsim"])
+def test_nominal_rows_equal_a_build_without_randomise(tmp_path, backend):
+    fid = "paper" if backend == "inhouse" else "full"
+    f = _nominal_file(tmp_path, fid)
+    a, _ = _build(tmp_path, "plain", samples=10, backend=backend, fidelity=fid)
+    b, _ = _build(tmp_path, "nominal", samples=10, backend=backend, fidelity=fid, randomise=str(f))
+    keep = [c for c in a.columns if c != "solve_time_s"]
+    assert b.select(keep).equals(a.select(keep))
+
+
+BAD = {
+    "unknown property": ('[randomise."maraal/aero/CDX"]\ndist = "uniform"\nscale = [0.9, 1.1]\n', "unknown property"),
+    "bad distribution": ('[randomise."maraal/aero/CD0"]\ndist = "beta"\nscale = [0.9, 1.1]\n', "dist must be one of"),
+    "reversed pair": ('[randomise."maraal/aero/CD0"]\ndist = "uniform"\nscale = [1.1, 0.9]\n', "lo <= hi"),
+    "two modes": ('[randomise."maraal/aero/CD0"]\ndist = "uniform"\nscale = [0.9, 1.1]\noffset = [0, 0]\n', "exactly one of"),
+    "unphysical": ('[randomise."maraal/aero/CD0"]\ndist = "normal"\noffset = [0.0, 0.02]\n', "physical range"),
+    "unphysical fraction": ('[randomise."maraal/thrust/propeller-fraction"]\ndist = "uniform"\nvalue = [0.0, 1.2]\n', "physical range"),
+    "not toml": ("[randomise\n", "invalid TOML"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_input_is_one_line_exit_2_nothing_written(tmp_path, capsys, case):
+    text, msg = BAD[case]
+    f = tmp_path / "r.toml"
+    f.write_text(text)
+    out = tmp_path / "out" / "d.parquet"
+    rc = cli.main(["--backend", "inhouse", "--samples", "5", "--randomise", str(f), "--out", str(out),
+                   "--no-progress"])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert len(err.strip().splitlines()) == 1 and msg in err and err.startswith("wf-build-dataset: error: --randomise:"), err
+    assert not (tmp_path / "out").exists()
+
+
+def test_inhouse_refuses_a_full_level_only_parameter():
+    f = Path(REPO_ROOT / "aircraft" / "maraal" / "randomise.toml")
+    af = load_airframe("maraal")
+    text = '[randomise."maraal/aero/stall-M"]\ndist = "uniform"\nscale = [0.9, 1.1]\n'
+    from wind_factory.randomise import parse_randomise
+    parse_randomise(text, af)            # JSBSim flies it (full level)
+    with pytest.raises(RandomiseError, match="in-house model has no such parameter"):
+        parse_randomise(text, af, inhouse=True)
+    assert f.exists()
