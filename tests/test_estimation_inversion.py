@@ -102,7 +102,20 @@ def test_throttle_is_left_out_on_other_physics_levels(trims):
     full = trims.with_columns(pl.lit("full").alias("fidelity"))
     cols, note = trusted_columns(full)
     assert "throttle" not in cols and "thrust" in note
-    r = model_inversion(full, load_profile("typical"))
+    r = model_inversion(full, load_profile("typical"), airframe=load_airframe("maraal"))
     assert r.columns == cols and r.note == note
     assert np.max(np.abs(r.wind - trims.select(WIND).to_numpy())) < 1e-6
     assert np.max(np.abs(r.state[:, 9] - trims["throttle"].to_numpy())) < 1e-8
+
+
+def test_full_level_rows_are_inverted_with_the_full_levels_thrust_law(trims):
+    """By name, full-level rows get the in-house airframe with the propeller of the thrust
+    family (`airframe_for_rows`), and then the throttle is a measurement again."""
+    from wind_factory.estimation.inversion import airframe_for_rows, trusted_columns
+
+    full = trims.with_columns(pl.lit("full").alias("fidelity"))
+    af = airframe_for_rows("maraal", full)
+    assert af.thrust.propeller_fraction == 1.0
+    assert airframe_for_rows("maraal", trims).thrust.propeller_fraction == 0.0
+    assert "throttle" in trusted_columns(full, None, af)[0]
+    assert "throttle" not in trusted_columns(full, None, load_airframe("maraal"))[0]

@@ -21,15 +21,16 @@ this exactly). A column that is not measured (e.g. no airspeed sensor) is left o
 fit: the trim equations then determine it.
 
 Departures / limits: the in-house model is the paper-equivalent physics (linear
-aerodynamics, thrust proportional to throttle); on JSBSim full-level trims (propeller,
-stall) the inversion carries that model error. alpha-dot = beta-dot = 0 (a trim). Rows
+aerodynamics); on JSBSim full-level rows it flies the full level's propeller from the
+thrust-law family (`airframe_for_rows`), so the throttle is used there too, and the stall
+and the rotating Earth are the model error left. alpha-dot = beta-dot = 0 (a trim). Rows
 whose iteration does not converge are returned with ``converged`` False (their estimate is
 still the last iterate).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -186,7 +187,29 @@ def wind_from_state(s: np.ndarray, v_ned: np.ndarray, psi: np.ndarray) -> np.nda
     return np.stack([v_ned[:, 0] - an, v_ned[:, 1] - ae, v_ned[:, 2] - ad], -1)
 
 
-def trusted_columns(frame, columns=None) -> tuple[list[str], str | None]:
+def rows_level(frame) -> str | None:
+    """The one fidelity level of the rows ('paper' or 'full'; None: mixed or unknown)."""
+    if "fidelity" not in frame.columns:
+        return None
+    levels = set(frame.get_column("fidelity").unique().to_list())
+    return levels.pop() if len(levels) == 1 and levels <= {"paper", "full"} else None
+
+
+def airframe_for_rows(aircraft: str, frame) -> Airframe:
+    """The in-house airframe to invert ``frame``'s rows with: the paper-level physics, with
+    the thrust law of the rows' level from the thrust family (`wind_factory.propulsion`):
+    at the full level the propeller's (its stall and rotating Earth stay model error)."""
+    airframe = load_airframe(aircraft, fidelity="paper")
+    if rows_level(frame) == "full":
+        try:
+            full = load_airframe(aircraft, fidelity="full")
+        except ValueError:
+            return airframe
+        airframe = replace(airframe, thrust=full.thrust)
+    return airframe
+
+
+def trusted_columns(frame, columns=None, airframe: Airframe | None = None) -> tuple[list[str], str | None]:
     """The measurable columns the in-house model can use on ``frame`` (those it has, within
     ``columns`` when given), and a note when one is left out: the throttle, when the rows
     come from another physics level than the in-house model's (``fidelity`` not 'paper':
@@ -195,6 +218,11 @@ def trusted_columns(frame, columns=None) -> tuple[list[str], str | None]:
     the throttle instead)."""
     use = [c for c in MEASURABLE if c in frame.columns and (columns is None or c in columns)]
     note = None
+    if airframe is not None and "throttle" in use:
+        level = "full" if airframe.thrust.propeller_fraction == 1.0 else (
+            "paper" if airframe.thrust.propeller_fraction == 0.0 else None)
+        if level is not None and rows_level(frame) == level:
+            return use, None      # the airframe flies the rows' own thrust law
     if "throttle" in use and "fidelity" in frame.columns:
         levels = set(frame.get_column("fidelity").unique().to_list())
         if levels != {"paper"}:
@@ -235,11 +263,11 @@ def model_inversion(frame, profile, *, airframe: Airframe | str | None = None, c
             raise ValueError(f"model inversion needs one aircraft per call, the frame has {names}")
         airframe = names[0]
     if isinstance(airframe, str):
-        airframe = load_airframe(airframe, fidelity="paper")
+        airframe = airframe_for_rows(airframe, frame)
     missing = [c for c in WIND_COLUMNS if c not in frame.columns]
     if missing:
         raise ValueError(f"missing column(s) for the model inversion: {', '.join(missing)}")
-    use, note = trusted_columns(frame, columns)
+    use, note = trusted_columns(frame, columns, airframe)
     values = {c: frame.get_column(c).cast(float).to_numpy() for c in use}
     n = frame.height
     z = np.full((n, len(UNKNOWNS)), np.nan)
