@@ -165,3 +165,23 @@ def test_inhouse_refuses_a_full_level_only_parameter():
     with pytest.raises(RandomiseError, match="in-house model has no such parameter"):
         parse_randomise(text, af, inhouse=True)
     assert f.exists()
+
+
+def test_sensor_biases_are_drawn_by_the_same_distribution_code():
+    """Item 3: a noise profile's per-flight offset is `Distribution('normal', 'offset', (0,
+    sigma))` drawn from one uniform per flight, the airframe parameters' code: apply_noise's
+    bias equals that draw, and it is truncated at 3 sd."""
+    from wind_factory.randomise import Distribution
+    from wind_factory.sensors import draws
+    from wind_factory.sensors.noise import BIAS_STREAM, apply_noise
+    from wind_factory.sensors.profile import profile_from_dict
+
+    prof = profile_from_dict({"name": "t", "elevator_rad": {"offset": {"sigma": 0.01, "source": "test"}}})
+    n = 100_000
+    frame = pl.DataFrame({"sample_id": np.arange(n), "elevator_rad": np.zeros(n)})
+    got = apply_noise(frame, prof, seed=5)["elevator_rad"].to_numpy()
+    u = draws.uniform(5, BIAS_STREAM, draws.label_key("elevator_rad"), 2, np.arange(n))
+    want = Distribution("normal", "offset", (0.0, 0.01)).draw(np.zeros(n), u)
+    assert np.array_equal(got, want)
+    assert prof.terms[0].bias == Distribution("normal", "offset", (0.0, 0.01))
+    assert np.max(np.abs(got)) <= 0.03 and np.max(np.abs(got)) > 0.029

@@ -11,7 +11,9 @@ What it does, in this order:
 2. every column of the profile that the frame has is perturbed (columns it lacks are left
    alone; `noised_columns` says which ones are touched):
    ``white``: + s sigma n per sample; ``offset``: + s sigma b per flight; ``scale``:
-   x (1 + s sigma b) per flight, with n, b standard normals and s the noise scale;
+   x (1 + s sigma b) per flight, with n a standard normal, b a standard normal truncated at
+   3 sd (the per-flight biases are drawn by the airframe randomisation's distribution code,
+   `NoiseTerm.bias`) and s the noise scale;
    ``psi_rad`` is wrapped to [-pi, pi) afterwards;
 3. the columns derived from measured ones are recomputed from the noisy values, so that a
    frame stays self-consistent: ``gamma_rad`` (ground flight-path angle), ``track_rad``
@@ -32,6 +34,7 @@ The sample index within a flight is the row's rank among that flight's rows in f
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import polars as pl
@@ -114,10 +117,14 @@ def apply_noise(frame: pl.DataFrame, profile: "NoiseProfile | str", seed: int, *
         x = frame.get_column(column).cast(pl.Float64).to_numpy().copy()
         ch = draws.label_key(column)
         w, o, s = (profile.sigma(column, k) for k in ("white", "offset", "scale"))
+        # per-flight biases: the airframe randomisation's distributions and draw code (one
+        # uniform per flight through the inverse CDF of a normal truncated at 3 sd)
         if s:
-            x = x * (1.0 + scale * s * draws.standard_normal(seed, BIAS_STREAM, ch, 1, flight))
+            bias = replace(profile.term(column, "scale"), sigma=scale * s).bias
+            x = bias.draw(x, draws.uniform(seed, BIAS_STREAM, ch, 1, flight))
         if o:
-            x = x + scale * o * draws.standard_normal(seed, BIAS_STREAM, ch, 2, flight)
+            bias = replace(profile.term(column, "offset"), sigma=scale * o).bias
+            x = bias.draw(x, draws.uniform(seed, BIAS_STREAM, ch, 2, flight))
         if w:
             x = x + scale * w * draws.standard_normal(seed, WHITE_STREAM, ch, flight, occ)
         if column == "psi_rad":

@@ -7,14 +7,16 @@ refused)::
 
     [airspeed_mps]
     white = { sigma = 0.08, source = "..." }     # per sample
-    scale = { sigma = 0.01, source = "..." }     # per flight: x (1 + b)
+    scale = { sigma = 0.01, source = "..." }     # per flight: x (1 + b), b ~ N(0, 0.01^2) truncated at 3 sd
 
     [psi_rad]
     white  = { sigma_deg = 0.03, source = "..." }
     offset = { sigma_deg = 1.0,  source = "..." } # per flight: x + b
 
 ``sigma`` is in the column's unit (``scale`` is dimensionless); ``sigma_deg`` may replace it
-for a ``*_rad`` column. The profiles shipped with the package: `BUNDLED` (``none``,
+for a ``*_rad`` column. The per-flight terms are the per-flight part of the airframe
+randomisation's spread (`NoiseTerm.bias`: one distribution spec and one draw code,
+`wind_factory.randomise.distribution`). The profiles shipped with the package: `BUNDLED` (``none``,
 ``typical``, ``conservative``); any other ``.toml`` file is accepted by path.
 """
 
@@ -27,6 +29,8 @@ from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any, Iterable
+
+from ..randomise.distribution import Distribution
 
 #: The signals a profile may perturb: what an autopilot logs (and the trim dataset holds).
 MEASURED_COLUMNS: tuple[str, ...] = (
@@ -50,6 +54,19 @@ class NoiseTerm:
     sigma: float       # SI unit of the column (rad for *_rad); dimensionless for 'scale'
     source: str
 
+    @property
+    def bias(self) -> Distribution | None:
+        """A per-flight term (offset, scale) as the airframe randomisation's distribution
+        spec (`wind_factory.randomise.distribution`): the same draw code gives both the
+        airframe's per-sample parameters and the sensors' per-flight biases (issue 13 item
+        3). ``sigma`` stands for a normal truncated at 3 sd: offset N(0, sigma^2) (x + b),
+        scale N(1, sigma^2) (x * (1 + b)). None for a white term."""
+        if self.kind == "offset":
+            return Distribution("normal", "offset", (0.0, self.sigma))
+        if self.kind == "scale":
+            return Distribution("normal", "scale", (1.0, self.sigma))
+        return None
+
 
 @dataclass(frozen=True)
 class NoiseProfile:
@@ -61,6 +78,11 @@ class NoiseProfile:
     def sigma(self, column: str, kind: str) -> float:
         """The standard deviation of one term (0 when the profile has none)."""
         return sum(t.sigma for t in self.terms if t.column == column and t.kind == kind)
+
+    def term(self, column: str, kind: str) -> NoiseTerm:
+        """The profile's term of one column and kind (sigma 0 when it has none)."""
+        return next((t for t in self.terms if t.column == column and t.kind == kind),
+                    NoiseTerm(column, kind, 0.0, "none"))
 
     @property
     def columns(self) -> tuple[str, ...]:
