@@ -1,0 +1,67 @@
+"""wf-robustness end to end on tiny data (1 epoch): every section of the report is there and
+consistent; RMSE is the hand formula; bad input is one line and exit 2."""
+
+import json
+
+import numpy as np
+import pytest
+
+from evaluation import robustness as rb
+from wind_factory.factory import BuildConfig, build_dataset
+from wind_factory.factory.aircraft import REPO_ROOT
+
+RAND = str(REPO_ROOT / "aircraft" / "maraal" / "randomise.toml")
+NEIGHBOUR = str(REPO_ROOT / "aircraft" / "maraal" / "neighbour.toml")
+
+
+@pytest.fixture(scope="module")
+def paths(tmp_path_factory):
+    d = tmp_path_factory.mktemp("rob")
+    specs = {"train_randomised": dict(samples=120, backend="inhouse", randomise=RAND),
+             "train_nominal": dict(samples=120, backend="inhouse"),
+             "jsbsim_full": dict(samples=20, seed=2, backend="jsbsim", fidelity="full"),
+             "held_out": dict(samples=60, seed=1, backend="inhouse", randomise=RAND),
+             "neighbour": dict(samples=20, seed=3, backend="jsbsim", fidelity="full", randomise=NEIGHBOUR)}
+    out = {}
+    for role, kw in specs.items():
+        out[role] = str(d / f"{role}.parquet")
+        build_dataset(BuildConfig(workers=1, chunk_size=60, **kw), out[role], progress=False)
+    return out
+
+
+def test_report_sections(paths, tmp_path, capsys):
+    out = tmp_path / "rep"
+    args = [f"--{k.replace('_', '-')}={v}" for k, v in paths.items()]
+    assert rb.main(args + ["--inputs", "paper", "--epochs", "1", "--out", str(out)]) == 0
+    rep = json.loads((out / "report.json").read_text())
+    assert {(s["model"], s["test"]) for s in rep["scores"]} == {
+        (m, t) for m in rb.MODELS for t in ("in_domain", *rb.TESTS)}
+    assert len(rep["goals"]) == 3 and all(isinstance(g["met"], bool) for g in rep["goals"])
+    # the held-out set draws every parameter of the file: one sensitivity row each, per model
+    from wind_factory.airframe import load_airframe
+    from wind_factory.randomise import load_randomise
+    drawn = set(load_randomise(RAND, load_airframe("maraal")).paths)
+    assert {s["parameter"] for s in rep["sensitivity"]} == drawn and len(rep["sensitivity"]) == 2 * len(drawn)
+    assert {i["uses_throttle"] for i in rep["inversion"]} == {False, True}
+    assert [d["randomise_sha256"] is not None for d in rep["datasets"]] == [True, False, False, True, True]
+    md = (out / "report.md").read_text()
+    assert "## Goals" in md and "propeller-fraction" in md
+    # reuse of the runs
+    assert rb.main(args + ["--inputs", "paper", "--epochs", "1", "--out", str(out), "--skip-training"]) == 0
+    assert json.loads((out / "report.json").read_text())["scores"] == rep["scores"]
+
+
+def test_rmse_is_the_hand_formula():
+    y = np.zeros((4, 3))
+    p = np.array([[1.0, 0, 0], [1, 0, 0], [0, 2, 0], [0, 0, 0]])
+    r = rb.rmse(y, p)
+    assert r == {"north": np.sqrt(0.5), "east": 1.0, "down": 0.0, "all": np.sqrt(6 / 12)}
+
+
+def test_bad_input_one_line_exit_2(paths, tmp_path, capsys):
+    args = [f"--{k.replace('_', '-')}={v}" for k, v in paths.items()]
+    args[2] = f"--jsbsim-full={tmp_path / 'missing.parquet'}"
+    assert rb.main(args + ["--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--jsbsim-full: no such file" in err[0]
+    assert not (tmp_path / "x").exists()
