@@ -2,7 +2,8 @@
 
 - the ``param:<path>`` columns are there, within their distributions' support, and
   reproducible (sample i's values depend on (seed, i) only: another chunking gives the same);
-- every converged trim of a small randomised build, re-evaluated in a fresh JSBSim with that
+- every converged trim of a small randomised build, replayed in plain JSBSim (README's recipe:
+  a new FGFDMExec, property names and JSBSim's units only, nothing of the solvers) with that
   row's parameters set, has accelerations below JSBSim's trim tolerance (1e-3 ft/s^2,
   1e-4 rad/s^2), for JSBSim at both levels and for the in-house backend (whose rows JSBSim's
   paper level must fly: an independent check of the in-house parameter path); the same rows
@@ -15,6 +16,7 @@
 import math
 from pathlib import Path
 
+import jsbsim
 import numpy as np
 import polars as pl
 import pytest
@@ -23,8 +25,8 @@ from wind_factory import dataset as ds
 from wind_factory.airframe import load_airframe
 from wind_factory.factory import BuildConfig, build_dataset, cli
 from wind_factory.factory.aircraft import REPO_ROOT
-from wind_factory.jsbsim import state as jst
-from wind_factory.jsbsim.fdmexec import open_fdm
+from wind_factory.jsbsim.properties import ACCELERATIONS, P, get
+from wind_factory.jsbsim.units import FT_TO_M
 from wind_factory.randomise import RandomiseError, load_randomise, nominal_parameters
 from wind_factory.trim.jsbsim_trim import JSBSIM_ACC_TOL
 
@@ -75,22 +77,46 @@ def test_draws_follow_the_distributions(spec):
         assert abs(x.std() - s) <= 0.05 * s + 1e-15, p.path
 
 
+def _plain_replay(row, model, pcols, with_params):
+    """README's replay recipe in plain JSBSim (a new FGFDMExec per row, property names and
+    JSBSim's units only), with the row's parameters written first: the six accelerations."""
+    fdm = jsbsim.FGFDMExec(str(REPO_ROOT))
+    fdm.set_debug_level(0)
+    assert fdm.load_model(model)
+    fdm.set_dt(1.0 / 120.0)
+    if with_params:
+        for c in pcols:
+            prop = P.parameter(c[len(PARAM):])
+            fdm[prop.name] = row[c] / prop.to_si
+    for prop, value in ((P.ic_h, row["altitude_m"] / FT_TO_M), (P.ic_lat, row["latitude_deg"]),
+                        (P.ic_lon, row["longitude_deg"]), (P.ic_phi, row["phi_rad"]),
+                        (P.ic_theta, row["theta_rad"]), (P.ic_psi, row["psi_rad"]),
+                        (P.ic_u, row["u_b_mps"] / FT_TO_M), (P.ic_v, row["v_b_mps"] / FT_TO_M),
+                        (P.ic_w, row["w_b_mps"] / FT_TO_M), (P.ic_p, 0.0), (P.ic_q, 0.0), (P.ic_r, 0.0)):
+        fdm[prop.name] = value
+    fdm.run_ic()
+    for prop, col in ((P.gust_n, "wind_n_mps"), (P.gust_e, "wind_e_mps"), (P.gust_d, "wind_d_mps")):
+        fdm[prop.name] = row[col] / FT_TO_M
+    for prop, col in ((P.elevator_cmd, "elevator_cmd"), (P.aileron_cmd, "aileron_cmd"),
+                      (P.rudder_cmd, "rudder_cmd"), (P.throttle_cmd, "throttle")):
+        fdm[prop.name] = row[col]
+    fdm.suspend_integration()
+    fdm.set_trim_status(True)
+    last = None
+    for _ in range(60):
+        fdm.run()
+        acc = np.array([get(fdm, p) for p in ACCELERATIONS])
+        if last is not None and np.array_equal(acc, last):
+            break
+        last = acc
+    return acc
+
+
 def _replay(rows, model, *, with_params=True):
-    """Max |acceleration| / tolerance of each converged row, evaluated in a fresh JSBSim."""
-    fdm = open_fdm(model)
+    """Max |acceleration| / tolerance of each converged row, replayed in plain JSBSim."""
     pcols = [c for c in rows.columns if c.startswith(PARAM)]
-    out = []
-    for r in rows.filter(pl.col("converged")).iter_rows(named=True):
-        st = jst.FrozenState(
-            phi_rad=r["phi_rad"], theta_rad=r["theta_rad"], psi_rad=r["psi_rad"],
-            u_b_mps=r["u_b_mps"], v_b_mps=r["v_b_mps"], w_b_mps=r["w_b_mps"],
-            altitude_m=r["altitude_m"], latitude_deg=r["latitude_deg"], longitude_deg=r["longitude_deg"],
-            wind_ned_mps=(r["wind_n_mps"], r["wind_e_mps"], r["wind_d_mps"]),
-            elevator_cmd=r["elevator_cmd"], aileron_cmd=r["aileron_cmd"], rudder_cmd=r["rudder_cmd"],
-            throttle=r["throttle"],
-            params=tuple((c[len(PARAM):], r[c]) for c in pcols) if with_params else ())
-        out.append(np.max(np.abs(jst.evaluate(fdm, st)) / JSBSIM_ACC_TOL))
-    return np.array(out)
+    return np.array([np.max(np.abs(_plain_replay(r, model, pcols, with_params)) / JSBSIM_ACC_TOL)
+                     for r in rows.filter(pl.col("converged")).iter_rows(named=True)])
 
 
 @pytest.mark.parametrize("backend,fidelity,model", [("inhouse", "paper", "maraal_paper"),
