@@ -36,7 +36,6 @@ Writes ``report.json`` (`RobustnessReport` as a dict) and ``report.md``; the run
 """
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
