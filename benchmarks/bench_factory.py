@@ -3,7 +3,9 @@
 * trims/s of `build_dataset(BuildConfig(...))` with --workers 1 and 2 (and their ratio) for every backend
   that can be built now (JSBSim full and paper, in-house paper) plus a null solver that
   measures the factory's own overhead; a backend that cannot be built is reported as such;
-* the same solver's single-process throughput without the factory (solve_many in-line);
+* the same solver's single-process throughput without the factory (solve_many in-line)
+  and, for JSBSim, a bare loop of JSBSim's own do_simple_trim on the same specs in the same
+  run (`bench_trim.bare_jsbsim_loop`): the ratios of in-line and 1-worker factory rates to it;
 * peak memory (resource.getrusage: this process and its largest child);
 * optionally (--full-build) the wall time of the default build (25,000 trims, JSBSim, full).
 
@@ -25,6 +27,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from wind_factory.factory import BuildConfig, SamplingConfig, build_dataset, sample_specs  # noqa: E402
 from wind_factory.trim.spec import TrimResult  # noqa: E402
@@ -68,8 +71,12 @@ def bench_inline(backend, fidelity, n) -> dict:
     t0 = time.perf_counter()
     res = solver.solve_many(specs)
     dt = time.perf_counter() - t0
-    return {"build_s": t_build, "trims_per_s": n / dt,
-            "converged_fraction": sum(r.converged for r in res) / n}
+    out = {"build_s": t_build, "trims_per_s": n / dt, "converged_fraction": sum(r.converged for r in res) / n}
+    if backend == "jsbsim":
+        from bench_trim import bare_jsbsim_loop
+        dt_bare, _ = bare_jsbsim_loop(specs, solver.model)
+        out["bare_trims_per_s"] = n / dt_bare
+    return out
 
 
 def bench_case(label, backend, fidelity, factory, n, workers_list, tmp, scope) -> dict:
@@ -123,6 +130,10 @@ def main(argv=None) -> int:
                 continue
             w1, w2 = (r[f"workers{w}"] for w in a.workers)
             inline = f"  inline {r['inline']['trims_per_s']:8.1f}/s" if "inline" in r else ""
+            if "bare_trims_per_s" in r.get("inline", {}):
+                bare = r["inline"]["bare_trims_per_s"]
+                inline += (f"  bare do_simple_trim {bare:6.1f}/s (inline {r['inline']['trims_per_s'] / bare:.2f}x, "
+                           f"workers {a.workers[0]} {w1['trims_per_s'] / bare:.2f}x)")
             print(f"{label:14s} workers {a.workers[0]}: {w1['trims_per_s']:8.1f} trims/s   "
                   f"workers {a.workers[1]}: {w2['trims_per_s']:8.1f} trims/s   "
                   f"ratio {r['speedup']:.2f}{inline}   converged {100 * w2['converged_fraction']:.1f} %",

@@ -2,10 +2,16 @@
 same specs, and JSBSim's methods as a ratio to a bare loop of JSBSim's own
 do_simple_trim (the library's own speed: IC ground velocity, wind in the gusts, trim).
 
-    python benchmarks/bench_trim.py [--n 300] [--n-batched 20000] [--fidelity paper]
+    python benchmarks/bench_trim.py [--n 300] [--n-batched 20000] [--fidelity both|full|paper]
 
-Targets (the trim issue): in-house batched >= 20,000 trims/s per core; in-house
-single-spec root-finder >= 1,000 trims/s; JSBSim root-finder >= 1.0x the bare loop.
+Targets (issue 15): in-house batched >= 100,000 trims/s per core; in-house single-spec
+root-finder >= 1,000 trims/s; JSBSim root-finder >= 5x the bare loop at the full level (the
+default build's). Also printed: the JSBSim root-finder's evaluations per trim (run_ic + one
+frozen pass each) and finite-difference Jacobians.
+
+Measured (issue 15, 2 shared cores, another job on the second): full level root 942-1006/s
+= 5.46-5.79x the bare loop (172-176/s), paper level 1022-1064/s = 7.8-8.2x; in-house root
+1511-1601/s; in-house batched 57,000-63,000/s (target missed). Before: 129/s = 0.71x.
 """
 
 import argparse
@@ -55,24 +61,31 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=300)
     ap.add_argument("--n-batched", type=int, default=20000)
-    ap.add_argument("--fidelity", default="paper", choices=("paper", "full"))
+    ap.add_argument("--fidelity", default="both", choices=("both", "paper", "full"))
     args = ap.parse_args()
     specs = crosscheck_specs(args.n, seed=1)
-    model = "maraal_paper" if args.fidelity == "paper" else "maraal"
     print(f"{'method':24s} {'trims/s':>10s} {'converged':>10s}")
     r_batched = rate(make_solver(backend="inhouse", method="batched"), crosscheck_specs(args.n_batched, seed=1))
-    print(f"{'inhouse-batched':24s} {r_batched[0]:10.0f} {r_batched[1]:10.3f}   target >= 20000")
+    print(f"{'inhouse-batched':24s} {r_batched[0]:10.0f} {r_batched[1]:10.3f}   target >= 100000")
     r_root = rate(make_solver(backend="inhouse", method="root"), specs)
     print(f"{'inhouse-root':24s} {r_root[0]:10.0f} {r_root[1]:10.3f}   target >= 1000")
     r_slsqp = rate(make_solver(backend="inhouse", method="slsqp"), specs[: max(20, args.n // 5)])
     print(f"{'inhouse-slsqp':24s} {r_slsqp[0]:10.0f} {r_slsqp[1]:10.3f}")
-    dt_bare, ok_bare = bare_jsbsim_loop(specs, model)
-    bare = len(specs) / dt_bare
-    print(f"{'bare do_simple_trim':24s} {bare:10.0f} {ok_bare / len(specs):10.3f}   (reference)")
-    for method in ("jsbsim", "root"):
-        r = rate(make_solver(backend="jsbsim", fidelity=args.fidelity, method=method), specs)
-        print(f"{'jsbsim-' + method:24s} {r[0]:10.0f} {r[1]:10.3f}   ratio to bare loop {r[0] / bare:.2f}"
-              + ("   target >= 1.0" if method == "root" else ""))
+    for fidelity in (("full", "paper") if args.fidelity == "both" else (args.fidelity,)):
+        model = "maraal_paper" if fidelity == "paper" else "maraal"
+        dt_bare, ok_bare = bare_jsbsim_loop(specs, model)
+        bare = len(specs) / dt_bare
+        print(f"-- JSBSim, {fidelity} level")
+        print(f"{'bare do_simple_trim':24s} {bare:10.0f} {ok_bare / len(specs):10.3f}   (reference)")
+        for method in ("jsbsim", "root"):
+            solver = make_solver(backend="jsbsim", fidelity=fidelity, method=method)
+            r = rate(solver, specs)
+            extra = ""
+            if method == "root":
+                c = solver._counts
+                extra = (f"   target >= 5.0   ({c['evaluations'] / max(c['trims'], 1):.1f} evaluations and "
+                         f"{c['fd_jacobians'] / max(c['trims'], 1):.2f} FD Jacobians a trim)")
+            print(f"{'jsbsim-' + method:24s} {r[0]:10.0f} {r[1]:10.3f}   ratio to bare loop {r[0] / bare:.2f}" + extra)
 
 
 if __name__ == "__main__":

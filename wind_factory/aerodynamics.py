@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from .airframe import Airframe
+from .scalar import ops
 
 
 def coefficients(airframe: Airframe, *, alpha_rad, beta_rad, airspeed_mps, p_radps, q_radps,
@@ -45,8 +46,9 @@ def forces_moments_components(airframe: Airframe, *, rho_kgpm3, airspeed_mps, al
     g = airframe.geometry
     qS = 0.5 * rho_kgpm3 * airspeed_mps * airspeed_mps * g.S_m2
     L, D, Y = qS * CL, qS * CD, qS * CY
-    ca, sa = np.cos(alpha_rad), np.sin(alpha_rad)
-    cb, sb = np.cos(beta_rad), np.sin(beta_rad)
+    x = ops(alpha_rad, beta_rad)
+    ca, sa = x.cos(alpha_rad), x.sin(alpha_rad)
+    cb, sb = x.cos(beta_rad), x.sin(beta_rad)
     Fx = L * sa - D * ca * cb - Y * ca * sb
     Fy = -D * sb + Y * cb
     Fz = -D * sa * cb - Y * sa * sb - L * ca

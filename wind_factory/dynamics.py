@@ -25,6 +25,7 @@ from .airframe import Airframe
 from .atmosphere import G0_MPS2
 from .frames import body_to_ned, euler_rates, ned_to_body_components
 from .propulsion import thrust_N
+from .scalar import ops
 
 STATE_NAMES = ("u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "north", "east", "down")
 U, V_, W, P_, Q, R, PHI, THETA, PSI, N, E, D = range(12)
@@ -36,6 +37,8 @@ def gravity_mps2(airframe: Airframe, altitude_m):
     """g [m/s^2]: the planet's inverse-square law when the airframe file has a spherical
     planet (the paper level's, constant to 6e-7 over the envelope), else g0."""
     if airframe.planet is None:
+        if isinstance(altitude_m, (float, int)):
+            return G0_MPS2
         return np.full_like(np.asarray(altitude_m, dtype=float), G0_MPS2)
     return airframe.planet.gravity(altitude_m)
 
@@ -59,10 +62,11 @@ def body_accelerations_components(airframe: Airframe, *, u_b_mps, v_b_mps, w_b_m
     else:
         wx, wy, wz = ned_to_body_components(wind_n_mps, wind_e_mps, wind_d_mps, phi, theta, psi)
         ua, va, wa = u - wx, v - wy, w - wz
+    x = ops(ua, va, wa)
     mUW = ua * ua + wa * wa
-    Vt = np.sqrt(mUW + va * va)
-    alpha = np.arctan2(wa, ua)
-    beta = np.arctan2(va, np.sqrt(mUW))
+    Vt = x.sqrt(mUW + va * va)
+    alpha = x.atan2(wa, ua)
+    beta = x.atan2(va, x.sqrt(mUW))
     if rho_kgpm3 is None:
         rho_kgpm3 = atmosphere.density_kgpm3(altitude_m)
     Fx, Fy, Fz, l, M, n = forces_moments_components(
@@ -73,7 +77,8 @@ def body_accelerations_components(airframe: Airframe, *, u_b_mps, v_b_mps, w_b_m
     m = airframe.mass.m_kg
     g = gravity_mps2(airframe, altitude_m)
     # Eq. 13: gravity in body axes, R_phi R_theta (0, 0, m g); Eq. 16: thrust along x
-    ct = np.cos(theta)
+    x = ops(theta, phi)
+    ct = x.cos(theta)
     T = thrust_N(airframe, throttle, Vt, rho_kgpm3)
     ra, rt = airframe.aero_arm_b_m, airframe.thrust_arm_b_m
     if any(ra):   # moment of the aerodynamic force about a CG off the reference point
@@ -83,9 +88,9 @@ def body_accelerations_components(airframe: Airframe, *, u_b_mps, v_b_mps, w_b_m
     if any(rt):   # thrust (T, 0, 0) applied off the CG
         M = M + rt[2] * T
         n = n - rt[1] * T
-    Fx = Fx - m * g * np.sin(theta) + T
-    Fy = Fy + m * g * np.sin(phi) * ct
-    Fz = Fz + m * g * np.cos(phi) * ct
+    Fx = Fx - m * g * x.sin(theta) + T
+    Fy = Fy + m * g * x.sin(phi) * ct
+    Fz = Fz + m * g * x.cos(phi) * ct
     udot = r * v - q * w + Fx / m          # Eq. 1
     vdot = p * w - r * u + Fy / m          # Eq. 2
     wdot = q * u - p * v + Fz / m          # Eq. 3
@@ -96,7 +101,7 @@ def body_accelerations_components(airframe: Airframe, *, u_b_mps, v_b_mps, w_b_m
     rdot = G5 * p * q - G1 * q * r + G4 * l + G6 * n                                   # Eq. 6
     new_adot = (ua * wdot - wa * udot) / mUW
     Vtdot = (ua * udot + va * vdot + wa * wdot) / Vt
-    new_bdot = (vdot * Vt - va * Vtdot) / (Vt * np.sqrt(mUW))
+    new_bdot = (vdot * Vt - va * Vtdot) / (Vt * x.sqrt(mUW))
     return udot, vdot, wdot, pdot, qdot, rdot, new_adot, new_bdot
 
 

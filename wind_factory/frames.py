@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .scalar import ops
+
 
 def R_phi(phi):
     """Roll rotation, Eq. 14 (NED-side vector to body), shape (..., 3, 3)."""
@@ -33,9 +35,10 @@ def R_psi(psi):
 
 def _dcm_elements(phi, theta, psi):
     """The nine elements of C_bn = R_phi R_theta R_psi, multiplied out (row-major)."""
-    cf, sf = np.cos(phi), np.sin(phi)
-    ct, st = np.cos(theta), np.sin(theta)
-    cs, ss = np.cos(psi), np.sin(psi)
+    x = ops(phi, theta, psi)
+    cf, sf = x.cos(phi), x.sin(phi)
+    ct, st = x.cos(theta), x.sin(theta)
+    cs, ss = x.cos(psi), x.sin(psi)
     return (ct * cs, ct * ss, -st,
             sf * st * cs - cf * ss, sf * st * ss + cf * cs, sf * ct,
             cf * st * cs + sf * ss, cf * st * ss - sf * cs, cf * ct)

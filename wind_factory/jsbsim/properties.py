@@ -144,7 +144,8 @@ class P:
     l_aero = Prop("moments/l-aero-lbsft", LBFFT_TO_NM, "[N m]")
     m_aero = Prop("moments/m-aero-lbsft", LBFFT_TO_NM, "[N m]")
     n_aero = Prop("moments/n-aero-lbsft", LBFFT_TO_NM, "[N m]")
-    fx_ext = Prop("forces/fbx-external-lbs", LBF_TO_N, "[N]")
+    fx_ext = Prop("forces/fbx-external-lbs", LBF_TO_N, "external forces x (Maraal's thrust) [N]")
+    fx_prop = Prop("forces/fbx-prop-lbs", LBF_TO_N, "propulsion force x [N]")
     # atmosphere
     rho = Prop("atmosphere/rho-slugs_ft3", SLUGFT3_TO_KGM3, "density [kg/m^3]")
     temperature = Prop("atmosphere/T-R", RANKINE_TO_K, "temperature [K]")

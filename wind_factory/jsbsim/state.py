@@ -14,7 +14,7 @@ import numpy as np
 from . import engines as eng
 from .fdmexec import DONT_EXECUTE_RUN_IC, suspended
 from .parameters import write_parameters
-from .properties import ACCELERATIONS, P, get, has, put
+from .properties import ACCELERATIONS, P, get, has
 
 
 #: The canonical IC (`load_canonical_ic`): an initialisation file (format 2) with a zero
@@ -69,69 +69,23 @@ class FrozenState:
 def set_controls(fdm, *, elevator_cmd: float, aileron_cmd: float, rudder_cmd: float, throttle: float,
                  advance: float = eng.PROPELLER_ADVANCE) -> None:
     """Set every command, trim commands included (they leak between cases otherwise).
-    ``throttle`` drives every engine."""
-    put(fdm, P.elevator_cmd, elevator_cmd)
-    put(fdm, P.aileron_cmd, aileron_cmd)
-    put(fdm, P.rudder_cmd, rudder_cmd)
-    put(fdm, P.pitch_trim_cmd, 0.0)
-    put(fdm, P.roll_trim_cmd, 0.0)
-    put(fdm, P.yaw_trim_cmd, 0.0)
-    n_engines = fdm.get_propulsion().get_num_engines()
-    pm = fdm.get_property_manager()
-    for i in range(n_engines):
-        put(fdm, P.engine_fcs(i, "throttle-cmd-norm"), throttle)
-        # Piston and turboprop engines: rich mixture (see engines.MIXTURE; an airframe's
-        # own mixture control overwrites it at run()). The propeller lever: see
-        # PROPELLER_ADVANCE and steady_state().
-        for prop, value in ((P.engine_fcs(i, "mixture-cmd-norm"), eng.MIXTURE),
-                            (P.engine_fcs(i, "advance-cmd-norm"), advance)):
-            if has(fdm, prop, manager=pm):
-                put(fdm, prop, value)
-    if n_engines and has(fdm, P.magneto_cmd, manager=pm):
-        put(fdm, P.magneto_cmd, eng.MAGNETOS)
+    ``throttle`` drives every engine (`Frozen.set_controls`)."""
+    Frozen(fdm).set_controls(elevator_cmd=elevator_cmd, aileron_cmd=aileron_cmd, rudder_cmd=rudder_cmd,
+                             throttle=throttle, advance=advance)
 
 
 def set_wind(fdm, wind_ned) -> None:
     """The steady wind, carried in the gust properties (the IC wind is unusable)."""
-    put(fdm, P.gust_n, float(wind_ned[0]))
-    put(fdm, P.gust_e, float(wind_ned[1]))
-    put(fdm, P.gust_d, float(wind_ned[2]))
+    Frozen(fdm).set_wind(wind_ned)
 
 
 def set_ic(fdm, *, altitude_m, latitude_deg, longitude_deg, phi, theta, psi, p, q, r,
            u_b=None, v_b=None, w_b=None, v_ned=None, canonical: bool = True,
            params: tuple[tuple[str, float], ...] = ()) -> None:
-    """Every IC item, every time. Attitude before velocity; the IC wind zeroed. Resets the
-    FDM (commands and gusts included): set controls and wind after this.
-
-    ``canonical`` (default): start from `load_canonical_ic`, so that the IC depends on this
-    case alone. False keeps the IC wind's round-off of the cases set since the last
-    canonical start: a caller that evaluates a fixed sequence of states from one canonical
-    start (a trim) gets results that depend on that sequence alone, ~15 % cheaper."""
-    # Re-initialise every model (this zeroes the accelerations that one-frame lags such as
-    # alpha-dot read) without running the previous case's IC (mode flag 2,
-    # DONT_EXECUTE_RUN_IC): nothing of the case before survives.
-    fdm.reset_to_initial_conditions(DONT_EXECUTE_RUN_IC)
-    # the reset put the declared properties back: this case's airframe parameters again
-    write_parameters(fdm, params)
-    if canonical:
-        load_canonical_ic(fdm)
-    # FGInitialCondition derives each item from the ones already set (Euler angles
-    # round-trip through its quaternion, position through geodetic conversions, velocities
-    # through the body frame), so writing a case over the previous one keeps round-off of
-    # the previous one. A zero baseline first (exact in every representation) makes the
-    # case depend on its own values only.
-    for prop in (P.ic_lat, P.ic_lon, P.ic_h, P.ic_phi, P.ic_theta, P.ic_psi, P.ic_vn, P.ic_ve,
-                 P.ic_vd, P.ic_p, P.ic_q, P.ic_r):
-        put(fdm, prop, 0.0)
-    put(fdm, P.ic_wind_mag, 0.0)
-    put(fdm, P.ic_wind_dir, 0.0)
-    velocity = (zip((P.ic_vn, P.ic_ve, P.ic_vd), v_ned) if v_ned is not None else
-                ((P.ic_u, u_b), (P.ic_v, v_b), (P.ic_w, w_b)))
-    for prop, value in ((P.ic_lat, latitude_deg), (P.ic_lon, longitude_deg), (P.ic_h, altitude_m),
-                        (P.ic_phi, phi), (P.ic_theta, theta), (P.ic_psi, psi), *velocity,
-                        (P.ic_p, p), (P.ic_q, q), (P.ic_r, r)):
-        put(fdm, prop, value)
+    """Every IC item, every time (`Frozen.set_ic`)."""
+    Frozen(fdm).set_ic(altitude_m=altitude_m, latitude_deg=latitude_deg, longitude_deg=longitude_deg,
+                       phi=phi, theta=theta, psi=psi, p=p, q=q, r=r, u_b=u_b, v_b=v_b, w_b=w_b,
+                       v_ned=v_ned, canonical=canonical, params=params)
 
 
 def read_accelerations(fdm) -> np.ndarray:
@@ -141,46 +95,250 @@ def read_accelerations(fdm) -> np.ndarray:
 
 def evaluate(fdm, state: FrozenState, *, max_passes: int = 40, steady_engines: bool = False,
              engines: list[eng.EngineInfo] | None = None, canonical: bool = True) -> np.ndarray:
-    """The six body accelerations at a frozen state (integration suspended, trim status
-    on so actuators follow at dt = 0). ``steady_engines``: bring engines with a state of
-    their own (propeller RPM, spools) to steady state first, as JSBSim's trim does.
-    ``canonical``: see `set_ic` (default: the result depends on ``state`` alone).
-
-    One-frame lags (alpha-dot and beta-dot read the accelerations of the pass before, and
-    run_ic() starts from forces of the case before) contract by ~1e-2 a pass for Maraal:
-    ``run()`` is repeated until the accelerations and alpha-dot, beta-dot repeat bit for
-    bit, so nothing of the previous case survives."""
-    set_ic(fdm, altitude_m=state.altitude_m, latitude_deg=state.latitude_deg,
-           longitude_deg=state.longitude_deg, phi=state.phi_rad, theta=state.theta_rad, psi=state.psi_rad,
-           p=state.p_radps, q=state.q_radps, r=state.r_radps, u_b=state.u_b_mps, v_b=state.v_b_mps, w_b=state.w_b_mps,
-           canonical=canonical, params=state.params)
-    set_controls(fdm, elevator_cmd=state.elevator_cmd, aileron_cmd=state.aileron_cmd,
-                 rudder_cmd=state.rudder_cmd, throttle=state.throttle)
-    set_wind(fdm, state.wind_ned_mps)
-    fdm.run_ic()
-    set_wind(fdm, state.wind_ned_mps)
-    for prop in (P.wind_n_ic, P.wind_e_ic, P.wind_d_ic):
-        put(fdm, prop, 0.0)
-    eng.start_engines(fdm, engines)
-    with suspended(fdm):
-        if steady_engines:
-            eng.steady_state(fdm, engines)
-        settle(fdm, max_passes=max_passes)
-        acc = read_accelerations(fdm)
-    return acc
+    """The six body accelerations at a frozen state (`Frozen.evaluate`)."""
+    return Frozen(fdm, engines).evaluate(state, max_passes=max_passes, steady_engines=steady_engines,
+                                         canonical=canonical)
 
 
 def settle(fdm, *, max_passes: int = 40) -> int:
     """run() (integration suspended) until accelerations, alpha-dot and beta-dot repeat
     exactly; returns the passes made."""
-    prev = None
-    for k in range(1, max_passes + 1):
-        fdm.run()
-        cur = (read_accelerations(fdm).tolist(), fdm[P.alphadot.name], fdm[P.betadot.name])
-        if cur == prev:
-            return k
-        prev = cur
-    return max_passes
+    return Frozen(fdm).settle(max_passes=max_passes)
+
+
+#: the IC items `Frozen.set_ic` writes, in its order (a zero baseline first, then the case)
+_IC_BASELINE = (P.ic_lat, P.ic_lon, P.ic_h, P.ic_phi, P.ic_theta, P.ic_psi, P.ic_vn, P.ic_ve,
+                P.ic_vd, P.ic_p, P.ic_q, P.ic_r, P.ic_wind_mag, P.ic_wind_dir)
+_IC_HEAD = (P.ic_lat, P.ic_lon, P.ic_h, P.ic_phi, P.ic_theta, P.ic_psi)
+_IC_TAIL = (P.ic_p, P.ic_q, P.ic_r)
+_LAGS = (P.alphadot, P.betadot)
+
+
+class Frozen:
+    """One FDM's frozen-state writes and reads through its property nodes, looked up once
+    (a node write costs ~0.1 us, ``fdm[name] = value`` ~1 us: an evaluation writes ~40).
+    Every write goes to the same property with the same value (SI divided by the
+    registry's factor, as `properties.put`) in the same order as the name-based
+    functions did, so the results are the same bit for bit.
+
+    ``engines``: `engines.propulsion_info` of the FDM (read when needed, if None)."""
+
+    def __init__(self, fdm, engines: list[eng.EngineInfo] | None = None) -> None:
+        self.fdm = fdm
+        self._engines = engines
+        self._pm = fdm.get_property_manager()
+        self._nodes: dict[str, object] = {}
+        self._engine_cmds = None
+        self._plan = None
+
+    # -- nodes ---------------------------------------------------------------------------
+    def node(self, prop):
+        """The property node of ``prop`` (cached; raises KeyError for a property the model
+        lacks)."""
+        n = self._nodes.get(prop.name)
+        if n is None:
+            n = self._pm.get_node(prop.name, False)
+            if n is None:
+                raise KeyError(f"JSBSim property {prop.name!r} does not exist in this model")
+            self._nodes[prop.name] = n
+        return n
+
+    def put(self, prop, value_si: float) -> None:
+        self.node(prop).set_double_value(value_si / prop.to_si)
+
+    def _setter(self, prop):
+        """(the node's setter, the registry's factor): ``setter(value_si / factor)`` is `put`."""
+        return self.node(prop).set_double_value, prop.to_si
+
+    def _writes(self):
+        """The setters of every write `set_ic`, `set_controls` and `set_wind` make, in their
+        order, looked up once."""
+        if self._plan is None:
+            w = self._setter
+            per, magneto = self._commands()
+            self._plan = {
+                "ic_zero": [w(p)[0] for p in _IC_BASELINE],
+                "ic_head": [w(p) for p in _IC_HEAD],
+                "ic_ned": [w(p) for p in (P.ic_vn, P.ic_ve, P.ic_vd)],
+                "ic_body": [w(p) for p in (P.ic_u, P.ic_v, P.ic_w)],
+                "ic_tail": [w(p) for p in _IC_TAIL],
+                "surfaces": [w(p) for p in (P.elevator_cmd, P.aileron_cmd, P.rudder_cmd)],
+                "trims": [w(p) for p in (P.pitch_trim_cmd, P.roll_trim_cmd, P.yaw_trim_cmd)],
+                "engines": [(w(thr), [(w(prop), which) for prop, which in others]) for thr, others in per],
+                "magneto": None if magneto is None else w(magneto),
+                "gusts": [w(p) for p in (P.gust_n, P.gust_e, P.gust_d)],
+                "accelerations": [(self.node(p).get_double_value, p.to_si) for p in ACCELERATIONS],
+                "thrust": [(self.node(p).get_double_value, p.to_si) for p in (P.fx_ext, P.fx_prop)],
+                "wind_ic": [w(p)[0] for p in (P.wind_n_ic, P.wind_e_ic, P.wind_d_ic)],
+                "lags": [self.node(p).get_double_value for p in _LAGS],
+            }
+        return self._plan
+
+    def get(self, prop) -> float:
+        return self.node(prop).get_double_value() * prop.to_si
+
+    @property
+    def engines(self) -> list[eng.EngineInfo]:
+        if self._engines is None:
+            self._engines = eng.propulsion_info(self.fdm)
+        return self._engines
+
+    def _commands(self):
+        """Per engine the command properties set_controls writes, and the magneto command
+        (None where the model lacks it)."""
+        if self._engine_cmds is None:
+            pm = self._pm
+            n = self.fdm.get_propulsion().get_num_engines()
+            per = [(P.engine_fcs(i, "throttle-cmd-norm"),
+                    [(prop, value) for prop, value in ((P.engine_fcs(i, "mixture-cmd-norm"), "mixture"),
+                                                       (P.engine_fcs(i, "advance-cmd-norm"), "advance"))
+                     if has(self.fdm, prop, manager=pm)]) for i in range(n)]
+            magneto = P.magneto_cmd if n and has(self.fdm, P.magneto_cmd, manager=pm) else None
+            self._engine_cmds = (per, magneto)
+        return self._engine_cmds
+
+    # -- writes --------------------------------------------------------------------------
+    def set_controls(self, *, elevator_cmd: float, aileron_cmd: float, rudder_cmd: float, throttle: float,
+                     advance: float = eng.PROPELLER_ADVANCE) -> None:
+        """Set every command, trim commands included (they leak between cases otherwise).
+        ``throttle`` drives every engine. Piston and turboprop engines: rich mixture (see
+        engines.MIXTURE; an airframe's own mixture control overwrites it at run()). The
+        propeller lever: see PROPELLER_ADVANCE and engines.steady_state()."""
+        plan = self._writes()
+        for (set_, f), v in zip(plan["surfaces"], (elevator_cmd, aileron_cmd, rudder_cmd)):
+            set_(v / f)
+        for set_, f in plan["trims"]:
+            set_(0.0 / f)
+        for (set_, f), others in plan["engines"]:
+            set_(throttle / f)
+            for (set2, f2), which in others:
+                set2((eng.MIXTURE if which == "mixture" else advance) / f2)
+        if plan["magneto"] is not None:
+            set_, f = plan["magneto"]
+            set_(eng.MAGNETOS / f)
+
+    def set_wind(self, wind_ned) -> None:
+        """The steady wind, carried in the gust properties (the IC wind is unusable)."""
+        for (set_, f), v in zip(self._writes()["gusts"], wind_ned):
+            set_(float(v) / f)
+
+    def set_ic(self, *, altitude_m, latitude_deg, longitude_deg, phi, theta, psi, p, q, r,
+               u_b=None, v_b=None, w_b=None, v_ned=None, canonical: bool = True,
+               params: tuple[tuple[str, float], ...] = ()) -> None:
+        """Every IC item, every time. Attitude before velocity; the IC wind zeroed. Resets the
+        FDM (commands and gusts included): set controls and wind after this.
+
+        ``canonical`` (default): start from `load_canonical_ic`, so that the IC depends on this
+        case alone. False keeps the IC wind's round-off of the cases set since the last
+        canonical start: a caller that evaluates a fixed sequence of states from one canonical
+        start (a trim) gets results that depend on that sequence alone, ~15 % cheaper.
+        ``params``: the case's airframe parameters (`parameters.write_parameters`)."""
+        fdm = self.fdm
+        # Re-initialise every model (this zeroes the accelerations that one-frame lags such as
+        # alpha-dot read) without running the previous case's IC (mode flag 2,
+        # DONT_EXECUTE_RUN_IC): nothing of the case before survives.
+        fdm.reset_to_initial_conditions(DONT_EXECUTE_RUN_IC)
+        # the reset put the declared properties back: this case's airframe parameters again
+        write_parameters(fdm, params)
+        if canonical:
+            load_canonical_ic(fdm)
+        # FGInitialCondition derives each item from the ones already set (Euler angles
+        # round-trip through its quaternion, position through geodetic conversions, velocities
+        # through the body frame), so writing a case over the previous one keeps round-off of
+        # the previous one. A zero baseline first (exact in every representation) makes the
+        # case depend on its own values only.
+        plan = self._writes()
+        for set_ in plan["ic_zero"]:
+            set_(0.0)
+        for (set_, f), v in zip(plan["ic_head"], (latitude_deg, longitude_deg, altitude_m, phi, theta, psi)):
+            set_(v / f)
+        for (set_, f), v in (zip(plan["ic_ned"], v_ned) if v_ned is not None else
+                             zip(plan["ic_body"], (u_b, v_b, w_b))):
+            set_(v / f)
+        for (set_, f), v in zip(plan["ic_tail"], (p, q, r)):
+            set_(v / f)
+
+    # -- reads ---------------------------------------------------------------------------
+    def read_accelerations(self) -> list[float]:
+        """(udot, vdot, wdot [m/s^2], pdot, qdot, rdot [rad/s^2]), earth-relative, body axes."""
+        return [g() * f for g, f in self._writes()["accelerations"]]
+
+    # -- evaluation ----------------------------------------------------------------------
+    def start(self, state: FrozenState, *, canonical: bool = True) -> None:
+        """Impose ``state`` (IC, commands, wind), run_ic(), engines started: everything of
+        `evaluate` before its frozen passes."""
+        self.set_ic(altitude_m=state.altitude_m, latitude_deg=state.latitude_deg,
+                    longitude_deg=state.longitude_deg, phi=state.phi_rad, theta=state.theta_rad,
+                    psi=state.psi_rad, p=state.p_radps, q=state.q_radps, r=state.r_radps, u_b=state.u_b_mps,
+                    v_b=state.v_b_mps, w_b=state.w_b_mps, canonical=canonical, params=state.params)
+        self.set_controls(elevator_cmd=state.elevator_cmd, aileron_cmd=state.aileron_cmd,
+                          rudder_cmd=state.rudder_cmd, throttle=state.throttle)
+        self.set_wind(state.wind_ned_mps)
+        self.fdm.run_ic()
+        self.set_wind(state.wind_ned_mps)
+        for set_ in self._writes()["wind_ic"]:
+            set_(0.0)
+        eng.start_engines(self.fdm, self.engines)
+
+    def evaluate(self, state: FrozenState, *, max_passes: int = 40, steady_engines: bool = False,
+                 canonical: bool = True) -> np.ndarray:
+        """The six body accelerations at a frozen state (integration suspended, trim status
+        on so actuators follow at dt = 0). ``steady_engines``: bring engines with a state of
+        their own (propeller RPM, spools) to steady state first, as JSBSim's trim does.
+        ``canonical``: see `set_ic` (default: the result depends on ``state`` alone).
+
+        One-frame lags (alpha-dot and beta-dot read the accelerations of the pass before, and
+        run_ic() starts from forces of the case before) contract by ~1e-2 a pass for Maraal:
+        ``run()`` is repeated until the accelerations and alpha-dot, beta-dot repeat bit for
+        bit, so nothing of the previous case survives."""
+        self.start(state, canonical=canonical)
+        with suspended(self.fdm):
+            if steady_engines:
+                eng.steady_state(self.fdm, self.engines)
+            self.settle(max_passes=max_passes)
+            acc = self.read_accelerations()
+        return np.array(acc)
+
+    def one_pass(self, state: FrozenState, *, canonical: bool = False) -> list[float]:
+        """The six accelerations after run_ic() and ONE frozen pass (`evaluate` repeats the
+        pass until it repeats bit for bit): the root-finder's residual for airframes without
+        engine states. The lagged terms (alpha-dot, beta-dot from the pass before) scale
+        with the accelerations themselves, so this residual has the settled one's root and
+        differs from it near the root by ~1e-2 of itself (a pass contracts the lag by
+        ~1e-2); a trim is always verified on the settled accelerations (`evaluate`)."""
+        self.start(state, canonical=canonical)
+        with suspended(self.fdm):
+            self.fdm.run()
+            return self.read_accelerations()
+
+    def thrust(self) -> float:
+        """Body-x force of the thrusters [N] (external reactions plus propulsion) as the
+        last pass left it."""
+        (ge, fe), (gp, fp) = self._writes()["thrust"]
+        return ge() * fe + gp() * fp
+
+    def thrust_at(self, throttle: float) -> float:
+        """`thrust` at the state `start` imposed with every engine's throttle command at
+        ``throttle``: one frozen pass (no time passes, actuators follow)."""
+        for (set_, f), _others in self._writes()["engines"]:
+            set_(throttle / f)
+        with suspended(self.fdm):
+            self.fdm.run()
+        return self.thrust()
+
+    def settle(self, *, max_passes: int = 40) -> int:
+        """run() (integration suspended) until accelerations, alpha-dot and beta-dot repeat
+        exactly; returns the passes made."""
+        fdm = self.fdm
+        adot, bdot = self._writes()["lags"]
+        prev = None
+        for k in range(1, max_passes + 1):
+            fdm.run()
+            cur = (self.read_accelerations(), adot(), bdot())
+            if cur == prev:
+                return k
+            prev = cur
+        return max_passes
 
 
 def snapshot(fdm, props) -> dict[str, float]:

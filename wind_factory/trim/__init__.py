@@ -13,7 +13,9 @@ JSBSim ``"root"`` (default: our root-finder driving JSBSim's own accelerations a
 states) or ``"jsbsim"`` (JSBSim's own trim, `simulation/do_simple_trim`). The root-finder
 is the default on JSBSim: over 500 random specs at the full level it converged on all
 (JSBSim's own trim on 97.4 %), to a residual of 1e-10 m/s^2 (JSBSim's trim stops at
-3e-4 m/s^2), and it is as fast.
+3e-4 m/s^2), and it is ~5.5x faster than a bare loop of JSBSim's own trim on the same specs
+(benchmarks/bench_trim.py; Maraal: the in-house trim as the warm start and its analytic
+Jacobian as the Newton Jacobian, `jsbsim_fast`).
 """
 
 from __future__ import annotations

@@ -14,14 +14,16 @@ iteration).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+from scipy.linalg import lapack
 
 from ..airframe import Airframe, ControlLimits
 from ..atmosphere import G0_MPS2
-from ..frames import ground_velocity_ned, ned_to_body, wrap_angle
+from ..frames import ground_velocity_ned, ned_to_body, ned_to_body_components, wrap_angle
 from ..propulsion import throttle_for_thrust
 
 UNKNOWNS = {
@@ -112,7 +114,20 @@ def initial_guess(airframe: Airframe, sa: SpecArrays, rho_kgpm3: np.ndarray) -> 
     theta = gamma_air + al
     heading = sa.track_rad + wrap_angle(np.arctan2(air[:, 1], air[:, 0]) - sa.track_rad)
     second = np.where(sa.crab, heading, 0.0)
-    z = np.stack([theta, second, de, np.zeros_like(de), np.zeros_like(de), thr], -1)
+    # lateral: the sideslip the wind gives at that attitude (sideslip mode: nose on the
+    # track; crab: ~0), aileron and rudder from Cl = Cn = 0, the bank that holds the side
+    # force (sideslip mode; crab holds phi = 0)
+    psi = np.where(sa.crab, heading, sa.track_rad)
+    _, va, _ = ned_to_body_components(air[:, 0], air[:, 1], air[:, 2], 0.0, theta, psi)
+    beta = np.arcsin(np.clip(va / sa.airspeed_mps, -1.0, 1.0))
+    det_lat = a.Clda * a.Cndr - a.Cldr * a.Cnda
+    cl, cn = a.Cl0 + a.Clbeta * beta, a.Cn0 + a.Cnbeta * beta
+    da = (-cl * a.Cndr + cn * a.Cldr) / det_lat if det_lat != 0.0 else np.zeros_like(beta)
+    dr = (-cn * a.Clda + cl * a.Cnda) / det_lat if det_lat != 0.0 else np.zeros_like(beta)
+    CY = a.CY0 + a.CYbeta * beta + a.CYda * da + a.CYdr * dr
+    phi = np.arcsin(np.clip(-qS * CY / (W * np.cos(theta)), -0.5, 0.5))
+    second = np.where(sa.crab, second, phi)
+    z = np.stack([theta, second, de, da, dr, thr], -1)
     return np.nan_to_num(z)
 
 
@@ -127,7 +142,8 @@ class NewtonResult:
 
 def bounded_newton(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], z0: np.ndarray,
                    lo: np.ndarray, hi: np.ndarray, *, tol: float = 1e-11, max_iter: int = 40,
-                   fd_step: np.ndarray | None = None, broyden: bool = True) -> NewtonResult:
+                   fd_step: np.ndarray | None = None, broyden: bool = True,
+                   jac: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None) -> NewtonResult:
     """Damped Newton on a batch of independent 6x6 systems with box bounds.
 
     ``fun(z, idx)`` returns the scaled residual (n, 6) for rows ``idx`` of the batch.
@@ -135,7 +151,9 @@ def bounded_newton(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], z0: np.n
     call (6 n rows), stepping inward at a bound. With ``broyden=True`` (for costly
     residuals) it is refreshed only after a poor step, Broyden's update in between; with
     False at every iteration (when the 6 n rows cost little more than n, as vectorised). Iterates are clipped to the box; a row
-    that stalls against a bound stays unconverged.
+    that stalls against a bound stays unconverged. ``jac(z, idx)``: the Jacobian (n, 6, 6) of
+    rows ``idx`` at z (an analytic one), at every iteration instead of differences. Only
+    the rows not yet converged iterate (the batch is compacted every iteration).
     """
     z = np.clip(np.array(z0, dtype=float), lo, hi)
     n, k = z.shape
@@ -164,7 +182,9 @@ def bounded_newton(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], z0: np.n
         # Jacobian: forward differences where needed (first pass, or after a poor step),
         # Broyden's rank-one update of the previous one elsewhere
         fresh = need_J[active]
-        if fresh.any():
+        if jac is not None:
+            J = jac(za, active)
+        elif fresh.any():
             rows = active[fresh]
             zr = z[rows]
             h = np.where(zr + fd_step <= hi[rows], fd_step, -fd_step)
@@ -172,7 +192,8 @@ def bounded_newton(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], z0: np.n
             fp = fun(zp.reshape(-1, k), np.repeat(rows, k)).reshape(-1, k, k)
             evals += rows.size * k
             Jac[rows] = np.swapaxes((fp - res[rows][:, None, :]) / h[:, :, None], 1, 2)  # d f_i / d z_j
-        J = Jac[active]
+        if jac is None:
+            J = Jac[active]
         try:
             step = -np.linalg.solve(J, res[active][..., None])[..., 0]
         except np.linalg.LinAlgError:
@@ -197,12 +218,13 @@ def bounded_newton(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], z0: np.n
         at_bound = np.any((znew <= lo[active]) | (znew >= hi[active]), axis=1)
         r1 = np.linalg.norm(fnew, axis=1)
         stalled = at_bound & (r1 > 0.9 * r0)
-        dz, df = znew - za, fnew - res[active]
-        dzz = np.einsum("ni,ni->n", dz, dz)
-        upd = dzz > 0
-        corr = (df - np.einsum("nij,nj->ni", J, dz)) / np.where(upd, dzz, 1.0)[:, None]
-        Jac[active] = J + np.where(upd[:, None, None], corr[:, :, None] * dz[:, None, :], 0.0)
-        need_J[active] = (r1 > 0.25 * r0) | (lam < 1.0) | (not broyden)
+        if jac is None:
+            dz, df = znew - za, fnew - res[active]
+            dzz = np.einsum("ni,ni->n", dz, dz)
+            upd = dzz > 0
+            corr = (df - np.einsum("nij,nj->ni", J, dz)) / np.where(upd, dzz, 1.0)[:, None]
+            Jac[active] = J + np.where(upd[:, None, None], corr[:, :, None] * dz[:, None, :], 0.0)
+            need_J[active] = (r1 > 0.25 * r0) | (lam < 1.0) | (not broyden)
         z[active] = znew
         res[active] = fnew
         iters[active] += 1
@@ -222,3 +244,75 @@ def saturation_reason(z: np.ndarray, lo: np.ndarray, hi: np.ndarray, names, *, r
         if z[j] <= lo[j] + rtol * span[j]:
             return f"{name} saturated at {lo[j]:.6g}" if name == "throttle" else f"{name} at limit ({lo[j]:.4g} rad)"
     return None
+
+
+def newton_one(fun: Callable[[list], list], jac: Callable[[list], object], z0, lo, hi, *,
+               tol: float = 1e-11, max_iter: int = 40,
+               fd_jac: Callable[[list, list], object] | None = None, poor: float = 0.5,
+               reuse_below: float = 0.0) -> NewtonResult:
+    """`bounded_newton`'s damped, box-bounded Newton for ONE 6x6 system on Python floats
+    (numpy's per-call overhead on 6-vectors costs more than the arithmetic): the same
+    damping (at most 6 halvings until the residual norm falls), clipping and stall rule
+    (a step held against a bound that no longer lowers the residual three times running).
+
+    ``jac(z)``: the Newton Jacobian (6 x 6, d f_i / d z_j) at z, e.g. an analytic one.
+    ``fd_jac(z, f)``: a Jacobian of the residual itself (finite differences), used for the
+    next step instead when a step fell short of reducing the residual norm by the factor
+    ``poor`` (``jac`` is then not the residual's own, or the start is far).
+    ``reuse_below``: once the residual is below it (max norm) and the last step was a full
+    one, the previous Jacobian is used again (near the root it moves by the step, ~the
+    residual: the step's error is then the square of the residual, as Newton's)."""
+    z = [min(max(float(v), a), b) for v, a, b in zip(z0, lo, hi)]
+    lo, hi = [float(v) for v in lo], [float(v) for v in hi]
+    f = fun(z)
+    evals = 1
+    refresh = False
+    J = None
+    lam = 1.0
+    stall = iters = 0
+    conv = False
+    for _ in range(max_iter):
+        rmax = max(abs(v) for v in f)
+        if rmax < tol:
+            conv = True
+            break
+        if not math.isfinite(rmax):
+            break
+        if refresh:
+            J = fd_jac(z, f)
+            evals += 6
+        elif J is None or rmax >= reuse_below or lam < 1.0:
+            J = jac(z)
+        # LAPACK's gesv directly (np.linalg.solve's checks cost twice the solve on 6 x 6)
+        _, _, x, info = lapack.dgesv(J, [-v for v in f])
+        if info == 0:
+            step = x.tolist()
+        else:
+            step = np.linalg.lstsq(np.asarray(J, dtype=float), [-v for v in f], rcond=None)[0].tolist()
+        step = [v if math.isfinite(v) else 0.0 for v in step]
+        r0 = math.sqrt(sum(v * v for v in f))
+        lam = 1.0
+        znew = [min(max(a + s, l), h) for a, s, l, h in zip(z, step, lo, hi)]
+        fnew = fun(znew)
+        evals += 1
+        r1 = math.sqrt(sum(v * v for v in fnew))
+        for _ in range(6):
+            if r1 < r0:
+                break
+            lam *= 0.5
+            znew = [min(max(a + lam * s, l), h) for a, s, l, h in zip(z, step, lo, hi)]
+            fnew = fun(znew)
+            evals += 1
+            r1 = math.sqrt(sum(v * v for v in fnew))
+        at_bound = any(v <= l or v >= h for v, l, h in zip(znew, lo, hi))
+        stall = stall + 1 if at_bound and r1 > 0.9 * r0 else 0
+        refresh = fd_jac is not None and not refresh and (r1 > poor * r0 or lam < 1.0)
+        z, f = znew, fnew
+        iters += 1
+        if stall >= 3:
+            break
+    if not conv:
+        conv = max(abs(v) for v in f) < tol
+    return NewtonResult(z=np.array([z]), residual=np.array([f]), converged=np.array([conv]),
+                        iterations=np.array([iters]), n_evaluations=evals)
+

@@ -19,6 +19,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 import time
 from typing import Sequence
 
@@ -27,10 +28,11 @@ from scipy.optimize import minimize
 
 from .. import atmosphere
 from ..airframe import Airframe, load_airframe
-from ..dynamics import body_accelerations_components
+from ..dynamics import body_accelerations_components, gravity_mps2
 from ..randomise.parameters import airframe_with
 from ..frames import airdata, air_relative_body, ned_to_body_components, wrap_angle
 from . import equations as eq
+from . import jacobian as jac
 from .spec import TrimResult, TrimSpec
 
 _SCALE = eq.RESIDUAL_SCALE.tolist()
@@ -78,19 +80,7 @@ class InhouseSolver:
         return out
 
     def _residual_row(self, sa: eq.SpecArrays, z: list, i: int) -> list:
-        if sa.crab[i]:
-            phi, theta, psi = 0.0, z[0], z[1]
-        else:
-            phi, theta, psi = z[1], z[0], float(sa.track_rad[i])
-        gn, ge, gd = sa.v_ground_ned_mps[i].tolist()
-        u, v, w = ned_to_body_components(gn, ge, gd, phi, theta, psi)
-        wn, we, wd = sa.wind_ned_mps[i].tolist()
-        acc = body_accelerations_components(
-            self.airframe, u_b_mps=u, v_b_mps=v, w_b_mps=w, p_radps=0.0, q_radps=0.0, r_radps=0.0,
-            phi_rad=phi, theta_rad=theta, psi_rad=psi, altitude_m=float(sa.altitude_m[i]),
-            elevator_rad=z[2], aileron_rad=z[3], rudder_rad=z[4], throttle=z[5],
-            wind_n_mps=wn, wind_e_mps=we, wind_d_mps=wd, rho_kgpm3=float(sa.rho_kgpm3[i]))
-        return [float(a) / s for a, s in zip(acc[:6], _SCALE)]
+        return residual_row(self.airframe, sa, z, i)
 
     # -- API --------------------------------------------------------------------------
     def solve(self, spec: TrimSpec) -> TrimResult:
@@ -116,7 +106,7 @@ class InhouseSolver:
             return self._solve_batch(specs)
         out = []
         for s in specs:
-            out.extend(self._solve_batch([s]) if self.method == "root" else [self._solve_slsqp(s)])
+            out.append(self._solve_one(s) if self.method == "root" else self._solve_slsqp(s))
         return out
 
     def _solve_batch(self, specs) -> list[TrimResult]:
@@ -133,10 +123,22 @@ class InhouseSolver:
         if idx.size:
             sub = sa.take(idx)
             nr = eq.bounded_newton(lambda zz, ii: self._residual(sub, zz, ii), z0[idx], lo[idx], hi[idx], tol=TOL,
-                                   broyden=len(idx) <= 8)
+                                   jac=lambda zz, ii: jac.jacobian_batch(self.airframe, sub, zz, ii))
             z[idx], res[idx], conv[idx], iters[idx] = nr.z, nr.residual, nr.converged, nr.iterations
         dt = (time.perf_counter() - t0) / len(specs)
         return self._results(specs, sa, z, res, conv, iters, dt, lo, hi, [None] * len(specs))
+
+    def _solve_one(self, spec: TrimSpec) -> TrimResult:
+        """One spec: `equations.newton_one` on Python floats with the analytic Jacobian."""
+        t0 = time.perf_counter()
+        sa = eq.SpecArrays.from_specs([spec], atmosphere.density_kgpm3)
+        lo, hi = eq.bounds(self.airframe.limits, sa)
+        if not np.isfinite(sa.ground_speed_mps[0]):
+            return self._results([spec], sa, np.full((1, 6), np.nan), np.full((1, 6), np.nan),
+                                 np.zeros(1, bool), np.zeros(1, int), time.perf_counter() - t0, lo, hi, [None])[0]
+        nr = solve_row(self.airframe, sa, 0, lo[0], hi[0])
+        return self._results([spec], sa, nr.z, nr.residual, nr.converged, nr.iterations,
+                             time.perf_counter() - t0, lo, hi, [None])[0]
 
     def _solve_slsqp(self, spec: TrimSpec) -> TrimResult:
         t0 = time.perf_counter()
@@ -179,28 +181,64 @@ class InhouseSolver:
         _, alpha, beta = airdata(air_relative_body(v_b, sa.wind_ned_mps, phi, theta, psi))
         lim = self.airframe.limits
         cmd = z[:, 2:5] / np.array([lim.elevator_max_rad, lim.aileron_max_rad, lim.rudder_max_rad])
-        resid = np.asarray(res) * eq.RESIDUAL_SCALE
+        resid = (np.asarray(res) * eq.RESIDUAL_SCALE).tolist()
+        # columns as Python floats, computed for the batch at once (a TrimResult per row)
+        cols = (z[:, 2].tolist(), z[:, 3].tolist(), z[:, 4].tolist(), z[:, 5].tolist(), cmd[:, 0].tolist(),
+                cmd[:, 1].tolist(), cmd[:, 2].tolist(), alpha.tolist(), beta.tolist(), theta.tolist(), phi.tolist(),
+                np.asarray(wrap_angle(psi), dtype=float).tolist(), v_b[:, 0].tolist(), v_b[:, 1].tolist(),
+                v_b[:, 2].tolist(), sa.ground_speed_mps.tolist(), list(map(tuple, resid)),
+                np.asarray(iters).tolist(), np.asarray(conv).tolist(), solver_results)
         out = []
-        for i, spec in enumerate(specs):
-            if not np.isfinite(sa.ground_speed_mps[i]):
+        for i, (spec, de, da, dr, thr, ce, ca, cr, al, be, th, ph, ps, u, v, w, gs, rs, it, ok, sr) in \
+                enumerate(zip(specs, *cols)):
+            reason = None
+            if not math.isfinite(gs):
                 out.append(TrimResult(spec=spec, method=method, converged=False, iterations=0, solve_time_s=dt,
                                       fail_reason="wind stronger than airspeed along the flight path"))
                 continue
-            ok, reason = bool(conv[i]), None
             if not ok:
                 reason = eq.saturation_reason(z[i], lo[i], hi[i], eq.UNKNOWNS[spec.lateral]) or \
                     f"no trim found (scaled residual {np.max(np.abs(res[i])):.2e})"
-            elif v_b[i, 0] <= 0.0:
+            elif u <= 0.0:
                 ok, reason = False, "u_b <= 0 (Eq. 27)"
-            zi = z[i].tolist()
             out.append(TrimResult(
-                spec=spec, method=method, converged=ok, fail_reason=reason,
-                elevator_rad=zi[2], aileron_rad=zi[3], rudder_rad=zi[4], throttle=zi[5],
-                elevator_cmd=float(cmd[i, 0]), aileron_cmd=float(cmd[i, 1]), rudder_cmd=float(cmd[i, 2]),
-                alpha_rad=float(alpha[i]), beta_rad=float(beta[i]), theta_rad=float(theta[i]),
-                phi_rad=float(phi[i]), psi_rad=float(wrap_angle(psi[i])),
-                u_b_mps=float(v_b[i, 0]), v_b_mps=float(v_b[i, 1]), w_b_mps=float(v_b[i, 2]),
-                ground_speed_mps=float(sa.ground_speed_mps[i]), residuals=tuple(resid[i].tolist()),
-                iterations=int(iters[i]), solve_time_s=dt, solver_result=solver_results[i]))
+                spec=spec, method=method, converged=ok, fail_reason=reason, elevator_rad=de, aileron_rad=da,
+                rudder_rad=dr, throttle=thr, elevator_cmd=ce, aileron_cmd=ca, rudder_cmd=cr, alpha_rad=al,
+                beta_rad=be, theta_rad=th, phi_rad=ph, psi_rad=ps, u_b_mps=u, v_b_mps=v, w_b_mps=w,
+                ground_speed_mps=gs, residuals=rs, iterations=it, solve_time_s=dt, solver_result=sr))
         return out
 
+
+
+def residual_row(airframe: Airframe, sa: eq.SpecArrays, z: list, i: int) -> list:
+    """Scaled body accelerations (6) at unknowns z (Python floats) of spec ``i`` of ``sa``."""
+    if sa.crab[i]:
+        phi, theta, psi = 0.0, z[0], z[1]
+    else:
+        phi, theta, psi = z[1], z[0], float(sa.track_rad[i])
+    gn, ge, gd = sa.v_ground_ned_mps[i].tolist()
+    u, v, w = ned_to_body_components(gn, ge, gd, phi, theta, psi)
+    wn, we, wd = sa.wind_ned_mps[i].tolist()
+    acc = body_accelerations_components(
+        airframe, u_b_mps=u, v_b_mps=v, w_b_mps=w, p_radps=0.0, q_radps=0.0, r_radps=0.0,
+        phi_rad=phi, theta_rad=theta, psi_rad=psi, altitude_m=float(sa.altitude_m[i]),
+        elevator_rad=z[2], aileron_rad=z[3], rudder_rad=z[4], throttle=z[5],
+        wind_n_mps=wn, wind_e_mps=we, wind_d_mps=wd, rho_kgpm3=float(sa.rho_kgpm3[i]))
+    return [float(a) / s for a, s in zip(acc[:6], _SCALE)]
+
+
+def solve_row(airframe: Airframe, sa: eq.SpecArrays, i: int, lo, hi, z0=None, *, tol: float = TOL) -> eq.NewtonResult:
+    """The in-house trim of spec ``i`` of ``sa`` (density ``sa.rho_kgpm3``): `equations.newton_one`
+    on Python floats with the analytic Jacobian (`jacobian.jacobian_row`), from ``z0`` (None:
+    `equations.initial_guess`)."""
+    if z0 is None:
+        z0 = eq.initial_guess(airframe, sa.take(np.array([i])), sa.rho_kgpm3[i:i + 1])[0]
+    crab, vg, wind = bool(sa.crab[i]), sa.v_ground_ned_mps[i].tolist(), sa.wind_ned_mps[i].tolist()
+    h, rho, track = float(sa.altitude_m[i]), float(sa.rho_kgpm3[i]), float(sa.track_rad[i])
+    g = float(gravity_mps2(airframe, h))
+
+    def J(z):
+        return jac.jacobian_row(airframe, crab=crab, z=z, v_ground_ned=vg, wind_ned=wind, altitude_m=h,
+                                rho_kgpm3=rho, track_rad=track, gravity_mps2_=g)
+
+    return eq.newton_one(lambda z: residual_row(airframe, sa, z, i), J, z0, lo, hi, tol=tol, reuse_below=1e-4)

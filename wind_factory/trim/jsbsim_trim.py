@@ -22,7 +22,7 @@ from typing import Sequence
 import numpy as np
 
 from ..airframe import ControlLimits, load_airframe, paper_model_name
-from ..frames import ground_velocity_ned, ned_to_body, wrap_angle
+from ..frames import ground_velocity_ned, ned_to_body_components, wrap_angle
 from ..jsbsim import engines as jeng
 from ..jsbsim import fdmexec
 from ..jsbsim import parameters as jparams
@@ -34,12 +34,13 @@ from ..jsbsim.properties import P, get, put
 from ..jsbsim.units import FT_TO_M
 from . import envelope
 from . import equations as eq
+from . import jsbsim_fast as fast
 from .envelope import LevelPolar
+from .jsbsim_fast import ROOT_TOL, TimeLimit, check_time
 from .spec import EngineState, TrimResult, TrimSpec
 
 # JSBSim's trim tolerances (FGTrim): 1e-3 ft/s^2 and 1e-4 rad/s^2
 JSBSIM_ACC_TOL = np.array([1e-3 * FT_TO_M] * 3 + [1e-4] * 3)
-ROOT_TOL = 1e-11          # scaled residual, as the in-house root-finder
 KINEMATIC_TOL = 1e-7      # V [relative], gamma, track, heading [rad]
 WIND_TOL_MPS = 1e-9
 
@@ -66,6 +67,7 @@ class JSBSimSolver:
         self.model = model
         self._root = root
         self.fdm = fdmexec.open_fdm(model, root)
+        self._counts = {"trims": 0, "evaluations": 0, "fd_jacobians": 0}
         # what the trims need, read from the airframe: its engines (the throttle drives
         # them all; those with a state of their own are brought to steady state), its
         # controls' deflection at full command
@@ -75,11 +77,14 @@ class JSBSimSolver:
             raise AircraftLoadError(f"aircraft {model!r} is not a powered fixed-wing airplane: {problem}")
         self.n_engines = len(self.engines)
         self.steady_engines = jeng.engines_need_steady_state(self.fdm)
+        self._frozen = jst.Frozen(self.fdm, self.engines)
         self.limits, self.surfaces_respond = _split_limits(_control_limits(self.fdm))
-        try:  # the in-house reading of the airframe, when it has one: initial guesses only
+        try:  # the in-house reading of the airframe, when it has one: warm starts, Jacobians
             self._guess_airframe = load_airframe(self.aircraft, fidelity="paper", root=root)
         except (AircraftLoadError, ValueError):
             self._guess_airframe = None
+        # the fast root-finder (`jsbsim_fast.newton`): an in-house model, no engine states
+        self._fast = self._guess_airframe is not None and not self.steady_engines
         self._polar: LevelPolar | None = None
         self._nominal_params: dict[str, float] = {}
 
@@ -89,6 +94,12 @@ class JSBSimSolver:
 
     def solve_many(self, specs: Sequence[TrimSpec]) -> list[TrimResult]:
         out = []
+        if self.method == "root" and self._fast:
+            batch = fast.prepare(self, specs)
+            for i, s in enumerate(specs):
+                with self._airframe_parameters(s.params):
+                    out.append(self._solve_root_fast(s, batch, i))
+            return out
         for s in specs:
             with self._airframe_parameters(s.params):
                 out.append(self._solve_jsbsim(s) if self.method == "jsbsim" else self._solve_root(s))
@@ -98,24 +109,22 @@ class JSBSimSolver:
         """A spec's airframe parameters (`TrimSpec.params`) set on the FDM for its trim (every
         reset writes them again: `state.set_ic`), the nominal airframe after. The initial
         guess stays the nominal airframe's, so a spec whose parameters are the nominal values
-        trims exactly as one without any."""
+        trims exactly as one without any (the fast path's warm start and Jacobian too)."""
         return jparams.parameters_set(self.fdm, params, self._nominal_params)
 
-    # ---------------------------------------------------------------------------------
     def _start(self, spec: TrimSpec, G: np.ndarray, *, phi: float, theta: float, psi: float,
                cmds=(0.0, 0.0, 0.0), throttle: float = 0.5) -> None:
         """Every IC item (from the canonical IC), command and the wind, explicitly (the
         reset discipline)."""
-        fdm = self.fdm
-        jst.set_ic(fdm, altitude_m=spec.altitude_m, latitude_deg=spec.latitude_deg,
-                   longitude_deg=spec.longitude_deg, phi=phi, theta=theta, psi=psi,
-                   p=0.0, q=0.0, r=0.0, v_ned=G, params=spec.params)
-        jst.set_controls(fdm, elevator_cmd=cmds[0], aileron_cmd=cmds[1], rudder_cmd=cmds[2],
-                         throttle=throttle)
-        jst.set_wind(fdm, spec.wind_ned_mps)
-        fdm.run_ic()
-        jst.set_wind(fdm, spec.wind_ned_mps)
-        jeng.start_engines(fdm, self.engines)
+        fz = self._frozen
+        fz.set_ic(altitude_m=spec.altitude_m, latitude_deg=spec.latitude_deg,
+                  longitude_deg=spec.longitude_deg, phi=phi, theta=theta, psi=psi,
+                  p=0.0, q=0.0, r=0.0, v_ned=G, params=spec.params)
+        fz.set_controls(elevator_cmd=cmds[0], aileron_cmd=cmds[1], rudder_cmd=cmds[2], throttle=throttle)
+        fz.set_wind(spec.wind_ned_mps)
+        self.fdm.run_ic()
+        fz.set_wind(spec.wind_ned_mps)
+        jeng.start_engines(self.fdm, self.engines)
 
     def _solve_jsbsim(self, spec: TrimSpec) -> TrimResult:
         t0 = time.perf_counter()
@@ -192,6 +201,8 @@ class JSBSimSolver:
             return self._fail(spec, "jsbsim-root", "wind stronger than airspeed along the flight path", t0)
         lim = self.limits
         lo, hi = eq.bounds(ControlLimits(*lim), sa)
+        if self._fast:
+            return self._solve_root_fast(spec, fast.prepare(self, [spec]), 0, z0, time_limit_s=time_limit_s)
         # the level polar (built once, trims of its own) before this trim's canonical start
         polar = self.level_polar() if z0 is None and self._guess_airframe is None else None
         # a canonical IC (jst.load_canonical_ic), then this trim's own evaluations only:
@@ -207,13 +218,12 @@ class JSBSimSolver:
             z0 = envelope.polar_guess(polar, spec, sa, float(rho[0]))
 
         def fun(z, idx):
-            if limit is not None and time.perf_counter() - t0 > limit:
-                raise _TimeLimit
+            check_time(t0, limit)
             return np.stack([self._accelerations(spec, sa, zi) / eq.RESIDUAL_SCALE for zi in z])
 
         try:
             nr = eq.bounded_newton(fun, z0, lo, hi, tol=ROOT_TOL, max_iter=30)
-        except _TimeLimit:
+        except TimeLimit:
             return self._fail(spec, "jsbsim-root", f"time limit {limit:g} s reached", t0)
         z = nr.z[0]
         reason = None
@@ -222,6 +232,29 @@ class JSBSimSolver:
                 f"no trim found (scaled residual {np.max(np.abs(nr.residual[0])):.2e})"
         # leave the FDM at the solution, then verify like JSBSim's own trim
         self._accelerations(spec, sa, z)
+        return self._verify(spec, "jsbsim-root", t0, reason, iterations=int(nr.iterations[0]))
+
+    def _solve_root_fast(self, spec: TrimSpec, batch: fast.Batch, i: int, z0=None, *,
+                         time_limit_s: float | None | str = "solver") -> TrimResult:
+        """The root-finder on an airframe with an in-house model and no engine states
+        (`jsbsim_fast.newton`) for spec ``i`` of ``batch`` (from ``z0``; None: the in-house trim),
+        verified like JSBSim's own trim."""
+        t0 = time.perf_counter()
+        limit = self.time_limit_s if time_limit_s == "solver" else time_limit_s
+        if not np.isfinite(batch.sa.ground_speed_mps[i]):
+            return self._fail(spec, "jsbsim-root", "wind stronger than airspeed along the flight path", t0)
+        lo, hi = batch.lo[i], batch.hi[i]
+        try:
+            nr = fast.newton(self, spec, batch, i, batch.guess[i] if z0 is None else z0, t0=t0, limit=limit)
+        except TimeLimit:
+            return self._fail(spec, "jsbsim-root", f"time limit {limit:g} s reached", t0)
+        z = nr.z[0]
+        reason = None
+        if not nr.converged[0]:
+            reason = eq.saturation_reason(z, lo, hi, eq.UNKNOWNS[spec.lateral]) or \
+                f"no trim found (scaled residual {np.max(np.abs(nr.residual[0])):.2e})"
+        # the FDM is at the solution: run_ic and one pass there (the last evaluation), from
+        # which `_verify` settles to the same fixed point as `evaluate` would
         return self._verify(spec, "jsbsim-root", t0, reason, iterations=int(nr.iterations[0]))
 
     # ---------------------------------------------------------------------------------
@@ -250,17 +283,24 @@ class JSBSimSolver:
             self._polar = envelope.level_polar(self)
         return self._polar
 
-    def _accelerations(self, spec: TrimSpec, sa: eq.SpecArrays, z: np.ndarray) -> np.ndarray:
-        phi, theta, psi = (float(a[0]) for a in eq.attitude(z[None, :], sa))
-        v_b = ned_to_body(sa.v_ground_ned_mps[0], phi, theta, psi)
+    def _state(self, spec: TrimSpec, v_ground_ned, z) -> jst.FrozenState:
+        """The frozen state of unknowns z at the spec's ground velocity (Python floats: one
+        spec, called per evaluation)."""
+        theta, second = float(z[0]), float(z[1])
+        phi, psi = (0.0, second) if spec.lateral == "crab" else (second, spec.track_rad)
+        gn, ge, gd = v_ground_ned
+        u, v, w = (float(c) for c in ned_to_body_components(gn, ge, gd, phi, theta, psi))
         lim = self.limits
-        state = jst.FrozenState(phi_rad=phi, theta_rad=theta, psi_rad=psi, u_b_mps=v_b[0], v_b_mps=v_b[1], w_b_mps=v_b[2],
-                                altitude_m=spec.altitude_m, latitude_deg=spec.latitude_deg,
-                                longitude_deg=spec.longitude_deg, wind_ned_mps=spec.wind_ned_mps,
-                                elevator_cmd=z[2] / lim[0], aileron_cmd=z[3] / lim[1],
-                                rudder_cmd=z[4] / lim[2], throttle=z[5], params=spec.params)
-        return jst.evaluate(self.fdm, state, steady_engines=self.steady_engines, engines=self.engines,
-                            canonical=False)
+        return jst.FrozenState(phi_rad=phi, theta_rad=theta, psi_rad=psi, u_b_mps=u, v_b_mps=v, w_b_mps=w,
+                               altitude_m=spec.altitude_m, latitude_deg=spec.latitude_deg,
+                               longitude_deg=spec.longitude_deg, wind_ned_mps=spec.wind_ned_mps,
+                               elevator_cmd=float(z[2]) / lim[0], aileron_cmd=float(z[3]) / lim[1],
+                               rudder_cmd=float(z[4]) / lim[2], throttle=float(z[5]), params=spec.params)
+
+    def _accelerations(self, spec: TrimSpec, sa: eq.SpecArrays, z: np.ndarray) -> np.ndarray:
+        """The settled accelerations at unknowns z (`state.Frozen.evaluate`)."""
+        return self._frozen.evaluate(self._state(spec, sa.v_ground_ned_mps[0].tolist(), z), steady_engines=self.steady_engines,
+                                     canonical=False)
 
     def _verify(self, spec: TrimSpec, method: str, t0: float, reason: str | None, *, iterations: int,
                 acc_tol: np.ndarray = JSBSIM_ACC_TOL) -> TrimResult:
@@ -268,29 +308,32 @@ class JSBSimSolver:
         g = lambda p: get(fdm, p)  # noqa: E731
         # accelerations at the trimmed state, integration suspended
         with fdmexec.suspended(fdm):
-            jst.settle(fdm)
-            acc = jst.read_accelerations(fdm)
+            self._frozen.settle()
+            acc = self._frozen.read_accelerations()
         V, gamma = g(P.vt), g(P.gamma)
         vn, ve = g(P.vn), g(P.ve)
         track = math.atan2(ve, vn)
         psi = g(P.psi)
-        wind = np.array([g(P.wind_n_total), g(P.wind_e_total), g(P.wind_d_total)])
+        wind = (g(P.wind_n_total), g(P.wind_e_total), g(P.wind_d_total))
         if reason is None:
             checks = [
-                (abs(V - spec.airspeed_mps) <= KINEMATIC_TOL * spec.airspeed_mps, f"airspeed off ({V:.9g} m/s)"),
-                (abs(gamma - spec.gamma_rad) <= KINEMATIC_TOL, f"flight-path angle off ({gamma:.9g} rad)"),
-                (abs(wrap_angle(track - spec.track_rad)) <= KINEMATIC_TOL, f"ground track off ({track:.9g} rad)"),
+                (abs(V - spec.airspeed_mps) <= KINEMATIC_TOL * spec.airspeed_mps, lambda: f"airspeed off ({V:.9g} m/s)"),
+                (abs(gamma - spec.gamma_rad) <= KINEMATIC_TOL, lambda: f"flight-path angle off ({gamma:.9g} rad)"),
+                (abs(wrap_angle(track - spec.track_rad)) <= KINEMATIC_TOL, lambda: f"ground track off ({track:.9g} rad)"),
                 (spec.lateral == "crab" or abs(wrap_angle(psi - spec.track_rad)) <= KINEMATIC_TOL,
-                 f"heading off the track ({psi:.9g} rad)"),
-                (np.all(np.abs(wind - spec.wind) <= WIND_TOL_MPS), f"wind not held ({wind})"),
-                (np.all(np.abs(acc) <= acc_tol), f"residual accelerations left (max {np.max(np.abs(acc)):.2e})"),
+                 lambda: f"heading off the track ({psi:.9g} rad)"),
+                (all(abs(w - s) <= WIND_TOL_MPS for w, s in zip(wind, spec.wind_ned_mps)),
+                 lambda: f"wind not held ({np.array(wind)})"),
+                (all(abs(a) <= t for a, t in zip(acc, acc_tol)),
+                 lambda: f"residual accelerations left (max {np.max(np.abs(acc)):.2e})"),
                 # JSBSim's own trim can end on the post-stall branch (Maraal full level:
                 # alpha 15-18 deg, past the 12 deg of <alphalimits> it was told to search)
                 (not _has_alpha_limits(fdm) or g(P.alpha_min) <= g(P.alpha) <= g(P.alpha_max),
-                 f"alpha {math.degrees(g(P.alpha)):.2f} deg outside the airframe's alpha limits "
+                 lambda: f"alpha {math.degrees(g(P.alpha)):.2f} deg outside the airframe's alpha limits "
                  f"({math.degrees(g(P.alpha_min)):.1f}..{math.degrees(g(P.alpha_max)):.1f} deg)"),
             ]
-            reason = next((msg for ok, msg in checks if not ok), None)
+            # (messages formatted only for the check that fails)
+            reason = next((msg() for ok, msg in checks if not ok), None)
         de, da, dr = (g(p) if ok else math.nan for p, ok in
                       zip((P.elevator_pos, P.aileron_pos, P.rudder_pos), self.surfaces_respond))
         # the commands that fly this state (JSBSim's trim moves the trim commands, ours the
@@ -309,10 +352,6 @@ class JSBSimSolver:
             w_b_mps=float(v_b[2]), ground_speed_mps=float(math.sqrt(vn * vn + ve * ve + g(P.vd) ** 2)),
             residuals=tuple(float(a) for a in acc), iterations=iterations,
             engines=self._engine_states(), solve_time_s=time.perf_counter() - t0)
-
-
-class _TimeLimit(Exception):
-    pass
 
 
 def _control_limits(fdm) -> tuple[float, float, float]:

@@ -1,0 +1,212 @@
+"""The analytic Jacobian of the in-house trim residual (`inhouse.InhouseSolver._residual`,
+the paper's Eqs. 1-24 at p = q = r = 0, alpha-dot = beta-dot = 0, scaled by
+`equations.RESIDUAL_SCALE`) with respect to the unknowns z (`equations.UNKNOWNS`).
+
+Why it is simple: the ground velocity G and the wind W are fixed by the spec, so the
+air-relative velocity in body axes is C_bn(phi, theta, psi) (G - W): the airspeed, hence
+the dynamic pressure, does not depend on z; the attitude moves alpha and beta only through
+the rotation, and gravity directly. The controls enter the coefficients linearly, the
+throttle the thrust only. One definition for one spec on Python floats (`jacobian_row`,
+what a Newton step on one spec can afford: numpy's per-call overhead on 6-vectors costs
+more than the arithmetic) and for a batch on arrays (`jacobian_batch`): the same
+expressions, written once (`_entries_angles`) over `wind_factory.scalar`'s namespaces.
+
+Checked against central differences of the residual in tests/test_trim_jacobian.py.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..airframe import Airframe
+from ..dynamics import gravity_mps2
+from ..propulsion import thrust_N
+from ..scalar import ARRAY, SCALAR
+from . import equations as eq
+
+_SCALE = [float(s) for s in eq.RESIDUAL_SCALE]
+_INV_SCALE = [1.0 / s for s in _SCALE]
+#: half-width of the central difference that gives the thrust law's slope d T / d throttle
+#: (the law is a function of the throttle alone at a fixed airspeed and density; exact to
+#: round-off for the paper level's linear law)
+THRUST_SLOPE_STEP = 1e-6
+
+
+def thrust_slope_N(airframe: Airframe, throttle, airspeed_mps=None, rho_kgpm3=None):
+    """d T / d throttle [N] at an airspeed and density: central difference of
+    `propulsion.thrust_N`."""
+    h = THRUST_SLOPE_STEP
+    return (thrust_N(airframe, throttle + h, airspeed_mps, rho_kgpm3)
+            - thrust_N(airframe, throttle - h, airspeed_mps, rho_kgpm3)) / (2.0 * h)
+
+
+def _entries_angles(x, af, a, geo, m, crab, phi, theta, psi, de, da, dr, thr, An, Ae, Ad, rho, g, lagged=False,
+                    thrust_slope=None):
+    cf, sf = x.cos(phi), x.sin(phi)
+    ct, st = x.cos(theta), x.sin(theta)
+    cs, ss = x.cos(psi), x.sin(psi)
+    # C_bn (frames._dcm_elements) and its derivatives by theta, phi, psi, applied to A = G - W
+    c = (ct * cs, ct * ss, -st,
+         sf * st * cs - cf * ss, sf * st * ss + cf * cs, sf * ct,
+         cf * st * cs + sf * ss, cf * st * ss - sf * cs, cf * ct)
+    d_th = (-st * cs, -st * ss, -ct,
+            sf * ct * cs, sf * ct * ss, -sf * st,
+            cf * ct * cs, cf * ct * ss, -cf * st)
+
+    def d_phi():
+        return (0.0, 0.0, 0.0,
+                cf * st * cs + sf * ss, cf * st * ss - sf * cs, cf * ct,
+                -sf * st * cs + cf * ss, -sf * st * ss - cf * cs, -sf * ct)
+
+    def d_psi():
+        return (-ct * ss, ct * cs, 0.0,
+                -sf * st * ss - cf * cs, sf * st * cs - cf * ss, 0.0,
+                -cf * st * ss + sf * cs, cf * st * cs + sf * ss, 0.0)
+
+    def rot(e):
+        return (e[0] * An + e[1] * Ae + e[2] * Ad, e[3] * An + e[4] * Ae + e[5] * Ad,
+                e[6] * An + e[7] * Ae + e[8] * Ad)
+
+    ua, va, wa = rot(c)
+    if x is SCALAR:
+        d2 = rot(d_psi() if crab else d_phi())
+    else:
+        d2 = tuple(x.where(crab, p, q) for p, q in zip(rot(d_psi()), rot(d_phi())))
+    mUW = ua * ua + wa * wa
+    V2 = mUW + va * va
+    s = x.sqrt(mUW)
+    alpha = x.atan2(wa, ua)
+    beta = x.atan2(va, s)
+
+    def angle_rates(d):
+        dua, dva, dwa = d
+        return (ua * dwa - wa * dua) / mUW, (s * dva - va * (ua * dua + wa * dwa) / s) / V2
+
+    qS = 0.5 * rho * V2 * geo.S_m2
+    k = af.k_induced
+    CL = a.CL0 + a.CLalpha * alpha + a.CLde * de
+    CD = a.CD0 + k * CL * CL
+    CY = a.CY0 + a.CYda * da + a.CYdr * dr + a.CYbeta * beta
+    L, D, Y = qS * CL, qS * CD, qS * CY
+    ca, sa = x.cos(alpha), x.sin(alpha)
+    cb, sb = x.cos(beta), x.sin(beta)
+    mg = m * g
+    G1, G2, G3, G4, G5, G6 = af.mass.gammas()
+    Iyy = af.mass.Iyy_kgm2
+    b, cbar = geo.b_m, geo.c_m
+
+    # the forces' partial derivatives by alpha, beta (rotation R_BW, Eq. 11) and by CL and
+    # CY (CD = CD0 + k CL^2 follows CL), body axes
+    kCL2 = 2.0 * k * CL
+    PxL, PxY = qS * (sa - kCL2 * ca * cb), -qS * ca * sb
+    Xa, Xb = L * ca + D * sa * cb + Y * sa * sb, D * ca * sb - Y * ca * cb
+    PyL, PyY, Yb = -qS * kCL2 * sb, qS * cb, -D * cb - Y * sb
+    PzL, PzY = qS * (-kCL2 * sa * cb - ca), -qS * sa * sb
+    Za, Zb = -D * ca * cb - Y * ca * sb + L * sa, D * sa * sb - Y * sa * cb
+    kF = _INV_SCALE[0] / m               # (the three translational scales are alike)
+    qSb, qSc = qS * b, qS * cbar
+    ra, rt = af.aero_arm_b_m, af.thrust_arm_b_m
+    arms = any(ra) or any(rt)
+    CLa, CYb, Clb, Cmal, Cnb = a.CLalpha, a.CYbeta, a.Clbeta, a.Cmalpha, a.Cnbeta
+
+    def column(dal, dbe, dCL, dCY, dCl, dCm, dCn, dFx_extra, dFy_extra, dFz_extra, dT=None):
+        """d(udot..rdot)/dz_j scaled, for alpha, beta moving by (dal, dbe), the coefficients
+        by the direct parts dC*, gravity by dF*_extra and the thrust by dT."""
+        cl = CLa * dal + dCL
+        cy = CYb * dbe + dCY
+        ax = PxL * cl + PxY * cy + Xa * dal + Xb * dbe
+        ay = PyL * cl + PyY * cy + Yb * dbe
+        az = PzL * cl + PzY * cy + Za * dal + Zb * dbe
+        dl = qSb * (Clb * dbe + dCl)
+        dM = qSc * (Cmal * dal + dCm)
+        dn = qSb * (Cnb * dbe + dCn)
+        if arms:   # the aerodynamic force about a CG off the reference point, thrust off the CG
+            dl = dl + ra[1] * az - ra[2] * ay
+            dM = dM + ra[2] * ax - ra[0] * az
+            dn = dn + ra[0] * ay - ra[1] * ax
+            if dT is not None:
+                dM = dM + rt[2] * dT
+                dn = dn - rt[1] * dT
+        if dT is not None:
+            dFx_extra = dFx_extra + dT
+        return ((ax + dFx_extra) * kF, (ay + dFy_extra) * kF, (az + dFz_extra) * kF,
+                (G3 * dl + G4 * dn) * _INV_SCALE[3], dM / Iyy * _INV_SCALE[4], (G4 * dl + G6 * dn) * _INV_SCALE[5])
+
+    zero = 0.0 * theta
+    dal_t, dbe_t = angle_rates(rot(d_th))
+    dal_2, dbe_2 = angle_rates(d2)
+    cols = (
+        # theta: the rotation and gravity (Eq. 13)
+        column(dal_t, dbe_t, zero, zero, zero, zero, zero, -mg * ct, -mg * sf * st, -mg * cf * st),
+        # phi (sideslip) or psi (crab): the rotation; gravity only through phi
+        column(dal_2, dbe_2, zero, zero, zero, zero, zero, zero,
+               x.where(crab, zero, mg * cf * ct), x.where(crab, zero, -mg * sf * ct)),
+        column(zero, zero, a.CLde + zero, zero, zero, a.Cmde + zero, zero, zero, zero, zero),
+        column(zero, zero, zero, a.CYda + zero, a.Clda + zero, zero, a.Cnda + zero, zero, zero, zero),
+        column(zero, zero, zero, a.CYdr + zero, a.Cldr + zero, zero, a.Cndr + zero, zero, zero, zero),
+        column(zero, zero, zero, zero, zero, zero, zero, zero, zero, zero,
+               thrust_slope_N(af, thr, x.sqrt(V2), rho) if thrust_slope is None else thrust_slope + zero),
+    )
+    J = [[cols[j][i] for j in range(6)] for i in range(6)]
+    if not lagged:
+        return J
+    # JSBSim's residual has alpha-dot and beta-dot in the forces (CL_alphadot, Cm_alphadot,
+    # CY_betadot, Eqs. 19-21), the rates the accelerations themselves imply (FGAuxiliary):
+    # r = f(z, rates(r)), rates = R r (linear in the accelerations at p = q = r = 0). Same
+    # root, but its Jacobian is (I - F R)^-1 df/dz, F = df/d(alpha-dot, beta-dot)
+    # (a few % off df/dz for Maraal; the product's derivative, of the order of r, is left out)
+    V = x.sqrt(V2)
+    F_adot = column(zero, zero, a.CLalphadot * cbar / (2.0 * V), zero, zero, a.Cmalphadot * cbar / (2.0 * V),
+                    zero, zero, zero, zero)
+    F_bdot = column(zero, zero, zero, a.CYbetadot * b / (2.0 * V), zero, zero, zero, zero, zero, zero)
+    g0, g1, g2 = _SCALE[0], _SCALE[1], _SCALE[2]
+    # the rates per scaled acceleration: alpha-dot = (ua wdot - wa udot) / (ua^2 + wa^2),
+    # beta-dot = (vdot V - va Vdot) / (V sqrt(ua^2 + wa^2)) (dynamics.body_accelerations_components)
+    Ra0, Ra2 = -wa / mUW * g0, ua / mUW * g2
+    Rb0, Rb1, Rb2 = -va * ua / (V2 * s) * g0, s / V2 * g1, -va * wa / (V2 * s) * g2
+    # (I - U V')^-1 = I + U (I - V'U)^-1 V' (Woodbury; U = [F_adot F_bdot], V = [R_adot R_bdot])
+    Fa, Fb = F_adot, F_bdot
+    a11 = 1.0 - (Ra0 * Fa[0] + Ra2 * Fa[2])
+    a12 = -(Ra0 * Fb[0] + Ra2 * Fb[2])
+    a21 = -(Rb0 * Fa[0] + Rb1 * Fa[1] + Rb2 * Fa[2])
+    a22 = 1.0 - (Rb0 * Fb[0] + Rb1 * Fb[1] + Rb2 * Fb[2])
+    det = a11 * a22 - a12 * a21
+    J0, J1, J2 = J[0], J[1], J[2]
+    va_ = [Ra0 * p + Ra2 * r for p, r in zip(J0, J2)]                        # V'J
+    vb_ = [Rb0 * p + Rb1 * q + Rb2 * r for p, q, r in zip(J0, J1, J2)]
+    ka = [(a22 * p - a12 * q) / det for p, q in zip(va_, vb_)]               # K V'J
+    kb = [(a11 * q - a21 * p) / det for p, q in zip(va_, vb_)]
+    return [[Jij + fa * p + fb * q for Jij, p, q in zip(Ji, ka, kb)] for Ji, fa, fb in zip(J, Fa, Fb)]
+
+
+def jacobian_row(af: Airframe, *, crab: bool, z, v_ground_ned, wind_ned, altitude_m: float,
+                 rho_kgpm3: float, track_rad: float, lagged: bool = False, thrust_slope_n: float | None = None,
+                 gravity_mps2_: float | None = None):
+    """d r_i / d z_j (6 x 6, nested lists) of one spec on Python floats. ``lagged``: of the
+    residual with alpha-dot and beta-dot from the accelerations (JSBSim's).
+    ``thrust_slope_n``: d T / d throttle [N] to use instead of the model's law's;
+    ``gravity_mps2_``: g at the altitude when the caller has it (`dynamics.gravity_mps2`)."""
+    theta, second, de, da, dr, thr = (float(v) for v in z)
+    phi, psi = (0.0, second) if crab else (second, float(track_rad))
+    gn, ge, gd = (float(v) for v in v_ground_ned)
+    wn, we, wd = (float(v) for v in wind_ned)
+    g = float(gravity_mps2(af, altitude_m)) if gravity_mps2_ is None else gravity_mps2_
+    return _entries_angles(SCALAR, af, af.aero, af.geometry, af.mass.m_kg, bool(crab), phi, theta, psi,
+                           de, da, dr, thr, gn - wn, ge - we, gd - wd, float(rho_kgpm3), g, lagged, thrust_slope_n)
+
+
+def jacobian_batch(af: Airframe, sa: eq.SpecArrays, z: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """d r_i / d z_j, shape (n, 6, 6), for unknowns z (n, 6) of specs ``idx`` of ``sa``."""
+    crab = sa.crab[idx]
+    theta, second = z[:, 0], z[:, 1]
+    phi = np.where(crab, 0.0, second)
+    psi = np.where(crab, second, sa.track_rad[idx])
+    A = sa.v_ground_ned_mps[idx] - sa.wind_ned_mps[idx]
+    g = gravity_mps2(af, sa.altitude_m[idx])
+    e = _entries_angles(ARRAY, af, af.aero, af.geometry, af.mass.m_kg, crab, phi, theta, psi,
+                        z[:, 2], z[:, 3], z[:, 4], z[:, 5], A[:, 0], A[:, 1], A[:, 2], sa.rho_kgpm3[idx], g)
+    out = np.empty((len(idx), 6, 6))
+    for i in range(6):
+        for j in range(6):
+            out[:, i, j] = e[i][j]
+    return out

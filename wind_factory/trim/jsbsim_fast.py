@@ -1,0 +1,195 @@
+"""The JSBSim root-finder's fast path (issue 15), for airframes with an in-house model and
+no engine states of their own (Maraal): Newton on JSBSim's residual after run_ic and ONE
+frozen pass (`wind_factory.jsbsim.state.Frozen.one_pass`), from the in-house trim, with
+the in-house model's analytic Jacobian (`jacobian.jacobian_row`) as the Newton Jacobian,
+so JSBSim is evaluated for residuals only. `JSBSimSolver` verifies every result on the
+settled accelerations, as before.
+
+Why one pass suffices: the one-frame lags (alpha-dot and beta-dot read the accelerations
+of the pass before) scale with the accelerations themselves, so the one-pass residual has
+the settled residual's root; at every converged trim the two agree to round-off
+(tests/test_trim_jacobian.py: < 1e-13, measured 3e-15), off the trims to ~1e-5 of the
+residual.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Sequence
+
+import numpy as np
+
+from .. import atmosphere
+from .. import dynamics as dyn
+from ..airframe import ControlLimits
+from ..jsbsim.properties import P
+from ..propulsion import thrust_N
+from . import equations as eq
+from . import inhouse
+from . import jacobian as jac
+from .jacobian import thrust_slope_N
+from .spec import TrimSpec
+
+#: the in-house warm start's tolerance (scaled residual): JSBSim's own Newton takes it from
+#: there (the paper level's density differs by 1e-8 anyway, the full level's thrust by ~0.5 g)
+WARM_TOL = 1e-8
+#: relative thrust tolerance of the throttle probes (`JSBSimSolver._throttle_for`)
+THRUST_RTOL = 1e-7
+#: below this scaled residual the Newton Jacobian of the step before is kept (`equations.newton_one`;
+#: not above: the first step's thrust slope is a secant over the whole throttle change)
+REUSE_BELOW = 1e-7
+ROOT_TOL = 1e-11          # scaled residual, as the in-house root-finder
+FD_STEP = 1e-7            # forward-difference step of the fallback JSBSim Jacobian (as bounded_newton)
+_INV_SCALE = [1.0 / float(k) for k in eq.RESIDUAL_SCALE]
+
+
+class TimeLimit(Exception):
+    """A trim ran past its time limit."""
+
+
+def check_time(t0: float, limit: float | None) -> None:
+    if limit is not None and time.perf_counter() - t0 > limit:
+        raise TimeLimit
+
+
+@dataclasses.dataclass(frozen=True)
+class Batch:
+    """Specs prepared for the fast root-finder (`prepare`): their arrays with the in-house
+    (US76) density, bounds, the in-house initial guess, ground velocities."""
+    sa: eq.SpecArrays
+    lo: np.ndarray
+    hi: np.ndarray
+    guess: np.ndarray
+    v_ground_ned: list
+
+
+def prepare(solver, specs: Sequence[TrimSpec]) -> Batch:
+    """What the fast root-finder needs of each spec, computed for all at once (numpy's
+    per-call cost on one spec is most of a trim's): every value is elementwise, so a
+    spec's row is the same in any batch (tests/test_trim_jacobian.py checks solve()
+    against solve_many() bit for bit)."""
+    sa = eq.SpecArrays.from_specs(specs, atmosphere.density_kgpm3)
+    lo, hi = eq.bounds(ControlLimits(*solver.limits), sa)
+    guess = eq.initial_guess(solver._guess_airframe, sa, sa.rho_kgpm3)
+    return Batch(sa, lo, hi, guess, sa.v_ground_ned_mps.tolist())
+
+
+def newton(solver, spec: TrimSpec, batch: Batch, i: int, z0, *, t0: float,
+           limit: float | None) -> eq.NewtonResult:
+    """Newton on JSBSim's residual after run_ic and one frozen pass (`state.Frozen.one_pass`:
+    the settled residual's root at a third of the cost) with the in-house model's analytic
+    Jacobian (`jacobian.jacobian_row`, alpha-dot and beta-dot lags included) as the Newton
+    Jacobian, so JSBSim is evaluated for residuals only (`equations.newton_one`; a
+    finite-difference JSBSim Jacobian only after a step that fell short), from the
+    in-house trim. Leaves the FDM at its last evaluation, the returned unknowns.
+
+    The one term the in-house airframe (paper level) does not share with the full level
+    is the thrust law (aircraft/maraal/thrust.xml): the Newton Jacobian's thrust slope
+    d T / d throttle is JSBSim's own, for the first step the secant from the warm start's
+    throttle to the one where JSBSim's thrust equals the in-house trim's (`throttle_for`,
+    probes at the first evaluation's state), then the secant over the thrust JSBSim
+    reported at the last two throttles evaluated."""
+    af = solver._guess_airframe
+    # warm start: the in-house trim (same airframe files; the in-house density, US76,
+    # 1e-8 off JSBSim's), converged or not
+    lo, hi, vg = batch.lo[i], batch.hi[i], batch.v_ground_ned[i]
+    z0 = np.asarray(z0, dtype=float).reshape(6)
+    warm = inhouse.solve_row(af, batch.sa, i, lo, hi, z0, tol=WARM_TOL)
+    z0 = (warm.z[0] if np.all(np.isfinite(warm.z[0])) else z0).tolist()
+    frozen, scale = solver._frozen, _INV_SCALE
+    crab = spec.lateral == "crab"
+    wind = list(spec.wind_ned_mps)
+    g = float(dyn.gravity_mps2(af, spec.altitude_m))
+    thrust: list[tuple[float, float]] = []     # (throttle, JSBSim's thrust [N]) per evaluation
+    counts = solver._counts
+    counts["trims"] += 1
+    # the unknowns of the last evaluation; JSBSim's density; the thrust slope of the
+    # first step (None: the secant of the evaluations)
+    ctx = {"last": None, "rho": None, "first_slope": None, "tangent": None}
+    V, rho_ih = spec.airspeed_mps, float(batch.sa.rho_kgpm3[i])
+    target = float(thrust_N(af, z0[5], V, rho_ih))   # the in-house trim's thrust
+
+    def fun(z):
+        check_time(t0, limit)
+        counts["evaluations"] += 1
+        # the first evaluation from a canonical IC (jst.load_canonical_ic), then this
+        # trim's own evaluations only: the result depends on the spec alone
+        first = ctx["last"] is None
+        acc = frozen.one_pass(solver._state(spec, vg, z), canonical=first)
+        ctx["last"] = list(z)
+        T = frozen.thrust()
+        thrust.append((z[5], T))
+        if first:
+            ctx["rho"] = frozen.get(P.rho)
+            # the full level's thrust law is not the in-house one: where does JSBSim's
+            # thrust reach the in-house trim's (thrust probes at this state)? The first
+            # step's thrust slope is the secant to there
+            if abs(T - target) > THRUST_RTOL * max(abs(target), 1.0):
+                thr, T_thr, ctx["tangent"] = throttle_for(solver, target, z[5], lo[5], hi[5], T)
+                if thr != z[5]:
+                    ctx["first_slope"] = (T_thr - T) / (thr - z[5])
+        return [a * k for a, k in zip(acc, scale)]
+
+    def slope():
+        # the first step: the secant to the throttle of the in-house trim's thrust; then
+        # the secant of the last two evaluations once they are close (1e-3), the
+        # probes' tangent there before
+        if len(thrust) == 1:
+            return ctx["first_slope"]
+        (t1, T1), (t2, T2) = thrust[-1], thrust[-2]
+        if t1 != t2 and (abs(t1 - t2) < 1e-3 or ctx["tangent"] is None):
+            return (T1 - T2) / (t1 - t2)
+        return ctx["tangent"]
+
+    def model_jac(z):
+        # the model's Jacobian at the warm start, its thrust column (linear in the
+        # slope) at the current slope: the later steps move the attitude and the
+        # deflections by ~the residual, which moves the rest of it by as little
+        k = slope()
+        if "J0" not in ctx:
+            J = jac.jacobian_row(af, crab=crab, z=z, v_ground_ned=vg, wind_ned=wind, altitude_m=spec.altitude_m,
+                                 rho_kgpm3=ctx["rho"], track_rad=spec.track_rad, lagged=True,
+                                 thrust_slope_n=k, gravity_mps2_=g)
+            if not k:
+                return J
+            ctx["J0"], ctx["k0"] = J, k
+        J0, k0 = ctx["J0"], ctx["k0"]
+        r = k / k0
+        return [[*row[:5], row[5] * r] for row in J0]
+
+    def fd_jac(z, f):
+        counts["fd_jacobians"] += 1
+        J = np.empty((6, 6))
+        for j in range(6):
+            h = FD_STEP if z[j] + FD_STEP <= hi[j] else -FD_STEP
+            zp = list(z)
+            zp[j] += h
+            J[:, j] = (np.asarray(fun(zp)) - f) / h
+        return J
+
+    nr = eq.newton_one(fun, model_jac, z0, lo, hi, tol=ROOT_TOL, max_iter=30, fd_jac=fd_jac,
+                       reuse_below=REUSE_BELOW)
+    if ctx["last"] != nr.z[0].tolist():       # (newton_one evaluates its result last)
+        frozen.one_pass(solver._state(spec, vg, nr.z[0]))
+    return nr
+
+def throttle_for(solver, target_n: float, thr: float, lo: float, hi: float, thrust_n: float,
+                 max_probes: int = 12) -> tuple[float, float, float | None]:
+    """(throttle, thrust [N], slope [N] there) where JSBSim's thrust is ``target_n`` at the
+    state the FDM holds, given that throttle ``thr`` gives ``thrust_n``: a secant on
+    `state.Frozen.thrust_at` probes kept in [lo, hi], to THRUST_RTOL of the thrust; the slope
+    is the last secant (None: no probe was needed)."""
+    frozen = solver._frozen
+    a, Ta = thr, thrust_n
+    b = min(max(a + (target_n - Ta) / max(float(thrust_slope_N(solver._guess_airframe, a)), 1e-9), lo), hi)
+    slope = None
+    for _ in range(max_probes):
+        if abs(Ta - target_n) <= THRUST_RTOL * max(abs(target_n), 1.0) or b == a:
+            break
+        Tb = frozen.thrust_at(b)
+        if Tb == Ta:
+            break
+        slope = (Tb - Ta) / (b - a)
+        a, Ta, b = b, Tb, min(max(b + (target_n - Tb) / slope, lo), hi)
+    return a, Ta, slope
