@@ -143,3 +143,34 @@ def test_a_fast_trim_depends_on_its_spec_alone():
     reversed_ = [key(r) for r in solver.solve_many(specs[::-1])][::-1]
     assert batch[:3] == alone and batch == reversed_
     assert sum(b[0] for b in batch) >= 8
+
+
+def test_analytic_jacobian_of_a_randomised_airframe():
+    """A randomised airframe (`randomise.airframe_with`): a payload off the CG (moment arms of
+    the aerodynamic force and of the thrust) and a thrust half linear, half propeller (the
+    thrust family): the Jacobian still matches central differences (1e-7, as above), and the
+    in-house root converges there as it does on the nominal airframe."""
+    from wind_factory.randomise.parameters import airframe_with
+    solver = InhouseSolver(method="root")
+    af = airframe_with(solver.airframe, {"payload/mass-kg": 2.0, "payload/x-m": 0.95, "payload/z-m": 0.08,
+                                         "maraal/thrust/propeller-fraction": 0.5, "maraal/propeller/C-prop": 1.0,
+                                         "maraal/propeller/k-motor-mps": 50.0})
+    assert any(af.aero_arm_b_m) and any(af.thrust_arm_b_m) and af.thrust.propeller_fraction == 0.5
+    solver.airframe = af
+    specs = crosscheck_specs(120, seed=5)
+    sa = eq.SpecArrays.from_specs(specs, atmosphere.density_kgpm3)
+    idx = np.nonzero(np.isfinite(sa.ground_speed_mps))[0]
+    z = eq.initial_guess(af, sa, sa.rho_kgpm3)[idx] + np.random.default_rng(1).normal(0.0, 0.03, (len(idx), 6))
+    Ja = jac.jacobian_batch(af, sa, z, idx)
+    h = 1e-6
+    Jn = np.empty_like(Ja)
+    for j in range(6):
+        zp, zm = z.copy(), z.copy()
+        zp[:, j] += h
+        zm[:, j] -= h
+        Jn[:, :, j] = (solver._residual(sa, zp, idx) - solver._residual(sa, zm, idx)) / (2 * h)
+    assert np.max(np.abs(Ja - Jn) / np.abs(Jn).max(axis=(1, 2))[:, None, None]) < 1e-7
+    res = solver.solve_many(specs)
+    nominal = InhouseSolver(method="root").solve_many(specs)
+    assert sum(r.converged for r in res) >= sum(r.converged for r in nominal) - 5
+    assert all(r.residual_max < 1e-9 for r in res if r.converged)

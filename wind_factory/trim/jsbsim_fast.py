@@ -126,7 +126,8 @@ def newton(solver, spec: TrimSpec, batch: Batch, i: int, z0, *, t0: float,
             # thrust reach the in-house trim's (thrust probes at this state)? The first
             # step's thrust slope is the secant to there
             if abs(T - target) > THRUST_RTOL * max(abs(target), 1.0):
-                thr, T_thr, ctx["tangent"] = throttle_for(solver, target, z[5], lo[5], hi[5], T)
+                thr, T_thr, ctx["tangent"] = throttle_for(solver, target, z[5], lo[5], hi[5], T,
+                                                          float(thrust_slope_N(af, z[5], V, rho_ih)))
                 if thr != z[5]:
                     ctx["first_slope"] = (T_thr - T) / (thr - z[5])
         return [a * k for a, k in zip(acc, scale)]
@@ -175,14 +176,14 @@ def newton(solver, spec: TrimSpec, batch: Batch, i: int, z0, *, t0: float,
     return nr
 
 def throttle_for(solver, target_n: float, thr: float, lo: float, hi: float, thrust_n: float,
-                 max_probes: int = 12) -> tuple[float, float, float | None]:
+                 slope_n: float, max_probes: int = 12) -> tuple[float, float, float | None]:
     """(throttle, thrust [N], slope [N] there) where JSBSim's thrust is ``target_n`` at the
     state the FDM holds, given that throttle ``thr`` gives ``thrust_n``: a secant on
     `state.Frozen.thrust_at` probes kept in [lo, hi], to THRUST_RTOL of the thrust; the slope
     is the last secant (None: no probe was needed)."""
     frozen = solver._frozen
     a, Ta = thr, thrust_n
-    b = min(max(a + (target_n - Ta) / max(float(thrust_slope_N(solver._guess_airframe, a)), 1e-9), lo), hi)
+    b = min(max(a + (target_n - Ta) / max(slope_n, 1e-9), lo), hi)   # slope_n: the in-house law's
     slope = None
     for _ in range(max_probes):
         if abs(Ta - target_n) <= THRUST_RTOL * max(abs(target_n), 1.0) or b == a:
