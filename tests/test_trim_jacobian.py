@@ -150,11 +150,14 @@ def test_analytic_jacobian_of_a_randomised_airframe():
     the aerodynamic force and of the thrust) and a thrust half linear, half propeller (the
     thrust family): the Jacobian still matches central differences (1e-7, as above), and the
     in-house root converges there as it does on the nominal airframe."""
+    from wind_factory.jsbsim.properties import Declared, P
     from wind_factory.randomise.parameters import airframe_with
     solver = InhouseSolver(method="root")
+    declared = lambda suffix: P.declared("maraal", suffix).name  # noqa: E731
     af = airframe_with(solver.airframe, {"payload/mass-kg": 2.0, "payload/x-m": 0.95, "payload/z-m": 0.08,
-                                         "maraal/thrust/propeller-fraction": 0.5, "maraal/propeller/C-prop": 1.0,
-                                         "maraal/propeller/k-motor-mps": 50.0})
+                                         declared(Declared.propeller_fraction): 0.5,
+                                         declared(Declared.propeller_c): 1.0,
+                                         declared(Declared.propeller_k_motor_mps): 50.0})
     assert any(af.aero_arm_b_m) and any(af.thrust_arm_b_m) and af.thrust.propeller_fraction == 0.5
     solver.airframe = af
     specs = crosscheck_specs(120, seed=5)
