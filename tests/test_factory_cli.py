@@ -174,7 +174,12 @@ def test_signal_then_resume_equals_an_undisturbed_run(tmp_path, sig):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     _wait_for_part(parts, proc)
     proc.send_signal(sig)
-    _, err = proc.communicate(timeout=60)
+    try:
+        _, err = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:  # hung after the signal: stop it, do not leave it running
+        proc.kill()
+        proc.communicate()
+        pytest.fail(f"build_dataset did not exit within 60 s of signal {sig}")
     assert proc.returncode == 128 + sig, err
     assert "--resume" in err and "Traceback" not in err
     assert not out.exists()

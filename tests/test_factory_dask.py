@@ -92,11 +92,14 @@ def test_jsbsim_on_the_scheduler_pair_equals_multiprocessing(dask_pair, tmp_path
 
 
 def test_worker_killed_by_the_fault_hook_on_a_localcluster(fake_reference, tmp_path, monkeypatch):
+    """The Dask engine counts the chunks that ran again: chunk 3, and any chunk the killed
+    worker had finished whose result the client had not fetched yet (it lived in that
+    worker's memory), so 1 or more (2 seen once in a loaded suite run); the data are the same."""
     monkeypatch.setenv("WIND_FACTORY_FAULT_KILL_CHUNK", "3")
     monkeypatch.setenv("WIND_FACTORY_FAULT_MARKER", str(tmp_path / "fired"))
     rep = _build(replace(FAKE, engine="dask", workers=2), tmp_path / "k.parquet")
     assert (tmp_path / "fired").exists()  # the worker did kill itself in chunk 3
-    assert rep.worker_restarts == 1
+    assert rep.worker_restarts >= 1
     assert _same(rep.out, fake_reference)
 
 
