@@ -128,25 +128,32 @@ class InhouseSolver:
         dt = (time.perf_counter() - t0) / len(specs)
         return self._results(specs, sa, z, res, conv, iters, dt, lo, hi, [None] * len(specs))
 
+    def _one_spec(self, spec: TrimSpec, t0: float):
+        """(spec arrays, bounds, None) of one spec, or (.., .., the failed result) when its
+        ground speed is not finite (no trim to look for)."""
+        sa = eq.SpecArrays.from_specs([spec], atmosphere.density_kgpm3)
+        lo, hi = eq.bounds(self.airframe.limits, sa)
+        if np.isfinite(sa.ground_speed_mps[0]):
+            return sa, lo, hi, None
+        return sa, lo, hi, self._results([spec], sa, np.full((1, 6), np.nan), np.full((1, 6), np.nan),
+                                         np.zeros(1, bool), np.zeros(1, int), time.perf_counter() - t0,
+                                         lo, hi, [None])[0]
+
     def _solve_one(self, spec: TrimSpec) -> TrimResult:
         """One spec: `equations.newton_one` on Python floats with the analytic Jacobian."""
         t0 = time.perf_counter()
-        sa = eq.SpecArrays.from_specs([spec], atmosphere.density_kgpm3)
-        lo, hi = eq.bounds(self.airframe.limits, sa)
-        if not np.isfinite(sa.ground_speed_mps[0]):
-            return self._results([spec], sa, np.full((1, 6), np.nan), np.full((1, 6), np.nan),
-                                 np.zeros(1, bool), np.zeros(1, int), time.perf_counter() - t0, lo, hi, [None])[0]
+        sa, lo, hi, failed = self._one_spec(spec, t0)
+        if failed is not None:
+            return failed
         nr = solve_row(self.airframe, sa, 0, lo[0], hi[0])
         return self._results([spec], sa, nr.z, nr.residual, nr.converged, nr.iterations,
                              time.perf_counter() - t0, lo, hi, [None])[0]
 
     def _solve_slsqp(self, spec: TrimSpec) -> TrimResult:
         t0 = time.perf_counter()
-        sa = eq.SpecArrays.from_specs([spec], atmosphere.density_kgpm3)
-        lo, hi = eq.bounds(self.airframe.limits, sa)
-        if not np.isfinite(sa.ground_speed_mps[0]):
-            return self._results([spec], sa, np.full((1, 6), np.nan), np.full((1, 6), np.nan),
-                                 np.zeros(1, bool), np.zeros(1, int), time.perf_counter() - t0, lo, hi, [None])[0]
+        sa, lo, hi, failed = self._one_spec(spec, t0)
+        if failed is not None:
+            return failed
         z0 = eq.initial_guess(self.airframe, sa, sa.rho_kgpm3)[0]
         idx0 = np.zeros(1, dtype=int)
         step = 1e-7
