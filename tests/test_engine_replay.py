@@ -26,9 +26,10 @@ from wind_factory import dataset as ds
 from wind_factory.factory import BuildConfig, SamplingConfig, build_dataset
 from wind_factory.jsbsim.location import jsbsim_root_dir
 from wind_factory.jsbsim.properties import ACCELERATIONS, P, get
-from wind_factory.jsbsim.units import FT_TO_M
 from wind_factory.trim import TrimSpec, make_solver
 from wind_factory.trim.jsbsim_trim import JSBSIM_ACC_TOL
+
+from trim_helpers import write_row_ic_and_wind
 
 PA28_FINE_STOP_DEG = 11.0        # propC8v.xml <minpitch>
 
@@ -60,17 +61,8 @@ def replay(row: dict, settings: dict, *, start: bool = True, blade_angle: bool =
     fdm.set_debug_level(0)
     assert fdm.load_model("pa28")
     fdm.set_dt(1.0 / 120.0)
-    # 1. the IC from the row
-    for prop, value in ((P.ic_h, row["altitude_m"] / FT_TO_M), (P.ic_lat, row["latitude_deg"]),
-                        (P.ic_lon, row["longitude_deg"]), (P.ic_phi, row["phi_rad"]),
-                        (P.ic_theta, row["theta_rad"]), (P.ic_psi, row["psi_rad"]),
-                        (P.ic_u, row["u_b_mps"] / FT_TO_M), (P.ic_v, row["v_b_mps"] / FT_TO_M),
-                        (P.ic_w, row["w_b_mps"] / FT_TO_M), (P.ic_p, 0.0), (P.ic_q, 0.0), (P.ic_r, 0.0)):
-        fdm[prop.name] = value
-    fdm.run_ic()
-    # 2. the wind in the gusts
-    for prop, col in ((P.gust_n, "wind_n_mps"), (P.gust_e, "wind_e_mps"), (P.gust_d, "wind_d_mps")):
-        fdm[prop.name] = row[col] / FT_TO_M
+    # 1-2. the IC from the row, run_ic, the wind in the gusts
+    write_row_ic_and_wind(fdm, row)
     # 3. the commands and the engine settings
     for prop, col in ((P.elevator_cmd, "elevator_cmd"), (P.aileron_cmd, "aileron_cmd"),
                       (P.rudder_cmd, "rudder_cmd"), (P.engine_fcs(0, "throttle-cmd-norm"), "throttle")):

@@ -26,9 +26,10 @@ from wind_factory.airframe import load_airframe
 from wind_factory.factory import BuildConfig, build_dataset, cli
 from wind_factory.factory.aircraft import REPO_ROOT
 from wind_factory.jsbsim.properties import ACCELERATIONS, P, get
-from wind_factory.jsbsim.units import FT_TO_M
 from wind_factory.randomise import RandomiseError, load_randomise, nominal_parameters
 from wind_factory.trim.jsbsim_trim import JSBSIM_ACC_TOL
+
+from trim_helpers import write_row_ic_and_wind
 
 EXAMPLE = REPO_ROOT / "aircraft" / "maraal" / "randomise.toml"
 PARAM = ds.PARAM_PREFIX
@@ -88,15 +89,7 @@ def _plain_replay(row, model, pcols, with_params):
         for c in pcols:
             prop = P.parameter(c[len(PARAM):])
             fdm[prop.name] = row[c] / prop.to_si
-    for prop, value in ((P.ic_h, row["altitude_m"] / FT_TO_M), (P.ic_lat, row["latitude_deg"]),
-                        (P.ic_lon, row["longitude_deg"]), (P.ic_phi, row["phi_rad"]),
-                        (P.ic_theta, row["theta_rad"]), (P.ic_psi, row["psi_rad"]),
-                        (P.ic_u, row["u_b_mps"] / FT_TO_M), (P.ic_v, row["v_b_mps"] / FT_TO_M),
-                        (P.ic_w, row["w_b_mps"] / FT_TO_M), (P.ic_p, 0.0), (P.ic_q, 0.0), (P.ic_r, 0.0)):
-        fdm[prop.name] = value
-    fdm.run_ic()
-    for prop, col in ((P.gust_n, "wind_n_mps"), (P.gust_e, "wind_e_mps"), (P.gust_d, "wind_d_mps")):
-        fdm[prop.name] = row[col] / FT_TO_M
+    write_row_ic_and_wind(fdm, row)  # README's replay, steps 1-2
     for prop, col in ((P.elevator_cmd, "elevator_cmd"), (P.aileron_cmd, "aileron_cmd"),
                       (P.rudder_cmd, "rudder_cmd"), (P.throttle_cmd, "throttle")):
         fdm[prop.name] = row[col]

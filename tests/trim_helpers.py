@@ -31,3 +31,20 @@ def random_specs(n, seed, lateral=None):
                             wind_ned_mps=(wh * math.cos(wd), wh * math.sin(wd), rng.uniform(-2, 2)),
                             lateral=lateral or ("crab" if i % 2 else "sideslip")))
     return out
+
+
+def write_row_ic_and_wind(fdm, row) -> None:
+    """README's "Replaying a stored trim" steps 1-2 on a plain FGFDMExec: the row's initial
+    condition (position, attitude, body velocities, zero rates) in JSBSim's own units, run_ic,
+    then the row's wind in the gust properties. Property names from the registry only."""
+    from wind_factory.jsbsim.properties import P
+    from wind_factory.jsbsim.units import FT_TO_M
+    for prop, value in ((P.ic_h, row["altitude_m"] / FT_TO_M), (P.ic_lat, row["latitude_deg"]),
+                        (P.ic_lon, row["longitude_deg"]), (P.ic_phi, row["phi_rad"]),
+                        (P.ic_theta, row["theta_rad"]), (P.ic_psi, row["psi_rad"]),
+                        (P.ic_u, row["u_b_mps"] / FT_TO_M), (P.ic_v, row["v_b_mps"] / FT_TO_M),
+                        (P.ic_w, row["w_b_mps"] / FT_TO_M), (P.ic_p, 0.0), (P.ic_q, 0.0), (P.ic_r, 0.0)):
+        fdm[prop.name] = value
+    fdm.run_ic()
+    for prop, col in ((P.gust_n, "wind_n_mps"), (P.gust_e, "wind_e_mps"), (P.gust_d, "wind_d_mps")):
+        fdm[prop.name] = row[col] / FT_TO_M
