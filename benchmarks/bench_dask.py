@@ -6,9 +6,8 @@ one machine.
    ``engine='dask'`` (a LocalCluster) on the same number of workers (2), side by side, in
    rounds of alternating order; the ratio dask / multiprocessing of the trims/s of the
    whole build, each engine starting its own processes (target >= 0.9), and of the solve
-   phase alone. Whether the two datasets are identical is printed too
-   (with --solver-scope chunk they must be; with a reused JSBSim solver they differ at
-   round-off, issue 10 item 11).
+   phase alone. Whether the two datasets are identical is printed too (they must be, at
+   either solver scope: every JSBSim trim starts from the canonical initial condition).
 2. Overhead: a null solver (no work) on a real ``dask scheduler`` + ``dask worker
    --nworkers 2 --nthreads 1`` pair on localhost, chunks of 1 and of 200 rows:
    o_w  the per-chunk latency a worker slot pays (W * wall / chunks - null solve time),
