@@ -2,7 +2,7 @@
 one machine.
 
 1. Throughput: the same BuildConfig (default: JSBSim at full fidelity, the README's main
-   job, 1,500 specs in chunks of 50) built with ``engine='multiprocessing'`` and with
+   job, 10,000 specs in chunks of 250) built with ``engine='multiprocessing'`` and with
    ``engine='dask'`` (a LocalCluster) on the same number of workers (2), side by side, in
    rounds of alternating order; the ratio dask / multiprocessing of the trims/s of the
    whole build, each engine starting its own processes (target >= 0.9), and of the solve
@@ -34,7 +34,7 @@ one machine.
    are ~100 bytes per trim). On a 2-core machine o_w also holds the CPU the scheduler and
    the client take from the workers, so it is an upper bound.
 
-    python benchmarks/bench_dask.py [--samples 1500] [--chunk-size 50] [--workers 2] [--rounds 2]
+    python benchmarks/bench_dask.py [--samples 10000] [--chunk-size 250] [--workers 2] [--rounds 2]
                                     [--backend jsbsim] [--solver-scope worker] [--json F]
 
 Timings depend on the machine (its CPU count is printed); compare ratios, not numbers.
@@ -252,8 +252,8 @@ def chunk_size_for(w: int, t: float, m: dict, s_max: int = 1_000_000) -> dict:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--samples", type=int, default=1500)
-    p.add_argument("--chunk-size", type=int, default=50)
+    p.add_argument("--samples", type=int, default=10000)
+    p.add_argument("--chunk-size", type=int, default=250)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--backend", choices=("jsbsim", "inhouse"), default="jsbsim")
     p.add_argument("--solver-scope", choices=("worker", "chunk"), default="worker")
