@@ -25,11 +25,11 @@ import pytest
 from wind_factory import dataset as ds
 from wind_factory.factory import BuildConfig, SamplingConfig, build_dataset
 from wind_factory.jsbsim.location import jsbsim_root_dir
-from wind_factory.jsbsim.properties import ACCELERATIONS, P, get
+from wind_factory.jsbsim.properties import P, get
 from wind_factory.trim import TrimSpec, make_solver
 from wind_factory.trim.jsbsim_trim import JSBSIM_ACC_TOL
 
-from trim_helpers import write_row_ic_and_wind
+from trim_helpers import frozen_accelerations, write_row_ic_and_wind
 
 PA28_FINE_STOP_DEG = 11.0        # propC8v.xml <minpitch>
 
@@ -93,15 +93,7 @@ def replay(row: dict, settings: dict, *, start: bool = True, blade_angle: bool =
                 break
             prev = fdm[rpm]
     # 6. the accelerations at the frozen state
-    fdm.suspend_integration()
-    fdm.set_trim_status(True)
-    prev = None
-    for _ in range(40):
-        fdm.run()
-        acc = np.array([get(fdm, a) for a in ACCELERATIONS])
-        if prev is not None and np.array_equal(acc, prev):
-            break
-        prev = acc
+    acc = frozen_accelerations(fdm, 40)
     return acc, fdm[rpm], get(fdm, P.engine(0, "thrust-lbs"))
 
 

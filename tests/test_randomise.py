@@ -25,11 +25,11 @@ from wind_factory import dataset as ds
 from wind_factory.airframe import load_airframe
 from wind_factory.factory import BuildConfig, build_dataset, cli
 from wind_factory.factory.aircraft import REPO_ROOT
-from wind_factory.jsbsim.properties import ACCELERATIONS, P, get
+from wind_factory.jsbsim.properties import P
 from wind_factory.randomise import RandomiseError, load_randomise, nominal_parameters
 from wind_factory.trim.jsbsim_trim import JSBSIM_ACC_TOL
 
-from trim_helpers import write_row_ic_and_wind
+from trim_helpers import frozen_accelerations, write_row_ic_and_wind
 
 EXAMPLE = REPO_ROOT / "aircraft" / "maraal" / "randomise.toml"
 PARAM = ds.PARAM_PREFIX
@@ -93,16 +93,7 @@ def _plain_replay(row, model, pcols, with_params):
     for prop, col in ((P.elevator_cmd, "elevator_cmd"), (P.aileron_cmd, "aileron_cmd"),
                       (P.rudder_cmd, "rudder_cmd"), (P.throttle_cmd, "throttle")):
         fdm[prop.name] = row[col]
-    fdm.suspend_integration()
-    fdm.set_trim_status(True)
-    last = None
-    for _ in range(60):
-        fdm.run()
-        acc = np.array([get(fdm, p) for p in ACCELERATIONS])
-        if last is not None and np.array_equal(acc, last):
-            break
-        last = acc
-    return acc
+    return frozen_accelerations(fdm, 60)
 
 
 def _replay(rows, model, *, with_params=True):

@@ -42,6 +42,18 @@ def _row_jacobian(af, sa, i, z, *, lagged=False, rho=None):
         track_rad=float(sa.track_rad[i]), lagged=lagged), dtype=float)
 
 
+def _central_jacobian(solver, sa, z, idx, h=1e-6):
+    """Central differences (step h) of the in-house residual in each of the 6 unknowns: the
+    independent reference of the analytic Jacobian (truncation error ~h^2, round-off ~eps/h)."""
+    Jn = np.empty((len(idx), 6, 6))
+    for j in range(6):
+        zp, zm = z.copy(), z.copy()
+        zp[:, j] += h
+        zm[:, j] -= h
+        Jn[:, :, j] = (solver._residual(sa, zp, idx) - solver._residual(sa, zm, idx)) / (2 * h)
+    return Jn
+
+
 def test_analytic_jacobian_matches_central_differences_of_the_residual():
     solver = InhouseSolver(method="batched")
     specs = crosscheck_specs(300, seed=2)
@@ -51,13 +63,7 @@ def test_analytic_jacobian_matches_central_differences_of_the_residual():
     z = eq.initial_guess(solver.airframe, sa, sa.rho_kgpm3)[idx]
     z = z + np.random.default_rng(0).normal(0.0, 0.03, z.shape)   # off the trims too
     Ja = jac.jacobian_batch(solver.airframe, sa, z, idx)
-    h = 1e-6
-    Jn = np.empty_like(Ja)
-    for j in range(6):
-        zp, zm = z.copy(), z.copy()
-        zp[:, j] += h
-        zm[:, j] -= h
-        Jn[:, :, j] = (solver._residual(sa, zp, idx) - solver._residual(sa, zm, idx)) / (2 * h)
+    Jn = _central_jacobian(solver, sa, z, idx)
     scale = np.abs(Jn).max(axis=(1, 2))[:, None, None]
     assert np.max(np.abs(Ja - Jn) / scale) < 1e-7
     # one spec on Python floats: the same expressions
@@ -165,13 +171,7 @@ def test_analytic_jacobian_of_a_randomised_airframe():
     idx = np.nonzero(np.isfinite(sa.ground_speed_mps))[0]
     z = eq.initial_guess(af, sa, sa.rho_kgpm3)[idx] + np.random.default_rng(1).normal(0.0, 0.03, (len(idx), 6))
     Ja = jac.jacobian_batch(af, sa, z, idx)
-    h = 1e-6
-    Jn = np.empty_like(Ja)
-    for j in range(6):
-        zp, zm = z.copy(), z.copy()
-        zp[:, j] += h
-        zm[:, j] -= h
-        Jn[:, :, j] = (solver._residual(sa, zp, idx) - solver._residual(sa, zm, idx)) / (2 * h)
+    Jn = _central_jacobian(solver, sa, z, idx)
     assert np.max(np.abs(Ja - Jn) / np.abs(Jn).max(axis=(1, 2))[:, None, None]) < 1e-7
     res = solver.solve_many(specs)
     nominal = InhouseSolver(method="root").solve_many(specs)

@@ -48,3 +48,21 @@ def write_row_ic_and_wind(fdm, row) -> None:
     fdm.run_ic()
     for prop, col in ((P.gust_n, "wind_n_mps"), (P.gust_e, "wind_e_mps"), (P.gust_d, "wind_d_mps")):
         fdm[prop.name] = row[col] / FT_TO_M
+
+
+def frozen_accelerations(fdm, max_passes: int):
+    """README's replay, last step: the body accelerations at the frozen state (integration
+    suspended, trim status on), run until two passes give the same values (at most
+    ``max_passes``), as a numpy array in the registry's SI units."""
+    import numpy as np
+    from wind_factory.jsbsim.properties import ACCELERATIONS, get
+    fdm.suspend_integration()
+    fdm.set_trim_status(True)
+    last = None
+    for _ in range(max_passes):
+        fdm.run()
+        acc = np.array([get(fdm, p) for p in ACCELERATIONS])
+        if last is not None and np.array_equal(acc, last):
+            break
+        last = acc
+    return acc
