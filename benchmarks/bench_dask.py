@@ -1,11 +1,11 @@
-"""The Dask engine against the multiprocessing pool, in one run, and what it predicts past
+"""The Dask runner against the multiprocessing pool, in one run, and what it predicts past
 one machine.
 
 1. Throughput: the same BuildConfig (default: JSBSim at full fidelity, the README's main
-   job, 10,000 specs in chunks of 250) built with ``engine='multiprocessing'`` and with
-   ``engine='dask'`` (a LocalCluster) on the same number of workers (2), side by side, in
+   job, 10,000 specs in chunks of 250) built with ``runner='multiprocessing'`` and with
+   ``runner='dask'`` (a LocalCluster) on the same number of workers (2), side by side, in
    rounds of alternating order; the ratio dask / multiprocessing of the trims/s of the
-   whole build, each engine starting its own processes (target >= 0.9), and of the solve
+   whole build, each runner starting its own processes (target >= 0.9), and of the solve
    phase alone. Whether the two datasets are identical is printed too (they must be, at
    either solver scope: every JSBSim trim starts from the canonical initial condition).
 2. Overhead: a null solver (no work) on a real ``dask scheduler`` + ``dask worker
@@ -57,10 +57,11 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from bench_factory import NullSolver, make_null_solver  # noqa: E402  (this folder)
+
 from wind_factory import dataset as ds  # noqa: E402
 from wind_factory.factory import BuildConfig, SamplingConfig, build_dataset, sample_specs  # noqa: E402
-from wind_factory.factory.dask_engine import DaskEngine  # noqa: E402
-from bench_factory import NullSolver, make_null_solver  # noqa: E402  (this folder)
+from wind_factory.runner.dask_runner import DaskRunner  # noqa: E402
 
 DASK = Path(sys.executable).with_name("dask")
 TARGET_RATIO = 0.9
@@ -81,16 +82,16 @@ def per_trim_s(backend: str, fidelity: str | None, n: int = 200) -> float:
     return (time.perf_counter() - t0) / n
 
 
-def _one_build(cfg: BuildConfig, engine: str, path: Path) -> dict:
-    c = replace(cfg, engine=engine)
+def _one_build(cfg: BuildConfig, runner: str, path: Path) -> dict:
+    c = replace(cfg, runner=runner)
     t0 = time.perf_counter()
-    eng = DaskEngine(workers=c.workers) if engine == "dask" else None
+    eng = DaskRunner(workers=c.workers) if runner == "dask" else None
     startup = 0.0
     try:
         if eng is not None:
             eng.open()
             startup = time.perf_counter() - t0
-        rep = build_dataset(c, path, progress=False, overwrite=True, engine=eng)
+        rep = build_dataset(c, path, progress=False, overwrite=True, runner=eng)
     finally:
         if eng is not None:
             eng.close()
@@ -101,8 +102,8 @@ def _one_build(cfg: BuildConfig, engine: str, path: Path) -> dict:
 
 
 def throughput(cfg: BuildConfig, tmp: Path, rounds: int) -> dict:
-    """`rounds` rounds, the order of the engines alternating (drift on a shared machine
-    cancels); ratio = dask / multiprocessing trims/s of the whole build (each engine's
+    """`rounds` rounds, the order of the runners alternating (drift on a shared machine
+    cancels); ratio = dask / multiprocessing trims/s of the whole build (each runner's
     process start-up included) and of the solve phase alone."""
     out: dict = {"rounds": []}
     for k in range(rounds):
@@ -163,21 +164,21 @@ def overhead(workers: int, tmp: Path, sizes=((1, 400), (200, 20))) -> dict:
             null_t = _null_row_s(cfg)
             plan = cfg.resolve()  # resolved outside the timing: its cost is per build, not per chunk
             row: dict = {"chunk_size": size, "chunks": chunks, "null_solve_s_per_row": null_t}
-            for engine in ("dask", "multiprocessing"):
-                eng = _Timed(DaskEngine(address=addr) if engine == "dask" else
-                             replace(cfg, engine=engine).make_engine())
+            for runner in ("dask", "multiprocessing"):
+                eng = _Timed(DaskRunner(address=addr) if runner == "dask" else
+                             replace(cfg, runner=runner).make_runner())
                 eng.open()
                 s0, c0 = _cpu_s(sched), time.process_time()
-                rep = build_dataset(plan, tmp / f"null_{engine}_{size}.parquet",
-                                    progress=False, overwrite=True, engine=eng)
+                rep = build_dataset(plan, tmp / f"null_{runner}_{size}.parquet",
+                                    progress=False, overwrite=True, runner=eng)
                 wall, cpu, s_cpu = (rep.solve_wall_s, time.process_time() - c0,
                                     _cpu_s(sched) - s0)
                 eng.close()
-                row[engine] = {"solve_wall_s": wall, "client_cpu_s_per_chunk": eng.cpu_s / chunks,
+                row[runner] = {"solve_wall_s": wall, "client_cpu_s_per_chunk": eng.cpu_s / chunks,
                                "client_tail_cpu_s_per_row": (cpu - eng.cpu_s) / n,
                                "worker_latency_s_per_chunk": workers * wall / chunks - size * null_t,
                                **({"scheduler_cpu_s_per_chunk": s_cpu / chunks}
-                                  if engine == "dask" else {})}
+                                  if runner == "dask" else {})}
             runs.append(row)
     finally:
         for p in procs:
@@ -199,19 +200,19 @@ def overhead(workers: int, tmp: Path, sizes=((1, 400), (200, 20))) -> dict:
 
 
 class _Timed:
-    """An engine whose `run` records this process's CPU time (the client's, in the solve
+    """A runner whose `run` records this process's CPU time (the client's, in the solve
     phase: gathering results, writing parts, progress), the rest delegated."""
 
-    def __init__(self, engine):
-        self.engine, self.cpu_s = engine, 0.0
+    def __init__(self, runner):
+        self.runner, self.cpu_s = runner, 0.0
 
     def __getattr__(self, name):
-        return getattr(self.engine, name)
+        return getattr(self.runner, name)
 
     def run(self, *args, **kwargs):
         c0 = time.process_time()
         try:
-            return self.engine.run(*args, **kwargs)
+            return self.runner.run(*args, **kwargs)
         finally:
             self.cpu_s = time.process_time() - c0
 
@@ -258,7 +259,7 @@ def main(argv=None) -> int:
     p.add_argument("--backend", choices=("jsbsim", "inhouse"), default="jsbsim")
     p.add_argument("--solver-scope", choices=("worker", "chunk"), default="worker")
     p.add_argument("--rounds", type=int, default=2,
-                   help="throughput rounds, the engines' order alternating (default 2)")
+                   help="throughput rounds, the runners' order alternating (default 2)")
     p.add_argument("--json", type=Path, default=None)
     a = p.parse_args(argv)
     cfg = BuildConfig(samples=a.samples, chunk_size=a.chunk_size, workers=a.workers,

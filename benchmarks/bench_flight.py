@@ -15,9 +15,9 @@ import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
+from wind_factory.flight import turbulence as turb  # noqa: E402
 from wind_factory.flight.fleet import fly_one  # noqa: E402
 from wind_factory.flight.simulate import FlightConfig, Simulator, model_name, step_layout  # noqa: E402
-from wind_factory.flight import turbulence as turb  # noqa: E402
 from wind_factory.jsbsim.flight import FlightFDM  # noqa: E402
 
 

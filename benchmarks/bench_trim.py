@@ -24,9 +24,9 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 from wind_factory.jsbsim.fdmexec import open_fdm  # noqa: E402
 from wind_factory.jsbsim.properties import P  # noqa: E402
 from wind_factory.jsbsim.units import FT_TO_M  # noqa: E402
-from wind_factory.crosscheck import crosscheck_specs  # noqa: E402
-from wind_factory.frames import ground_velocity_ned  # noqa: E402
+from wind_factory.model.frames import ground_velocity_ned  # noqa: E402
 from wind_factory.trim import make_solver  # noqa: E402
+from wind_factory.trim.crosscheck import crosscheck_specs  # noqa: E402
 
 
 def bare_jsbsim_loop(specs, model):

@@ -17,8 +17,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wind_factory.estimation import (IDEAL_COLUMNS, TRIANGLE_COLUMNS, error_covariance, floor_rmse,
-                                     model_inversion, wind_triangle_frame, wind_triangle_ideal_frame)
+from wind_factory.estimation import (
+    IDEAL_COLUMNS,
+    TRIANGLE_COLUMNS,
+    error_covariance,
+    floor_rmse,
+    model_inversion,
+    wind_triangle_frame,
+    wind_triangle_ideal_frame,
+)
 from wind_factory.estimation.inversion import MEASURABLE, trusted_columns
 from wind_factory.sensors import load_profile
 

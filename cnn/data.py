@@ -22,6 +22,7 @@ import polars as pl
 
 from cnn.columns import CONVERGED_COLUMN, ID_COLUMN, INPUT_COLUMNS, OUTPUT_COLUMNS
 from wind_factory.dataset import GROUND_VELOCITY_COLUMNS, SCHEMA, ground_velocity_exprs
+from wind_factory.errors import InputError
 
 __all__ = [
     "TRIM_SCHEMA",
@@ -45,7 +46,7 @@ TRIM_SCHEMA: dict[str, pl.DataType] = dict(SCHEMA)
 FILTER_COLUMNS: tuple[str, ...] = ("aircraft", "backend", "fidelity", "lateral_mode")
 
 
-class DataError(ValueError):
+class DataError(InputError):
     """A problem with an input table; the message is a single line for the user."""
 
 

@@ -37,6 +37,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from cnn.columns import INPUT_COLUMNS
+from wind_factory.errors import InputError
 
 __all__ = ["InputSet", "INPUT_SETS", "DEFAULT_INPUT_SET", "FRAMES", "get_input_set", "resolve_frame",
            "feature_names", "InputSetError"]
@@ -49,7 +50,7 @@ _AUTOPILOT = ("airspeed_mps", "v_n_mps", "v_e_mps", "v_d_mps", "phi_rad", "theta
               "altitude_m", *_CONTROLS)
 
 
-class InputSetError(ValueError):
+class InputSetError(InputError):
     """An unknown input set or frame, or a frame the columns cannot support (one line)."""
 
 

@@ -29,6 +29,7 @@ import polars as pl
 from cnn.columns import ID_COLUMN, INPUT_COLUMNS, PREDICTION_COLUMNS
 from cnn.data import DataError, read_table
 from wind_factory.cliargs import Parser
+from wind_factory.errors import InputError
 
 __all__ = ["predict_table", "main"]
 
@@ -90,7 +91,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         df, n_bad = predict_table(a.model, a.data, threads=max(1, a.threads))
         _write(df, out)
-    except (DataError, OSError) as exc:
+    except (InputError, OSError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
     if n_bad:

@@ -14,7 +14,7 @@ import polars as pl
 
 from cnn.columns import INPUT_COLUMNS
 from cnn.data import TRIM_SCHEMA
-from wind_factory.frames import body_to_ned_components
+from wind_factory.model.frames import body_to_ned_components
 
 __all__ = ["wind_function", "make_synthetic_trims", "write_synthetic_trims"]
 

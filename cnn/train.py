@@ -49,14 +49,22 @@ import torch
 from cnn.baselines import CLASSICAL_METHODS, MeanBaseline, OLSBaseline, classical_predictions, floor_metrics
 from cnn.checkpoint import save_checkpoint
 from cnn.columns import COMPONENTS, ID_COLUMN, OUTPUT_COLUMNS
-from cnn.data import DataError, load_trim_frame, split_by_sample_id, write_split
+from cnn.data import load_trim_frame, split_by_sample_id, write_split
 from cnn.framing import build_estimator, features_np, from_frame_np, to_frame_np
-from cnn.inputs import DEFAULT_INPUT_SET, FRAMES, INPUT_SETS, InputSetError, feature_names, get_input_set, resolve_frame
+from cnn.inputs import (
+    DEFAULT_INPUT_SET,
+    FRAMES,
+    INPUT_SETS,
+    feature_names,
+    get_input_set,
+    resolve_frame,
+)
 from cnn.metrics import PAPER_TABLE3, error_metrics
 from cnn.model import ARCHITECTURES, OUTPUT_MODES, build_model
 from cnn.noisy import EXTRA_COLUMNS, NoisySplit, unperturbed_inputs
 from wind_factory.cliargs import Parser, open_fraction, positive_float, positive_int
-from wind_factory.sensors import NoiseProfileError, load_profile
+from wind_factory.errors import InputError
+from wind_factory.sensors import load_profile
 
 __all__ = ["TrainConfig", "FitResult", "fit", "predict_mps", "run", "main", "deterministic"]
 
@@ -473,7 +481,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     cfg = parse_args(argv)
     try:
         run(cfg)
-    except (DataError, NoiseProfileError, InputSetError) as exc:
+    except InputError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:  # e.g. the run folder cannot be written

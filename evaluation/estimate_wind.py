@@ -41,13 +41,14 @@ import numpy as np
 import polars as pl
 
 from wind_factory.cliargs import Parser, positive_float
+from wind_factory.errors import InputError
 from wind_factory.estimation import wind_triangle_frame
-from wind_factory.flight.ekf import PRESETS, run_wind_ekf
 from wind_factory.fileio import atomic_path
-from wind_factory.flight.log import LogError, flights, read_log
-from wind_factory.flight.noise import NoiseError, apply_noise, check_profile
+from wind_factory.flight.ekf import PRESETS, run_wind_ekf
+from wind_factory.flight.log import flights, read_log
+from wind_factory.flight.noise import apply_noise, check_profile
 from wind_factory.flight.segments import DetectorConfig, Segment, detect_flight, score, split_segments
-from wind_factory.flight.ulog import EKF2_METHOD, ULogError, read_ulog
+from wind_factory.flight.ulog import EKF2_METHOD, read_ulog
 
 from .flight_report import write_report
 from .flight_windows import log_rate_hz
@@ -212,7 +213,7 @@ def main(argv: list[str] | None = None) -> int:
             rows += flight_rows
             if figure_data is None and (args.figure_flight is None or args.figure_flight == fid):
                 figure_data = (fid, f, segs, flight_rows)
-    except (LogError, ULogError, NoiseError, ValueError) as exc:
+    except (InputError, ValueError) as exc:
         sys.stderr.write(f"estimate_wind: error: {' '.join(str(exc).split())}\n")
         return 2
     if not rows:

@@ -38,7 +38,8 @@ from cnn.data import DataError, load_trim_frame, read_split
 from cnn.metrics import error_metrics, horizontal_rmse, sector_rmse
 from cnn.noisy import EXTRA_COLUMNS
 from wind_factory.cliargs import Parser
-from wind_factory.sensors import NoiseProfileError, apply_noise, derive_seed, load_profile
+from wind_factory.errors import InputError
+from wind_factory.sensors import apply_noise, derive_seed, load_profile
 
 __all__ = ["MethodResult", "FloorResult", "SectorResult", "Report", "evaluate", "main", "METHODS"]
 
@@ -302,7 +303,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         report, arrays = evaluate(a.data, a.model, noise=a.noise, scales=a.noise_scale, noise_seed=a.noise_seed,
                                   split_path=a.split, sector_deg=a.sector_deg)
         files = write(report, arrays, a.out)
-    except (DataError, NoiseProfileError, OSError) as exc:
+    except (InputError, OSError) as exc:
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
     print(markdown(report))

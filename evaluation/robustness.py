@@ -48,6 +48,7 @@ import polars as pl
 
 from wind_factory.cliargs import Parser
 from wind_factory.dataset import PARAM_PREFIX, read_metadata
+from wind_factory.errors import InputError
 from wind_factory.fileio import atomic_write_text
 
 PROG = "wf-robustness"
@@ -60,7 +61,7 @@ GOAL_RATIO_TO_IN_DOMAIN = 1.5
 GOAL_IN_DOMAIN_COST = 2.0
 
 
-class RobustnessError(ValueError):
+class RobustnessError(InputError):
     """Bad input (one line)."""
 
 
@@ -185,7 +186,8 @@ def _description(text: str | None) -> str | None:
 
 
 def _train(model: str, inputs: str, data: str, out: Path, epochs: int, seed: int, skip: bool) -> Run:
-    from cnn.train import TrainConfig, run as train_run
+    from cnn.train import TrainConfig
+    from cnn.train import run as train_run
 
     run_dir = out / "runs" / f"{model}_{inputs}"
     if skip and (run_dir / "metrics.json").is_file() and (run_dir / "model.onnx").is_file():
@@ -236,8 +238,8 @@ def sensitivity_rows(frame: pl.DataFrame, sq_error: np.ndarray, model: str, inpu
 
 def inversion_scores(frame: pl.DataFrame, test: str) -> list[InversionScore]:
     """The model inversion on noise-free rows with each thrust law of the family."""
-    from wind_factory.airframe import load_airframe
     from wind_factory.estimation.inversion import airframe_for_rows, model_inversion
+    from wind_factory.model.airframe import load_airframe
 
     name = frame.get_column("aircraft")[0]
     out = []
@@ -374,7 +376,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             _info(role, p)
         rep = build_report(paths, args.inputs, out, epochs=args.epochs, seed=args.seed,
                            skip_training=args.skip_training)
-    except RobustnessError as e:
+    except InputError as e:
         print(f"{PROG}: error: {e}", file=sys.stderr)
         return 2
     write_report(rep, out)

@@ -31,9 +31,10 @@ import torch
 
 from cnn.windowed import OUTPUT_COLUMNS, WINDOW_COLUMNS, WindowedCNN, WindowedCNNConfig
 from wind_factory.cliargs import Parser, open_fraction, positive_float, positive_int
+from wind_factory.errors import InputError
 from wind_factory.fileio import atomic_path, atomic_write_text
-from wind_factory.flight.log import LogError, read_log
-from wind_factory.flight.noise import NoiseError, apply_noise, check_profile
+from wind_factory.flight.log import read_log
+from wind_factory.flight.noise import apply_noise, check_profile
 
 from .flight_windows import dataset
 
@@ -170,7 +171,7 @@ def main(argv: list[str] | None = None) -> int:
         cfg = WindowedCNNConfig(window=int(round(args.window_s * args.rate_hz)), rate_hz=args.rate_hz,
                                 corrected=("down",) if args.correct == "down" else ("forward", "right", "down"))
         train_ids, val_ids = split_flights(df["flight_id"].to_numpy(), args.val_fraction, args.seed)
-    except (LogError, NoiseError, ValueError) as exc:
+    except (InputError, ValueError) as exc:
         sys.stderr.write(f"train_flight_cnn: error: {' '.join(str(exc).split())}\n")
         return 2
     t0 = time.perf_counter()

@@ -35,6 +35,7 @@ from pathlib import Path
 from typing import Sequence
 
 from wind_factory.cliargs import Parser, nonnegative_int, positive_float, positive_int, probability
+from wind_factory.errors import InputError
 
 from .convergence import convergence_disagreement
 from .cost import shift_cost
@@ -43,7 +44,15 @@ from .figures import write_figures
 from .markdown import markdown_report, verdict_lines
 from .paired import DEFAULT_MIN_EFFECT_SIGMA, paired_differences
 from .report import Gate, Report, report_json
-from .sources import FEATURES, META_SPEC_KEYS, ShiftInputError, SourceInfo, check_same_specs, load_source, one_line
+from .sources import (
+    FEATURES,
+    META_SPEC_KEYS,
+    ShiftInputError,
+    SourceInfo,
+    check_same_specs,
+    load_source,
+    one_line,
+)
 from .verdict import DEFAULT_ALPHA, MIN_AUC, MIN_COST_RATIO, MIN_KS_D, Thresholds, flags
 
 __all__ = ["run", "main", "build_parser", "PROG"]
@@ -206,7 +215,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                        outputs=args.outputs, threads=args.threads, fail_if_shifted=args.fail_if_shifted,
                        fail_if_auc_above=args.fail_if_auc_above,
                        fail_if_rmse_ratio_above=args.fail_if_rmse_ratio_above)
-    except ShiftInputError as e:
+    except InputError as e:
         sys.stderr.write(f"{PROG}: error: {one_line(e)}\n")
         return 2
     for n in rep.notes:

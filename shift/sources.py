@@ -15,6 +15,7 @@ import polars as pl
 
 from cnn.columns import INPUT_COLUMNS, OUTPUT_COLUMNS
 from wind_factory import dataset as ds
+from wind_factory.errors import InputError
 
 __all__ = ["ShiftInputError", "one_line", "Source", "SourceInfo", "load_source", "check_same_specs",
            "FEATURES", "TARGETS", "SPEC_FLOAT_COLUMNS", "SPEC_COLUMNS", "META_SPEC_KEYS"]
@@ -35,7 +36,7 @@ META_SPEC_KEYS: tuple[str, ...] = ("seed", "samples", "sampling")
 SPEC_ATOL = 1e-9
 
 
-class ShiftInputError(ValueError):
+class ShiftInputError(InputError):
     """Bad input (missing file, schema, specs that differ, options); exit 2, one line."""
 
 

@@ -3,7 +3,7 @@
 import pytest
 
 from wind_factory.jsbsim.fdmexec import open_fdm
-from wind_factory.airframe import load_airframe
+from wind_factory.model.airframe import load_airframe
 
 
 @pytest.fixture(scope="module")

@@ -11,7 +11,7 @@ from wind_factory import dataset as ds
 
 
 class InProcessEngine:
-    """The factory's engine seam (`wind_factory.factory.engine.Engine`) run in this
+    """The factory's runner seam (`wind_factory.runner.seam.Runner`) run in this
     process: the job's own tasks, none of the workers' start-up (~1-2 s a build on a busy
     machine, and these tests build 40+ small datasets)."""
 
@@ -39,7 +39,7 @@ def build_inhouse(path: Path, *, samples: int, seed: int) -> Path:
     chunk = min(samples, 5000)
     build_dataset(BuildConfig(samples=samples, seed=seed, workers=1, backend="inhouse", fidelity="paper",
                               method="batched", chunk_size=chunk, batch_size=chunk), path, progress=False,
-                  engine=InProcessEngine())
+                  runner=InProcessEngine())
     return path
 
 

@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from wind_factory import frames
 from wind_factory.jsbsim.state import FrozenState
+from wind_factory.model import frames
 
 
 def random_state(rng, i) -> FrozenState:

@@ -1,4 +1,4 @@
-"""Tests of wind_factory.aerodynamics and wind_factory.propulsion against JSBSim 1.3.3 flying
+"""Tests of wind_factory.model.aerodynamics and wind_factory.model.propulsion against JSBSim 1.3.3 flying
 the paper-equivalent model (aircraft/maraal_paper): at random frozen states, the in-house
 forces and moments, evaluated at JSBSim's own air data (alpha, beta, V, rho, body rates,
 alpha-dot, beta-dot, surface positions read back through the boundary), equal JSBSim's
@@ -14,14 +14,13 @@ import dataclasses
 
 import numpy as np
 import pytest
-
 from states import random_state
 
-from wind_factory import frames
 from wind_factory.jsbsim.properties import P
 from wind_factory.jsbsim.state import evaluate, snapshot
-from wind_factory.aerodynamics import coefficients, forces_moments
-from wind_factory.propulsion import thrust_N
+from wind_factory.model import frames
+from wind_factory.model.aerodynamics import coefficients, forces_moments
+from wind_factory.model.propulsion import thrust_N
 
 N_STATES = 150
 REL_TOL = 1e-7      # the brief's tolerance; identical formulas at identical inputs give ~1e-14

@@ -1,4 +1,4 @@
-"""Tests of wind_factory.airframe: every number the in-house model reads from the aircraft
+"""Tests of wind_factory.model.airframe: every number the in-house model reads from the aircraft
 XML equals what JSBSim 1.3.3 itself holds after loading the same file (converted with the
 boundary's constants), the inertia coefficients solve Euler's equations, the sign of I_xz
 is the one JSBSim flies, and the two fidelity levels share their coefficients.
@@ -13,12 +13,12 @@ import dataclasses
 import numpy as np
 import pytest
 
-from wind_factory import dynamics
 from wind_factory.jsbsim.fdmexec import open_fdm
 from wind_factory.jsbsim.properties import Declared, P, get
 from wind_factory.jsbsim.state import FrozenState, evaluate
-from wind_factory.jsbsim.units import FT_TO_M, SLUGFT2_TO_KGM2, SLUG_TO_KG
-from wind_factory.airframe import AeroCoefficients, MassProperties, load_airframe
+from wind_factory.jsbsim.units import FT_TO_M, SLUG_TO_KG, SLUGFT2_TO_KGM2
+from wind_factory.model import dynamics
+from wind_factory.model.airframe import AeroCoefficients, MassProperties, load_airframe
 
 REL = 1e-12     # values read twice from one file and converted: round-off only
 

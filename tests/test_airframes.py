@@ -11,14 +11,14 @@ import polars as pl
 import pytest
 
 from wind_factory import dataset as ds
+from wind_factory.factory import BuildConfig, build_dataset, cli
+from wind_factory.factory.aircraft import resolve_aircraft
 from wind_factory.jsbsim.engines import propulsion_info
 from wind_factory.jsbsim.errors import AircraftLoadError
 from wind_factory.jsbsim.fdmexec import open_fdm
 from wind_factory.jsbsim.location import locate_aircraft
 from wind_factory.jsbsim.properties import P, get
 from wind_factory.jsbsim.state import FrozenState, evaluate
-from wind_factory.factory import BuildConfig, build_dataset, cli
-from wind_factory.factory.aircraft import resolve_aircraft
 from wind_factory.trim import TrimSpec, make_solver
 
 N = 50

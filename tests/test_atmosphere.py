@@ -1,4 +1,4 @@
-"""Tests of wind_factory.atmosphere (US Standard Atmosphere 1976) against independent
+"""Tests of wind_factory.model.atmosphere (US Standard Atmosphere 1976) against independent
 references: the standard's published table, JSBSim 1.3.3 itself, and analytic limits.
 
 Run: .venv/bin/python -m pytest tests/test_atmosphere.py -q
@@ -14,8 +14,8 @@ from decimal import Decimal
 import numpy as np
 import pytest
 
-from wind_factory import atmosphere as atm
 from wind_factory.jsbsim.properties import P
+from wind_factory.model import atmosphere as atm
 
 # ---------------------------------------------------------------------------------
 # JSBSim 1.3.3's own unit conversions (shared/notes/jsbsim-facts.md, section "Earth,

@@ -12,8 +12,15 @@ import pytest
 import torch
 
 from cnn.columns import INPUT_COLUMNS, OUTPUT_COLUMNS
-from cnn.export import (METADATA_KEY, ONNX_INPUT_NAME, ONNX_OUTPUT_NAME, export_onnx, export_torchscript,
-                        load_exported, onnx_session)
+from cnn.export import (
+    METADATA_KEY,
+    ONNX_INPUT_NAME,
+    ONNX_OUTPUT_NAME,
+    export_onnx,
+    export_torchscript,
+    load_exported,
+    onnx_session,
+)
 from cnn.model import build_model
 from cnn.synthetic import make_synthetic_trims
 

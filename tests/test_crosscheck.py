@@ -3,7 +3,7 @@ agrees at the paper level on a few specs, bad input exits 2."""
 
 import json
 
-from wind_factory.crosscheck import TOLERANCE, main
+from wind_factory.trim.crosscheck import TOLERANCE, main
 
 
 def test_crosscheck_writes_the_table(tmp_path, capsys):

@@ -100,7 +100,7 @@ def test_ground_velocity_columns_match_the_spec_and_older_files_get_them(tmp_pat
     with them derived the same way."""
     import numpy as np
 
-    from wind_factory.frames import ground_velocity_ned
+    from wind_factory.model.frames import ground_velocity_ned
     from wind_factory.trim import make_solver
 
     specs = [TrimSpec(airspeed_mps=24.0 + i, altitude_m=600.0, gamma_rad=0.05 * (i - 1), track_rad=1.0 + i,

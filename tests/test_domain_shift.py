@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 import polars as pl
 import pytest
-
-from wind_factory import dataset as ds
-from shift.sources import FEATURES
 from shift_data import build_inhouse, read_report, run_cli, with_throttle_gain
+
+from shift.sources import FEATURES
+from wind_factory import dataset as ds
 
 ROOT = Path(__file__).resolve().parents[1]
 N = 3000  # specs per dataset (~87 % trim on the in-house paper model)

@@ -1,4 +1,4 @@
-"""Tests of wind_factory.dynamics (the 6-DOF equations of motion in a steady wind) against
+"""Tests of wind_factory.model.dynamics (the 6-DOF equations of motion in a steady wind) against
 JSBSim 1.3.3 flying the paper-equivalent model (aircraft/maraal_paper) at random frozen
 states, and against hand-derived special cases.
 
@@ -25,15 +25,14 @@ import dataclasses
 
 import numpy as np
 import pytest
-
-from states import random_state
 from scipy.spatial.transform import Rotation
+from states import random_state
 
-from wind_factory import atmosphere, dynamics, frames
 from wind_factory.jsbsim.properties import P, get
 from wind_factory.jsbsim.state import evaluate
-from wind_factory.aerodynamics import forces_moments
-from wind_factory.atmosphere import G0_MPS2
+from wind_factory.model import atmosphere, dynamics, frames
+from wind_factory.model.aerodynamics import forces_moments
+from wind_factory.model.atmosphere import G0_MPS2
 
 N_STATES = 240
 REL_TOL = 1e-6

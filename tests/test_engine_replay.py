@@ -21,6 +21,7 @@ import jsbsim
 import numpy as np
 import polars as pl
 import pytest
+from trim_helpers import frozen_accelerations, write_row_ic_and_wind
 
 from wind_factory import dataset as ds
 from wind_factory.factory import BuildConfig, SamplingConfig, build_dataset
@@ -28,8 +29,6 @@ from wind_factory.jsbsim.location import jsbsim_root_dir
 from wind_factory.jsbsim.properties import P, get
 from wind_factory.trim import TrimSpec, make_solver
 from wind_factory.trim.jsbsim_trim import JSBSIM_ACC_TOL
-
-from trim_helpers import frozen_accelerations, write_row_ic_and_wind
 
 PA28_FINE_STOP_DEG = 11.0        # propC8v.xml <minpitch>
 

@@ -92,6 +92,7 @@ def test_a_trim_model_is_fed_its_columns_by_name(logs, tmp_path):
     the plumbing) gets its metadata's input_columns from the log per sample; the method
     column is the mean of its per-sample predictions over the piece."""
     import onnxruntime as ort
+
     from cnn.export import export_onnx
     from cnn.model import build_model
     from wind_factory.flight.log import read_log

@@ -13,12 +13,12 @@ import polars as pl
 import pytest
 
 from wind_factory import dataset as ds
-from wind_factory.airframe import load_airframe
-from wind_factory.dynamics import derivatives
 from wind_factory.estimation import error_covariance, floor_rmse, model_inversion, wind_triangle_frame
 from wind_factory.estimation.inversion import UNKNOWNS, trim_residual
 from wind_factory.factory.sampling import SamplingConfig, sample_specs
-from wind_factory.frames import ned_to_body
+from wind_factory.model.airframe import load_airframe
+from wind_factory.model.dynamics import derivatives
+from wind_factory.model.frames import ned_to_body
 from wind_factory.sensors import apply_noise, load_profile
 from wind_factory.trim import make_solver
 

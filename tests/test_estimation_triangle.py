@@ -14,8 +14,12 @@ import polars as pl
 import pytest
 
 from wind_factory import dataset as ds
-from wind_factory.estimation import (wind_triangle, wind_triangle_frame, wind_triangle_ideal,
-                                     wind_triangle_ideal_frame)
+from wind_factory.estimation import (
+    wind_triangle,
+    wind_triangle_frame,
+    wind_triangle_ideal,
+    wind_triangle_ideal_frame,
+)
 from wind_factory.factory.sampling import SamplingConfig, sample_specs
 from wind_factory.trim import make_solver
 

@@ -3,8 +3,7 @@ import shutil
 
 import pytest
 
-from wind_factory.factory.aircraft import (REPO_ROOT, available_aircraft, check_jsbsim_loads,
-                                           resolve_aircraft)
+from wind_factory.factory.aircraft import REPO_ROOT, available_aircraft, check_jsbsim_loads, resolve_aircraft
 from wind_factory.jsbsim.location import jsbsim_root_dir
 
 

@@ -6,11 +6,18 @@ from dataclasses import replace
 
 import polars as pl
 import pytest
-
 import test_factory_fakes as fakes
+
 from wind_factory import dataset as ds
-from wind_factory.factory import (BuildConfig, BuildFailed, FactoryError, SamplingConfig,
-                                  build_dataset, default_output_path, parts_dir_for)
+from wind_factory.factory import (
+    BuildConfig,
+    BuildFailed,
+    FactoryError,
+    SamplingConfig,
+    build_dataset,
+    default_output_path,
+    parts_dir_for,
+)
 from wind_factory.factory.aircraft import REPO_ROOT, resolve_aircraft
 from wind_factory.factory.work import ChunkJob, solve_rows
 

@@ -5,8 +5,8 @@ options. The fake solver (tests/test_factory_fakes.py) stands in for the trims."
 from dataclasses import replace
 
 import pytest
-
 import test_factory_fakes as fakes
+
 from wind_factory import dataset as ds
 from wind_factory.factory import BuildConfig, FactoryError, SamplingConfig, build_dataset, cli
 from wind_factory.factory import config as config_mod
@@ -105,8 +105,8 @@ def test_the_cli_checks_the_aircraft_once_and_builds_what_the_config_says(tmp_pa
     assert meta["sampling"]["wind_h_max_mps"] == 3.0 and meta["sampling_source"]["overridden"] == ["wind_h_max_mps"]
 
 
-def test_build_method_and_plan_give_the_same_dataset(tmp_path):
-    a = FAKE.build(tmp_path / "a.parquet", progress=False)
+def test_config_and_its_plan_give_the_same_dataset(tmp_path):
+    a = build_dataset(FAKE, tmp_path / "a.parquet", progress=False)
     b = build_dataset(FAKE.resolve(), tmp_path / "b.parquet", progress=False)
     assert ds.comparable(ds.read_dataset(a.out)).equals(ds.comparable(ds.read_dataset(b.out)))
     assert a.metadata["config_hash"] == b.metadata["config_hash"]

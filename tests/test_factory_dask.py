@@ -1,10 +1,10 @@
-"""The Dask engine on localhost: a LocalCluster, and a real ``dask scheduler`` + ``dask worker
+"""The Dask runner on localhost: a LocalCluster, and a real ``dask scheduler`` + ``dask worker
 --nworkers 2 --nthreads 1`` pair started by the tests as subprocesses (the README's cluster
 example). Every process a test starts is in its own process group, stopped by a finalizer
 (SIGTERM, then SIGKILL after 10 s) whatever the outcome; every wait has a timeout.
 
 The reference for "the same data" is the multiprocessing build of the same config: the
-engines share no code but the chunk's solve, so a chunk lost, doubled, reordered or solved
+runners share no code but the chunk's solve, so a chunk lost, doubled, reordered or solved
 with other inputs on a worker shows as a difference (values compared exactly, solve_time_s
 aside: `dataset.comparable`).
 """
@@ -17,15 +17,14 @@ import time
 from dataclasses import replace
 
 import pytest
-
 import test_factory_fakes as fakes
 from dask_cluster import STARTUP_S, Processes, free_port, start_pair
+
 from wind_factory import dataset as ds
-from wind_factory.factory import (BuildConfig, BuildFailed, FactoryError, build_dataset, cli,
-                                  parts_dir_for)
+from wind_factory.factory import BuildConfig, BuildFailed, FactoryError, build_dataset, cli, parts_dir_for
 from wind_factory.factory.aircraft import REPO_ROOT
-from wind_factory.factory.dask_engine import DaskEngine, WorkerMismatch, _JobPlugin
-from wind_factory.factory.engine import code_fingerprint
+from wind_factory.runner.dask_runner import DaskRunner, WorkerMismatch, _JobPlugin
+from wind_factory.runner.seam import code_fingerprint
 
 N = 42
 FAKE = BuildConfig(samples=N, chunk_size=7, batch_size=3, backend="fake", fidelity="full",
@@ -66,14 +65,14 @@ def fake_reference(tmp_path_factory):
 def test_inhouse_multiprocessing_localcluster_and_scheduler_pair_give_one_dataset(dask_pair,
                                                                                   tmp_path):
     mp = _build(INHOUSE, tmp_path / "mp.parquet")
-    local = _build(replace(INHOUSE, engine="dask", workers=2), tmp_path / "local.parquet")
-    pair = _build(replace(INHOUSE, engine="dask", dask_address=dask_pair), tmp_path / "pair.parquet")
+    local = _build(replace(INHOUSE, runner="dask", workers=2), tmp_path / "local.parquet")
+    pair = _build(replace(INHOUSE, runner="dask", dask_address=dask_pair), tmp_path / "pair.parquet")
     assert ds.read_dataset(mp.out).height == 40
     assert ds.read_dataset(mp.out)["converged"].sum() >= 30  # real trims, not empty rows
     assert _same(mp.out, local.out) and _same(mp.out, pair.out)
-    assert (local.engine, local.workers, pair.engine, pair.workers) == ("dask", 2, "dask", 2)
+    assert (local.runner, local.workers, pair.runner, pair.workers) == ("dask", 2, "dask", 2)
     assert "LocalCluster" in local.summary() and dask_pair in pair.summary()
-    # the metadata differ only in the creation time (the engine is not part of the data)
+    # the metadata differ only in the creation time (the runner is not part of the data)
     strip = lambda m: {k: v for k, v in m.items() if k != "created_utc"}  # noqa: E731
     assert strip(ds.read_metadata(mp.out)) == strip(ds.read_metadata(pair.out))
 
@@ -83,21 +82,21 @@ def test_jsbsim_on_the_scheduler_pair_equals_multiprocessing(dask_pair, tmp_path
     default solver scope, one solver reused per worker: every trim starts from the canonical
     initial condition (issue 10 item 11), so which chunks a worker ran before does not show,
     and the rows equal the process pool's bit for bit (6-sample chunks on 2 workers of each
-    engine: the chunk-to-worker assignment differs between them)."""
+    runner: the chunk-to-worker assignment differs between them)."""
     cfg = BuildConfig(samples=24, chunk_size=6, batch_size=6, backend="jsbsim", fidelity="full")
     mp = _build(cfg, tmp_path / "mp.parquet")
-    pair = _build(replace(cfg, engine="dask", dask_address=dask_pair), tmp_path / "pair.parquet")
+    pair = _build(replace(cfg, runner="dask", dask_address=dask_pair), tmp_path / "pair.parquet")
     assert _same(mp.out, pair.out)
     assert ds.read_dataset(pair.out)["converged"].sum() >= 18
 
 
 def test_worker_killed_by_the_fault_hook_on_a_localcluster(fake_reference, tmp_path, monkeypatch):
-    """The Dask engine counts the chunks that ran again: chunk 3, and any chunk the killed
+    """The Dask runner counts the chunks that ran again: chunk 3, and any chunk the killed
     worker had finished whose result the client had not fetched yet (it lived in that
     worker's memory), so 1 or more (2 seen once in a loaded suite run); the data are the same."""
     monkeypatch.setenv("WIND_FACTORY_FAULT_KILL_CHUNK", "3")
     monkeypatch.setenv("WIND_FACTORY_FAULT_MARKER", str(tmp_path / "fired"))
-    rep = _build(replace(FAKE, engine="dask", workers=2), tmp_path / "k.parquet")
+    rep = _build(replace(FAKE, runner="dask", workers=2), tmp_path / "k.parquet")
     assert (tmp_path / "fired").exists()  # the worker did kill itself in chunk 3
     assert rep.worker_restarts >= 1
     assert _same(rep.out, fake_reference)
@@ -114,7 +113,7 @@ def test_worker_process_killed_by_the_test_mid_build(dask_pair, tmp_path):
 
     def run():
         try:
-            box["report"] = _build(replace(cfg, engine="dask", dask_address=dask_pair), out)
+            box["report"] = _build(replace(cfg, runner="dask", dask_address=dask_pair), out)
         except BaseException as e:  # noqa: BLE001 - handed to the test thread
             box["error"] = e
 
@@ -146,18 +145,18 @@ def test_a_chunk_that_raises_fails_the_build_keeping_parts(dask_pair, tmp_path):
     out = tmp_path / "c.parquet"
     with pytest.raises(BuildFailed, match="chunk 0 failed in a worker: RuntimeError: solver "
                                           "returned a result.*finished parts are kept"):
-        _build(replace(FAKE, samples=7, engine="dask", dask_address=dask_pair,
+        _build(replace(FAKE, samples=7, runner="dask", dask_address=dask_pair,
                        solver_factory=fakes.make_order_breaking_solver), out)
     assert not out.exists() and (parts_dir_for(out) / "manifest.json").exists()
     with pytest.raises(BuildFailed, match="failed in a worker: RuntimeError: fake: no solver"):
-        _build(replace(FAKE, samples=7, engine="dask", dask_address=dask_pair,
+        _build(replace(FAKE, samples=7, runner="dask", dask_address=dask_pair,
                        solver_factory=fakes.make_broken_in_worker), tmp_path / "b.parquet")
 
 
 def test_unreachable_or_empty_scheduler_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys):
     from distributed import LocalCluster
     out = tmp_path / "sub" / "x.parquet"
-    base = ["--samples", "14", "--no-progress", "--out", str(out), "--engine", "dask",
+    base = ["--samples", "14", "--no-progress", "--out", str(out), "--runner", "dask",
             "--solver-factory", "test_factory_fakes:make_fake_solver", "--dask-timeout", "1"]
     nobody = f"tcp://127.0.0.1:{free_port()}"
     with LocalCluster(n_workers=0, processes=False, protocol="tcp", host="127.0.0.1",
@@ -176,19 +175,19 @@ def test_unreachable_or_empty_scheduler_is_one_line_exit_2_and_writes_nothing(tm
             assert time.monotonic() - t0 < 30  # the connect timeout bounds it
             assert not (tmp_path / "sub").exists()
     assert cli.main(["--samples", "14", "--dask-address", nobody, "--out", str(out)]) == 2
-    assert "needs engine 'dask'" in capsys.readouterr().err
+    assert "needs runner 'dask'" in capsys.readouterr().err
 
 
 def test_interrupted_dask_build_resumes_with_multiprocessing(tmp_path, processes):
     """The command line on a LocalCluster, SIGTERMed once some chunks are written: exit 143,
-    finished parts kept, every process it started gone; --resume with the other engine
+    finished parts kept, every process it started gone; --resume with the other runner
     finishes the same dataset."""
     cfg = replace(FAKE, backend="jsbsim")  # what the command line makes of --solver-factory
     ref = _build(cfg, tmp_path / "ref.parquet")
     out = tmp_path / "r.parquet"
     p = processes.start([sys.executable, REPO_ROOT / "scripts" / "build_dataset.py", "--samples", N,
                          "--chunk-size", 7, "--batch-size", 3, "--fidelity", "full",
-                         "--solver-factory", "test_factory_fakes:make_fake_solver", "--engine", "dask",
+                         "--solver-factory", "test_factory_fakes:make_fake_solver", "--runner", "dask",
                          "--workers", 2, "--no-progress", "--out", out],
                         tmp_path, tmp_path / "cli.log", WF_FAKE_DELAY_S="0.1")
     parts = parts_dir_for(out)
@@ -222,8 +221,8 @@ def test_interrupted_multiprocessing_build_resumes_on_the_scheduler_pair(fake_re
     kept = [x for x in parts_dir_for(out).iterdir() if x.name.startswith("part-")]
     assert 4 <= len(kept) < N // 7
     with pytest.raises(FactoryError, match="different config"):
-        _build(replace(FAKE, seed=1, engine="dask", dask_address=dask_pair), out, resume=True)
-    rep = _build(replace(FAKE, engine="dask", dask_address=dask_pair), out, resume=True)
+        _build(replace(FAKE, seed=1, runner="dask", dask_address=dask_pair), out, resume=True)
+    rep = _build(replace(FAKE, runner="dask", dask_address=dask_pair), out, resume=True)
     assert rep.reused_chunks == len(kept) and rep.solved_this_run == N - 7 * len(kept)
     assert _same(out, fake_reference)
 
@@ -245,12 +244,12 @@ def test_a_worker_with_other_code_or_files_refuses_to_run(tmp_path):
 
 def test_engine_settings_are_checked_and_do_not_change_the_config_hash():
     a = INHOUSE.resolve()
-    b = replace(INHOUSE, engine="dask", dask_address="tcp://127.0.0.1:8786").resolve()
+    b = replace(INHOUSE, runner="dask", dask_address="tcp://127.0.0.1:8786").resolve()
     assert a.config_hash == b.config_hash and a.manifest() == b.manifest()
-    for kw, field in [(dict(engine="spark"), "engine"), (dict(dask_address="tcp://h:1"), "dask_address"),
-                      (dict(engine="dask", dask_address="h:1"), "dask_address"),
-                      (dict(engine="dask", dask_timeout_s=-1.0), "dask_timeout_s")]:
+    for kw, field in [(dict(runner="spark"), "runner"), (dict(dask_address="tcp://h:1"), "dask_address"),
+                      (dict(runner="dask", dask_address="h:1"), "dask_address"),
+                      (dict(runner="dask", dask_timeout_s=-1.0), "dask_timeout_s")]:
         with pytest.raises(FactoryError) as e:
             replace(INHOUSE, **kw)
         assert e.value.field == field
-    assert isinstance(replace(INHOUSE, engine="dask").make_engine(), DaskEngine)
+    assert isinstance(replace(INHOUSE, runner="dask").make_runner(), DaskRunner)

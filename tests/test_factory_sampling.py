@@ -3,8 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from wind_factory.factory.sampling import (SamplingConfig, load_config_toml, sample_spec,
-                                           sample_specs)
+from wind_factory.factory.sampling import SamplingConfig, load_config_toml, sample_spec, sample_specs
 
 
 def test_defaults_are_the_papers_ranges():

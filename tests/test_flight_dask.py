@@ -1,14 +1,14 @@
-"""Flights on the factory's engines (issue 14 item 1 for ``simulate_flight.py --flights N``):
+"""Flights on the factory's runners (issue 14 item 1 for ``simulate_flight.py --flights N``):
 the process pool and Dask (a LocalCluster, and a real ``dask scheduler`` + ``dask worker``
 pair started here on 127.0.0.1, stopped by a finalizer: `dask_cluster`).
 
 The reference is one worker in this process: flight k depends only on the seed and k, so
-any engine and worker count must write the same bytes; a flight lost, doubled, swapped,
+any runner and worker count must write the same bytes; a flight lost, doubled, swapped,
 flown with another config or another noise draw on a worker shows as a difference. The
 flights are short (3 of 6 s: ~0.1 s of CPU each) and carry light turbulence, typical noise,
 a random wind and mission rotation, so that every per-flight seed is exercised.
 
-Killed workers: the engines' fault hook (``WIND_FACTORY_FAULT_KILL_CHUNK=K``) makes the
+Killed workers: the runners' fault hook (``WIND_FACTORY_FAULT_KILL_CHUNK=K``) makes the
 worker flying flight K SIGKILL its own process half-way through it (at 150 of its 300 log
 samples), once; on the pair that is a real `dask worker` process that its nanny restarts.
 """
@@ -16,14 +16,14 @@ samples), once; on the pair that is a real `dask worker` process that its nanny 
 import time
 
 import pytest
-
 from dask_cluster import Processes, free_port, start_pair
-from wind_factory.factory.dask_engine import DaskEngine
+
 from wind_factory.flight import cli
 from wind_factory.flight import log as flog
 from wind_factory.flight.fleet import FlightJob, Randomize, flight_config, fly_many, fly_to
 from wind_factory.flight.mission import build_mission
 from wind_factory.flight.simulate import FlightConfig
+from wind_factory.runner.dask_runner import DaskRunner
 
 LEG = {"track_deg": 0, "airspeed_mps": 25, "altitude_m": 150, "duration_s": 6}
 BASE = FlightConfig(mission=build_mission([LEG], name="m"), turbulence="light", noise="typical", seed=3)
@@ -68,8 +68,8 @@ def test_two_processes_and_a_killed_one_write_the_same_files(reference, tmp_path
 
 
 def test_a_localcluster_writes_the_same_files(reference, tmp_path):
-    with DaskEngine(workers=2) as eng:
-        rep = fly_to(CONFIGS, {c.flight_id: tmp_path / f"{c.flight_id}.parquet" for c in CONFIGS}, engine=eng)
+    with DaskRunner(workers=2) as eng:
+        rep = fly_to(CONFIGS, {c.flight_id: tmp_path / f"{c.flight_id}.parquet" for c in CONFIGS}, runner=eng)
         assert "LocalCluster" in rep.where
     assert rep.restarts == 0 and _bytes(rep.paths) == reference
 
@@ -84,7 +84,7 @@ def test_the_command_line_on_a_scheduler_pair_with_a_killed_worker(reference, fa
     assert cli.main(common + ["--out", str(ref_cli)]) == 0
     assert _bytes(sorted(ref_cli.glob("*.parquet"))) == reference  # the CLI flies CONFIGS (mission m.toml)
     capsys.readouterr()
-    assert cli.main(common + ["--engine", "dask", "--dask-address", address, "--out", str(out)]) == 0
+    assert cli.main(common + ["--runner", "dask", "--dask-address", address, "--out", str(out)]) == 0
     printed = capsys.readouterr().out
     assert marker.exists(), "the fault hook did not fire in the pair's worker"
     assert "1 flown again after a lost worker" in printed and address in printed
@@ -101,14 +101,14 @@ def test_unreachable_scheduler_is_one_line_exit_2_nothing_written(tmp_path, caps
     nobody = f"tcp://127.0.0.1:{free_port()}"
     for flights, out in (("2", tmp_path / "sub" / "many"), ("1", tmp_path / "sub" / "one.parquet")):
         t0 = time.monotonic()
-        assert cli.main(["--mission", str(_mission_file(tmp_path)), "--flights", flights, "--engine", "dask",
+        assert cli.main(["--mission", str(_mission_file(tmp_path)), "--flights", flights, "--runner", "dask",
                          "--dask-address", nobody, "--dask-timeout", "1", "--out", str(out)]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and f"--dask-address: no Dask scheduler answered at {nobody}" in err, err
         assert time.monotonic() - t0 < 30  # the connect timeout bounds it
         assert not (tmp_path / "sub").exists()
-    for extra, msg in ((["--dask-address", nobody], "--dask-address: needs --engine dask"),
-                       (["--engine", "dask", "--dask-address", "127.0.0.1:8786"], "expected tcp://HOST:PORT")):
+    for extra, msg in ((["--dask-address", nobody], "--dask-address: needs --runner dask"),
+                       (["--runner", "dask", "--dask-address", "127.0.0.1:8786"], "expected tcp://HOST:PORT")):
         with pytest.raises(SystemExit) as e:
             cli.main(["--mission", str(_mission_file(tmp_path)), "--flights", "2", *extra,
                       "--out", str(tmp_path / "sub")])

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from wind_factory.flight.ekf import ARDUPILOT_EKF3, PRESETS, PX4_EKF2, run_wind_ekf
-from wind_factory.frames import body_to_ned
+from wind_factory.model.frames import body_to_ned
 
 WIND = np.array([4.0, -3.0, 0.0])
 

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import polars as pl
+
 from wind_factory.flight import log as flog
 from wind_factory.flight.segments import DetectorConfig, detect, score, split_segments
 

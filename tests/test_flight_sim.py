@@ -13,7 +13,7 @@ from wind_factory.flight import log as flog
 from wind_factory.flight.fleet import Randomize, flight_config, fly_many
 from wind_factory.flight.mission import build_mission
 from wind_factory.flight.simulate import FlightConfig, FlightError, Simulator, step_layout
-from wind_factory.frames import body_to_ned, ned_to_body
+from wind_factory.model.frames import body_to_ned, ned_to_body
 
 SHORT = build_mission([{"track_deg": 30, "airspeed_mps": 25, "altitude_m": 150, "duration_s": 12},
                        {"track_deg": 120, "airspeed_mps": 27, "climb_rate_mps": 1.5, "duration_s": 12}])

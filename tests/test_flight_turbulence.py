@@ -11,12 +11,10 @@ integral scale of the transverse spectrum is h / 2) would be off by 100 %."""
 import numpy as np
 import pytest
 
-from wind_factory.jsbsim.properties import P
-from wind_factory.jsbsim.units import FT_TO_M
-from wind_factory.flight.turbulence import (MIL_F_8785C, dryden_low_altitude, segment_mean_floor_mps,
-                                            setting)
+from wind_factory.flight.turbulence import MIL_F_8785C, dryden_low_altitude, segment_mean_floor_mps, setting
 from wind_factory.jsbsim.flight import FlightFDM
-from wind_factory.jsbsim.units import KNOT_TO_MPS
+from wind_factory.jsbsim.properties import P
+from wind_factory.jsbsim.units import FT_TO_M, KNOT_TO_MPS
 
 V, H, T_S, DT = 40.0, 150.0, 2000.0, 1.0 / 120.0
 

@@ -1,4 +1,4 @@
-"""Tests of wind_factory.frames (the paper's Eqs. 7-9, 12-15, 18, 22, 23 plus the yaw
+"""Tests of wind_factory.model.frames (the paper's Eqs. 7-9, 12-15, 18, 22, 23 plus the yaw
 rotation) against independent references: scipy's rotations, the defining properties of a
 direction cosine matrix, the kinematics of a body turning at constant rates (integrated with
 the exact rotation exponential), and the geometry of the wind triangle.
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from wind_factory import frames
+from wind_factory.model import frames
 
 RNG_SEED = 20261213
 

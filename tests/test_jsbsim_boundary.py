@@ -20,8 +20,8 @@ from wind_factory.jsbsim.errors import AircraftLoadError
 from wind_factory.jsbsim.fdmexec import open_fdm, simple_trim
 from wind_factory.jsbsim.location import REPO_ROOT, locate_aircraft
 from wind_factory.jsbsim.properties import P, get, put
-from wind_factory.jsbsim.units import FT_TO_M
 from wind_factory.jsbsim.state import FrozenState, evaluate, set_ic, snapshot
+from wind_factory.jsbsim.units import FT_TO_M
 
 STATE_A = FrozenState(phi_rad=0.2, theta_rad=0.05, psi_rad=1.0, u_b_mps=26.0, v_b_mps=1.0, w_b_mps=2.0,
                           p_radps=0.05, q_radps=-0.02, r_radps=0.1, altitude_m=700.0, wind_ned_mps=(5.0, -3.0, 1.0),

@@ -93,7 +93,7 @@ def test_reading_an_airframe_does_not_import_jsbsim():
     """The in-house model's airframe comes from the XML files alone (fresh interpreter, so
     nothing imported by other tests counts)."""
     code = ("import sys\n"
-            "from wind_factory.airframe import load_airframe\n"
+            "from wind_factory.model.airframe import load_airframe\n"
             "a = load_airframe('maraal')\n"
             "assert a.aero.CL0 > 0, a\n"
             "print('jsbsim' in sys.modules, a.name)\n")

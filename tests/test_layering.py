@@ -101,3 +101,120 @@ def test_importing_every_module_loads_no_learning_package():
                        cwd=ROOT)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == "[]", r.stdout
+
+
+# --------------------------------------------------------------------------- no import cycles
+
+PACKAGES = ("wind_factory", "cnn", "evaluation", "shift")
+
+
+def _type_checking_lines(tree: ast.AST) -> set[int]:
+    """Lines inside ``if TYPE_CHECKING:`` blocks (imports there are for annotations only)."""
+    lines: set[int] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+            for sub in node.body:
+                for n in ast.walk(sub):
+                    if hasattr(n, "lineno"):
+                        lines.add(n.lineno)
+    return lines
+
+
+def import_graph(sources: dict[str, tuple[str, bool]]) -> dict[str, set[str]]:
+    """module -> the project modules it imports, module-level or deferred inside a function
+    (``if TYPE_CHECKING:`` blocks aside). `sources`: module -> (source, is_package).
+    ``from . import x`` with x a module is an edge to x only (the package itself is already
+    being imported: it is the importer's parent)."""
+    graph: dict[str, set[str]] = {m: set() for m in sources}
+    for mod, (src, is_pkg) in sources.items():
+        skip = _type_checking_lines(ast.parse(src))
+        found = _imported(src, mod, is_pkg)
+        by_line: dict[int, list[str]] = {}
+        for line, name in found:
+            by_line.setdefault(line, []).append(name)
+        for line, names in by_line.items():
+            if line in skip:
+                continue
+            subs = [n for n in names if any(n.startswith(o + ".") for o in names if o != n)]
+            for name in names:
+                pkg_of_submodules = [s for s in subs if s.startswith(name + ".")]
+                if pkg_of_submodules and all(s in sources for s in pkg_of_submodules):
+                    continue  # from . import module_a, module_b
+                target = name
+                while target and target not in sources:  # import a.b.c: the deepest project module
+                    target = target.rpartition(".")[0]
+                if target and target != mod:
+                    graph[mod].add(target)
+    return graph
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan), and self-loops."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on: set[str] = set()
+    out: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def _project_sources() -> dict[str, tuple[str, bool]]:
+    out = {}
+    for pkg in PACKAGES:
+        for p in sorted((ROOT / pkg).rglob("*.py")):
+            if "__pycache__" not in p.parts:
+                out[_module_name(p)] = (p.read_text(), p.name == "__init__.py")
+    return out
+
+
+def test_no_import_cycle_anywhere():
+    sources = _project_sources()
+    assert "wind_factory.runner.seam" in sources and "cnn.train" in sources  # the walk sees them
+    graph = import_graph(sources)
+    assert sum(len(v) for v in graph.values()) > 100  # the graph is not empty by a bug
+    found = cycles(graph)
+    assert found == [], "import cycles:\n" + "\n".join(" <-> ".join(c) for c in found)
+
+
+def test_the_cycle_check_finds_cycles_deferred_or_not():
+    """Shown to fail when it should: a module-level cycle, one closed by an import inside a
+    function, and a package whose __init__ imports a module that imports the package; not a
+    TYPE_CHECKING import, nor ``from . import sibling``."""
+    base = {"p": ("from .a import x\n", True), "p.a": ("x = 1\n", False)}
+    assert cycles(import_graph(base)) == []
+    assert cycles(import_graph({**base, "p.a": ("from . import b\nx = 1\n", False),
+                                "p.b": ("from .a import x\n", False)})) == [["p.a", "p.b"]]
+    deferred = {**base, "p.a": ("def f():\n    from .b import y\nx = 1\n", False),
+                "p.b": ("from .a import x\ny = 2\n", False)}
+    assert cycles(import_graph(deferred)) == [["p.a", "p.b"]]
+    assert cycles(import_graph({**base, "p.a": ("from ..p import z\nx = 1\n", False)})) == [["p", "p.a"]]
+    tc = {**base, "p.a": ("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from .b import y\n", False),
+          "p.b": ("from .a import x\n", False)}
+    assert cycles(import_graph(tc)) == []
+    sib = {**base, "p.a": ("from . import b\nx = 1\n", False), "p.b": ("y = 2\n", False)}
+    assert cycles(import_graph(sib)) == []

@@ -20,16 +20,15 @@ import jsbsim
 import numpy as np
 import polars as pl
 import pytest
+from trim_helpers import frozen_accelerations, write_row_ic_and_wind
 
 from wind_factory import dataset as ds
-from wind_factory.airframe import load_airframe
 from wind_factory.factory import BuildConfig, build_dataset, cli
 from wind_factory.factory.aircraft import REPO_ROOT
 from wind_factory.jsbsim.properties import P
+from wind_factory.model.airframe import load_airframe
 from wind_factory.randomise import RandomiseError, load_randomise, nominal_parameters
 from wind_factory.trim.jsbsim_trim import JSBSIM_ACC_TOL
-
-from trim_helpers import frozen_accelerations, write_row_ic_and_wind
 
 EXAMPLE = REPO_ROOT / "aircraft" / "maraal" / "randomise.toml"
 PARAM = ds.PARAM_PREFIX

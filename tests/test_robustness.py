@@ -38,7 +38,7 @@ def test_report_sections(paths, tmp_path, capsys):
         (m, t) for m in rb.MODELS for t in ("in_domain", *rb.TESTS)}
     assert len(rep["goals"]) == 3 and all(isinstance(g["met"], bool) for g in rep["goals"])
     # the held-out set draws every parameter of the file: one sensitivity row each, per model
-    from wind_factory.airframe import load_airframe
+    from wind_factory.model.airframe import load_airframe
     from wind_factory.randomise import load_randomise
     drawn = set(load_randomise(RAND, load_airframe("maraal")).paths)
     assert {s["parameter"] for s in rep["sensitivity"]} == drawn and len(rep["sensitivity"]) == 2 * len(drawn)

@@ -15,9 +15,19 @@ import polars as pl
 import pytest
 from scipy import stats
 
-from wind_factory.frames import ned_to_body_components
-from wind_factory.sensors import (BUNDLED, KINDS, MEASURED_COLUMNS, NoiseProfileError, apply_noise,
-                                  derive_seed, load_profile, noised_columns, profile_from_dict, standard_normal)
+from wind_factory.model.frames import ned_to_body_components
+from wind_factory.sensors import (
+    BUNDLED,
+    KINDS,
+    MEASURED_COLUMNS,
+    NoiseProfileError,
+    apply_noise,
+    derive_seed,
+    load_profile,
+    noised_columns,
+    profile_from_dict,
+    standard_normal,
+)
 
 N = 100_000
 

@@ -17,13 +17,13 @@ import io
 
 import numpy as np
 import pytest
+from shift_data import build_inhouse, read_report, run_cli, with_throttle_gain
 
 from shift import cli
 from shift.cost import ratio_test
 from shift.distribution import ClassifierResult, DistributionShift, DomainClassifier, KSFeature, KSTests, Rows
 from shift.sources import FEATURES, load_source
 from shift.verdict import MIN_AUC, MIN_COST_RATIO, MIN_KS_D, Thresholds, cost_criterion, flags
-from shift_data import build_inhouse, read_report, run_cli, with_throttle_gain
 
 N = 1500
 EPOCHS = 50  # half the default: a CNN a 5 % throttle error visibly costs (ratio ~1.1-1.3), in seconds

@@ -1,4 +1,4 @@
-"""The thrust-law family (aircraft/maraal/thrust.xml, wind_factory.propulsion) holds both
+"""The thrust-law family (aircraft/maraal/thrust.xml, wind_factory.model.propulsion) holds both
 fidelity levels' laws, on both models; the payload point mass moves mass, CG and inertia the
 same way in both.
 
@@ -16,14 +16,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from wind_factory.airframe import load_airframe
-from wind_factory.crosscheck import TOLERANCE, abs_difference, crosscheck_specs
 from wind_factory.jsbsim.fdmexec import open_fdm
 from wind_factory.jsbsim.parameters import write_parameters
 from wind_factory.jsbsim.properties import Declared, P, get
-from wind_factory.propulsion import thrust_N, throttle_for_thrust
+from wind_factory.model.airframe import load_airframe
+from wind_factory.model.propulsion import throttle_for_thrust, thrust_N
 from wind_factory.randomise import airframe_with
 from wind_factory.trim import make_solver
+from wind_factory.trim.crosscheck import TOLERANCE, abs_difference, crosscheck_specs
 
 FRACTION = P.declared("maraal", Declared.propeller_fraction).name
 CD0 = P.declared("maraal", Declared.aero("CD0")).name

@@ -5,13 +5,12 @@ import math
 
 import numpy as np
 import pytest
-
-from wind_factory.airframe import load_airframe
-from wind_factory.dynamics import derivatives
-from wind_factory.frames import body_to_ned
-from wind_factory.trim import TrimSpec, make_solver
-
 from trim_helpers import assert_same_trim, random_specs
+
+from wind_factory.model.airframe import load_airframe
+from wind_factory.model.dynamics import derivatives
+from wind_factory.model.frames import body_to_ned
+from wind_factory.trim import TrimSpec, make_solver
 
 SOLVER_TOL = {k: 1e-8 for k in ("elevator_rad", "aileron_rad", "rudder_rad", "throttle", "alpha_rad",
                                  "beta_rad", "phi_rad", "theta_rad", "psi_rad")}

@@ -25,13 +25,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from wind_factory import atmosphere
-from wind_factory.airframe import load_airframe
-from wind_factory.crosscheck import crosscheck_specs
 from wind_factory.jsbsim import fdmexec
+from wind_factory.model import atmosphere
+from wind_factory.model.airframe import load_airframe
 from wind_factory.trim import equations as eq
 from wind_factory.trim import jacobian as jac
 from wind_factory.trim import make_solver
+from wind_factory.trim.crosscheck import crosscheck_specs
 from wind_factory.trim.inhouse import InhouseSolver
 
 

@@ -6,13 +6,12 @@ import math
 
 import numpy as np
 import pytest
+from trim_helpers import assert_same_trim, random_specs
 
-from wind_factory.jsbsim.errors import AircraftLoadError
 from wind_factory.jsbsim import fdmexec
+from wind_factory.jsbsim.errors import AircraftLoadError
 from wind_factory.jsbsim.properties import P, get
 from wind_factory.trim import TrimSpec, make_solver
-
-from trim_helpers import assert_same_trim, random_specs
 
 
 @pytest.fixture(scope="module")

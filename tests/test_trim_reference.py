@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from wind_factory.crosscheck import TOLERANCE, abs_difference
 from wind_factory.trim import TrimSpec, make_solver
+from wind_factory.trim.crosscheck import TOLERANCE, abs_difference
 
 DATA = json.loads((Path(__file__).parent / "data" / "trim_reference_cases.json").read_text())
 METHODS = [("inhouse", "root"), ("inhouse", "batched"), ("inhouse", "slsqp"), ("jsbsim", "jsbsim"), ("jsbsim", "root")]

@@ -96,6 +96,7 @@ def test_heading_equivariance():
 
 def test_onnx_export_matches_eager(tmp_path):
     import onnxruntime as ort
+
     from evaluation.train_windowed import export_onnx, model_metadata
     m = trained_like()
     p = export_onnx(m, tmp_path / "m.onnx", model_metadata(m))

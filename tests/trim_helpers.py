@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-from wind_factory.crosscheck import TOLERANCE, abs_difference
+from wind_factory.trim.crosscheck import TOLERANCE, abs_difference
 
 
 def max_diffs(a, b):
@@ -55,6 +55,7 @@ def frozen_accelerations(fdm, max_passes: int):
     suspended, trim status on), run until two passes give the same values (at most
     ``max_passes``), as a numpy array in the registry's SI units."""
     import numpy as np
+
     from wind_factory.jsbsim.properties import ACCELERATIONS, get
     fdm.suspend_integration()
     fdm.set_trim_status(True)

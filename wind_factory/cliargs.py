@@ -7,6 +7,10 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from typing import Any, Mapping
+
+from .errors import InputError
+from .runner.seam import DEFAULT_DASK_TIMEOUT_S, DEFAULT_RUNNER, RUNNERS
 
 
 class Parser(argparse.ArgumentParser):
@@ -51,3 +55,30 @@ def nonnegative_int(text: str) -> int:
     if v < 0:
         raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
     return v
+
+
+def error_line(e: InputError, options: Mapping[str, str] | None = None) -> str:
+    """The one line for an `InputError`, naming the option of the field it concerns
+    (``--field-name`` unless `options` maps the field to another option)."""
+    if e.field is None:
+        return " ".join(str(e).split())
+    opt = (options or {}).get(e.field, "--" + e.field.replace("_", "-"))
+    return " ".join(f"{opt}: {e.reason}".split())
+
+
+def add_runner_arguments(p: Any, *, work: str, verb: str) -> None:
+    """``--runner`` (also spelt ``--engine``), ``--dask-address``, ``--dask-timeout`` (dest ``dask_timeout_s``) on the
+    parser or group `p`, for a tool whose `work` (chunks, flights) the runners `verb`."""
+    p.add_argument("--runner", "--engine", dest="runner", choices=RUNNERS, default=DEFAULT_RUNNER,
+                   help="multiprocessing: --workers local processes; dask: a Dask cluster, the "
+                        "one at --dask-address or else a LocalCluster of --workers "
+                        "single-threaded processes on this machine (default multiprocessing)")
+    p.add_argument("--dask-address", default=None, metavar="tcp://HOST:PORT",
+                   help=f"with --runner dask: the address of a running Dask scheduler (started by "
+                        f"'dask scheduler', dask-jobqueue, dask-kubernetes, ...) whose workers {verb} "
+                        f"the {work}; results come back here and are written here (default: none, "
+                        f"a LocalCluster)")
+    p.add_argument("--dask-timeout", type=positive_float, default=DEFAULT_DASK_TIMEOUT_S, metavar="SECONDS",
+                   dest="dask_timeout_s",
+                   help="how long to try to reach the scheduler, and to wait for its first "
+                        f"worker [s] (default {DEFAULT_DASK_TIMEOUT_S:g})")

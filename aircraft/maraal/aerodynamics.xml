@@ -1,7 +1,7 @@
 <?xml version="1.0"?>
 <!-- Maraal aerodynamics: the paper's Eqs. 17, 19-21 and 24, plus the moment coefficients
      the paper needs but never gives (errata 2). Coefficients are declared below as
-     properties (the single source the in-house model reads, see wind_factory/airframe.py);
+     properties (the single source the in-house model reads, see wind_factory/model/airframe.py);
      provenance: README.md beside this file. Full level only (maraal/fidelity/full = 1):
      lift blends into flat-plate lift past stall (Beard and McLain 2012, Eq. 4.9). -->
 <aerodynamics>

@@ -1,6 +1,6 @@
 <?xml version="1.0"?>
 <!-- Maraal's thrust, along body x through the CG (the paper's Eq. 16): one family of
-     thrust laws holding both fidelity levels' laws (wind_factory/propulsion.py is the
+     thrust laws holding both fidelity levels' laws (wind_factory/model/propulsion.py is the
      in-house model's copy of it), with f = maraal/thrust/propeller-fraction in [0, 1]:
        T = (1 - f) throttle T_max + f 0.5 rho S_prop C_prop ((k_motor throttle)^2 - V^2)
      f = 0 (the paper-equivalent level, maraal_paper.xml): T = throttle x T_max.

@@ -3,7 +3,7 @@
 Each case is a spec and the expected trim. Expected values come from the in-house
 root-finder and are written only if JSBSim's own trim and the root-finder on JSBSim
 (paper-equivalent level) reproduce them within the trim issue's tolerances
-(`wind_factory.crosscheck.TOLERANCE`) and give the
+(`wind_factory.trim.crosscheck.TOLERANCE`) and give the
 same verdict: three independent solvers on two independent models agree on every
 number in the file. Cases that must fail carry the reason.
 
@@ -15,7 +15,7 @@ import math
 from dataclasses import asdict
 from pathlib import Path
 
-from wind_factory.crosscheck import TOLERANCE, abs_difference
+from wind_factory.trim.crosscheck import TOLERANCE, abs_difference
 from wind_factory.trim import TrimSpec, make_solver
 
 D = math.radians

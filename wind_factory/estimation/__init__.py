@@ -7,8 +7,15 @@
 - `floor`: `error_covariance` / `floor_rmse`, the first-order error-propagation floor.
 """
 
-from .triangle import (IDEAL_COLUMNS, TRIANGLE_COLUMNS, air_velocity_ned, wind_triangle, wind_triangle_frame,
-                       wind_triangle_ideal, wind_triangle_ideal_frame)
+from .triangle import (
+                       IDEAL_COLUMNS,
+                       TRIANGLE_COLUMNS,
+                       air_velocity_ned,
+                       wind_triangle,
+                       wind_triangle_frame,
+                       wind_triangle_ideal,
+                       wind_triangle_ideal_frame,
+)
 
 __all__ = ["wind_triangle", "wind_triangle_ideal", "wind_triangle_frame", "wind_triangle_ideal_frame",
            "air_velocity_ned", "TRIANGLE_COLUMNS", "IDEAL_COLUMNS"]

@@ -24,8 +24,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..airframe import Airframe, load_airframe
-from .inversion import MEASURABLE, UNKNOWNS, constraint_jacobian, feasible_directions, measurement_sigmas, trusted_columns
+from ..model.airframe import Airframe, load_airframe
+from .inversion import (
+    MEASURABLE,
+    UNKNOWNS,
+    constraint_jacobian,
+    feasible_directions,
+    measurement_sigmas,
+    trusted_columns,
+)
 from .triangle import air_velocity_ned
 
 _DV = np.array([1e-4, 1e-6, 1e-6, 1e-6, 1e-6])   # central-difference steps for V, alpha, beta, phi, theta

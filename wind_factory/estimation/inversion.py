@@ -34,9 +34,9 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .. import atmosphere
-from ..airframe import Airframe, load_airframe
-from ..dynamics import body_accelerations_components
+from ..model import atmosphere
+from ..model.airframe import Airframe, load_airframe
+from ..model.dynamics import body_accelerations_components
 from .triangle import air_velocity_ned
 
 #: The unknowns of the fit, in order (column names of the trim dataset).
@@ -197,7 +197,7 @@ def rows_level(frame) -> str | None:
 
 def airframe_for_rows(aircraft: str, frame) -> Airframe:
     """The in-house airframe to invert ``frame``'s rows with: the paper-level physics, with
-    the thrust law of the rows' level from the thrust family (`wind_factory.propulsion`):
+    the thrust law of the rows' level from the thrust family (`wind_factory.model.propulsion`):
     at the full level the propeller's (its stall and rotating Earth stay model error)."""
     airframe = load_airframe(aircraft, fidelity="paper")
     if rows_level(frame) == "full":

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..frames import body_to_ned_components
+from ..model.frames import body_to_ned_components
 
 #: Columns the frame forms read.
 TRIANGLE_COLUMNS: tuple[str, ...] = ("airspeed_mps", "v_n_mps", "v_e_mps", "v_d_mps",

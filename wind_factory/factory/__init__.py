@@ -5,22 +5,21 @@
 
 Modules: `config` (BuildConfig, BuildPlan: what is built), `sampling` (specs per sample),
 `aircraft` (finding and checking an airframe), `work` (a chunk of samples -> rows),
-`engine` (the seam: what an engine runs, `make_engine`), `pool` (the multiprocessing
-engine), `dask_engine` (the Dask engine; imported on use), `parts` (the parts folder),
+`runner` (the seam: what a runner runs, `make_runner`), `pool` (the multiprocessing
+runner), `dask_runner` (the Dask runner; imported on use), `parts` (the parts folder),
 `provenance` (metadata),
 `report` (progress and summary), `build` (orchestration), `cli` (``wf-build-dataset``).
 """
 
+from ..errors import BuildFailed
 from .aircraft import ResolvedAircraft, available_aircraft, check_jsbsim_loads, resolve_aircraft
 from .build import build_dataset
-from .config import BuildConfig, BuildFailed, BuildPlan, FactoryError, default_output_path
+from .config import BuildConfig, BuildPlan, FactoryError, default_output_path
 from .parts import parts_dir_for
-from .engine import ENGINES, make_engine
-from .pool import PoolEngine
 from .report import BuildReport, WindBin
 from .sampling import SamplingConfig, load_config_toml, sample_spec, sample_specs
 
 __all__ = ["BuildConfig", "BuildPlan", "build_dataset", "BuildReport", "BuildFailed",
-           "FactoryError", "WindBin", "PoolEngine", "ENGINES", "make_engine", "default_output_path", "parts_dir_for",
+           "FactoryError", "WindBin", "default_output_path", "parts_dir_for",
            "SamplingConfig", "load_config_toml", "sample_spec", "sample_specs",
            "ResolvedAircraft", "resolve_aircraft", "available_aircraft", "check_jsbsim_loads"]

@@ -24,7 +24,13 @@ from ..jsbsim import engines as jeng
 from ..jsbsim import fdmexec, loadcheck
 from ..jsbsim.errors import AircraftLoadError
 from ..jsbsim.fixed_wing import fixed_wing_problem
-from ..jsbsim.location import REPO_ROOT, AircraftLocation, available_aircraft, jsbsim_root_dir, locate_aircraft
+from ..jsbsim.location import (
+    REPO_ROOT,
+    AircraftLocation,
+    available_aircraft,
+    jsbsim_root_dir,
+    locate_aircraft,
+)
 
 #: aircraft whose default sampling envelope is the paper's (SamplingConfig's defaults),
 #: not one derived from trim sweeps

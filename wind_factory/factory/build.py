@@ -7,14 +7,14 @@
 The steps, each in its own module: the config is resolved (`config`: aircraft found and
 load-checked once, sampling settled, the solver built once); the output is checked
 (nothing is written until all input is known to be good); the parts folder
-``<out>.parts/`` gets the manifest (`parts`); an engine (`engine`: `pool.PoolEngine`, N local
-worker processes, or `dask_engine.DaskEngine`, a Dask cluster) solves the chunks not on disk
+``<out>.parts/`` gets the manifest (`parts`); a runner (`runner`: `pool.PoolRunner`, N local
+worker processes, or `dask_runner.DaskRunner`, a Dask cluster) solves the chunks not on disk
 yet (`work`), and this process writes each finished chunk as a part, atomically; the parts are assembled in sample order into `out`
 (atomically, with the metadata of `provenance`); the parts folder is removed.
 
-Faults: a worker that dies costs only its unfinished chunks (the engine redoes them). An
+Faults: a worker that dies costs only its unfinished chunks (the runner redoes them). An
 interrupted build (Ctrl-C, SIGTERM) leaves its finished parts; ``resume=True`` finishes the
-job, with any engine, and refuses parts made with another config (their manifest's hash
+job, with any runner, and refuses parts made with another config (their manifest's hash
 differs). Because
 sample i's random numbers depend only on (seed, i) and every chunk is solved in fixed
 sub-batches, the result equals an undisturbed run (solve_time_s aside), whatever the
@@ -29,13 +29,25 @@ import time
 from pathlib import Path
 
 from .. import dataset as ds
+from ..errors import BuildFailed
 from ..fileio import check_writable_file
-from .config import BuildConfig, BuildFailed, BuildPlan, FactoryError
-from .parts import (MANIFEST_NAME, assemble, converged_count, diff_keys, parts_dir_for,
-                    read_manifest, scan, write_manifest, write_part)
-from .engine import Engine
+from ..runner.progress import Progress
+from ..runner.seam import Runner
+from .config import BuildConfig, BuildPlan, FactoryError
+from .parts import (
+    MANIFEST_NAME,
+    assemble,
+    converged_count,
+    diff_keys,
+    parts_dir_for,
+    read_manifest,
+    scan,
+    write_manifest,
+    write_part,
+)
 from .provenance import dataset_metadata
-from .report import BuildReport, Progress
+from .report import BuildReport
+
 
 def _check_output(out: Path, parts: Path, plan: BuildPlan, resume: bool, overwrite: bool) -> None:
     """FactoryError if `out` cannot or must not be written, or leftover parts are in the way."""
@@ -60,19 +72,19 @@ def _check_output(out: Path, parts: Path, plan: BuildPlan, resume: bool, overwri
 
 def build_dataset(config: BuildConfig | BuildPlan, out: str | os.PathLike | None = None, *,
                   resume: bool = False, overwrite: bool = False, progress: bool = True,
-                  engine: Engine | None = None) -> BuildReport:
+                  runner: Runner | None = None) -> BuildReport:
     """Build (or, with `resume`, finish) the dataset `config` describes into `out`
     (default `BuildPlan.default_output_path`, under ./data); returns a `BuildReport`.
 
     config: a `BuildConfig`, or the `BuildPlan` its ``resolve()`` gave (resolved once).
     resume: finish from the parts of an interrupted build of the same config.
     overwrite: replace an existing `out` (and discard leftover parts unless `resume`).
-    engine: where chunks are solved (default ``config.make_engine()``: the config's `engine`,
+    runner: where chunks are solved (default ``config.make_runner()``: the config's `runner`,
     `workers`, `dask_address`, closed at the end); opened here before anything is written.
-    An engine passed in is the caller's to close (so one Dask cluster can serve many builds).
+    A runner passed in is the caller's to close (so one Dask cluster can serve many builds).
     Raises FactoryError (a ValueError) for bad input (an unreachable Dask scheduler
     included) before anything is written,
-    BuildFailed when the engine cannot finish, KeyboardInterrupt when interrupted (parts kept).
+    BuildFailed when the runner cannot finish, KeyboardInterrupt when interrupted (parts kept).
     """
     t0 = time.perf_counter()
     plan = config if isinstance(config, BuildPlan) else config.resolve()
@@ -80,18 +92,18 @@ def build_dataset(config: BuildConfig | BuildPlan, out: str | os.PathLike | None
     out = Path(out) if out is not None else plan.default_output_path()
     parts = parts_dir_for(out)
     _check_output(out, parts, plan, resume, overwrite)
-    owned = engine is None
-    engine = engine or c.make_engine()
+    owned = runner is None
+    runner = runner or c.make_runner()
     try:
-        engine.open()  # FactoryError if it cannot start: still nothing written
-        return _build(plan, out, parts, resume, progress, engine, t0)
+        runner.open()  # FactoryError if it cannot start: still nothing written
+        return _build(plan, out, parts, resume, progress, runner, t0)
     finally:
         if owned:
-            engine.close()
+            runner.close()
 
 
 def _build(plan: BuildPlan, out: Path, parts: Path, resume: bool, progress: bool,
-           engine: Engine, t0: float) -> BuildReport:
+           runner: Runner, t0: float) -> BuildReport:
     c = plan.config
     # ---- from here on, things get written
     if parts.exists() and not resume:
@@ -111,11 +123,11 @@ def _build(plan: BuildPlan, out: Path, parts: Path, resume: bool, progress: bool
         solved += frame.height
 
     t_solve = time.perf_counter()
-    where = engine.describe()
-    count = getattr(engine, "worker_count", None)
+    where = runner.describe()
+    count = getattr(runner, "worker_count", None)
     workers = count() if callable(count) else c.workers
     try:
-        restarts = engine.run(job, set(range(job.n_chunks)) - have, on_result=on_result,
+        restarts = runner.run(job, set(range(job.n_chunks)) - have, on_result=on_result,
                               progress=prog, scratch_dir=parts)
     except BuildFailed as e:
         raise BuildFailed(f"{e}; finished parts are kept in {parts} (--resume retries)") from e
@@ -133,6 +145,6 @@ def _build(plan: BuildPlan, out: Path, parts: Path, resume: bool, progress: bool
     return BuildReport(out=out, samples=c.samples, converged=converged, solved_this_run=solved,
                        reused_chunks=len(have), wall_s=time.perf_counter() - t0,
                        solve_wall_s=solve_wall, workers=workers, worker_restarts=restarts,
-                       engine=getattr(engine, "name", type(engine).__name__), where=where,
+                       runner=getattr(runner, "name", type(runner).__name__), where=where,
                        metadata=meta, wind_h_mps=wind_h, converged_mask=df["converged"].to_numpy(),
                        wind_h_max_mps=plan.sampling.wind_h_max_mps)

@@ -14,17 +14,28 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from ..cliargs import Parser, positive_float
+from ..cliargs import Parser, add_runner_arguments, error_line, positive_float
+from ..errors import BuildFailed
 from ..trim import BACKENDS, DEFAULT_FIDELITY
 from .aircraft import aircraft_listing
 from .build import build_dataset
-from .config import (DEFAULT_BATCH_SIZE, DEFAULT_CHUNK_SIZE, DEFAULT_SAMPLES, DEFAULT_WORKERS,
-                     BuildConfig, BuildFailed, FactoryError)
-from .engine import DEFAULT_ENGINE, ENGINES
+from .config import (
+    DEFAULT_BATCH_SIZE,
+    DEFAULT_CHUNK_SIZE,
+    DEFAULT_SAMPLES,
+    DEFAULT_WORKERS,
+    BuildConfig,
+    FactoryError,
+)
 from .parts import parts_dir_for
 from .report import DEFAULT_WIND_BIN_MPS
-from .sampling import (DEFAULT_LATITUDE_DEG, DEFAULT_LONGITUDE_DEG, TRACK_MODES, SamplingConfig,
-                       load_config_toml)
+from .sampling import (
+    DEFAULT_LATITUDE_DEG,
+    DEFAULT_LONGITUDE_DEG,
+    TRACK_MODES,
+    SamplingConfig,
+    load_config_toml,
+)
 
 PROG = "wf-build-dataset"
 
@@ -41,7 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Sample steady straight trims under a steady 3-D wind (paper Section 2.3) "
                     "and solve them on N worker processes (or a Dask cluster) into one Parquet "
                     "dataset. Sampling per sample i depends only on (seed, i): the dataset is the "
-                    "same for any --workers and --engine.",
+                    "same for any --workers and --runner.",
         epilog="Precedence: built-in defaults < --config file < command-line options. "
                "Exit codes: 0 done, 1 build failed, 2 bad input, 130/143 interrupted (rerun with "
                "--resume). Schema: see wind_factory.dataset.SCHEMA.",
@@ -90,7 +101,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--schema", action="store_true",
                    help="print the dataset's columns (dtype, unit) and exit")
 
-    add_engine_arguments(p.add_argument_group("engine (where the chunks are solved; the data are "
+    add_runner_arguments(p.add_argument_group("runner (where the chunks are solved; the data are "
                                               "the same)"), work="chunks", verb="solve")
 
     s = p.add_argument_group("sampling (uniform, independent per sample)")
@@ -150,24 +161,6 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def add_engine_arguments(p: Any, *, work: str, verb: str) -> None:
-    """``--engine``, ``--dask-address``, ``--dask-timeout`` (dest ``dask_timeout_s``) on the
-    parser or group `p`, for a tool whose `work` (chunks, flights) the engines `verb`."""
-    p.add_argument("--engine", choices=ENGINES, default=DEFAULT_ENGINE,
-                   help="multiprocessing: --workers local processes; dask: a Dask cluster, the "
-                        "one at --dask-address or else a LocalCluster of --workers "
-                        "single-threaded processes on this machine (default multiprocessing)")
-    p.add_argument("--dask-address", default=None, metavar="tcp://HOST:PORT",
-                   help=f"with --engine dask: the address of a running Dask scheduler (started by "
-                        f"'dask scheduler', dask-jobqueue, dask-kubernetes, ...) whose workers {verb} "
-                        f"the {work}; results come back here and are written here (default: none, "
-                        f"a LocalCluster)")
-    p.add_argument("--dask-timeout", type=positive_float, default=10.0, metavar="SECONDS",
-                   dest="dask_timeout_s",
-                   help="how long to try to reach the scheduler, and to wait for its first "
-                        "worker [s] (default 10)")
-
-
 def _sampling_overrides(args: argparse.Namespace) -> dict[str, Any]:
     """The sampling settings given on the command line (None: not given)."""
     cli = {
@@ -198,15 +191,8 @@ def config_from_args(args: argparse.Namespace) -> BuildConfig:
                        time_limit_s=args.time_limit_s, sampling=settings,
                        chunk_size=args.chunk_size, batch_size=args.batch_size,
                        solver_factory=args.solver_factory, solver_scope=args.solver_scope,
-                       workers=args.workers, engine=args.engine, dask_address=args.dask_address,
+                       workers=args.workers, runner=args.runner, dask_address=args.dask_address,
                        dask_timeout_s=args.dask_timeout_s, randomise=args.randomise)
-
-
-def error_line(e: FactoryError) -> str:
-    """The one line for a FactoryError, naming the option of the field it concerns."""
-    if e.field is None:
-        return str(e)
-    return f"{OPTION_OF_FIELD.get(e.field, '--' + e.field.replace('_', '-'))}: {e.reason}"
 
 
 class _Signalled(KeyboardInterrupt):
@@ -247,7 +233,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             for s, h in old.items():
                 signal.signal(s, h)
     except FactoryError as e:
-        err(error_line(e))
+        err(error_line(e, OPTION_OF_FIELD))
         return 2
     except BuildFailed as e:
         err(str(e))

@@ -13,8 +13,8 @@ one line; ``field`` names the setting, which the command line maps to its option
                                        sampling={"wind_h_max_mps": 8.0}), "data/x.parquet")
 
 What shapes the data (and so the manifest and its hash) is everything but where it is
-computed (``workers``, ``mp_context``, ``engine``, ``dask_address``, ``dask_timeout_s``):
-the dataset is the same for any engine and number of workers.
+computed (``workers``, ``mp_context``, ``runner``, ``dask_address``, ``dask_timeout_s``):
+the dataset is the same for any runner and number of workers.
 """
 
 from __future__ import annotations
@@ -32,10 +32,17 @@ from pathlib import Path
 from typing import Any, Callable, Mapping
 
 from .. import dataset as ds
+from ..errors import InputError
+from ..runner.seam import DEFAULT_DASK_TIMEOUT_S, DEFAULT_RUNNER, RUNNERS, check_dask_address
 from ..trim import BACKENDS, default_fidelity
-from .aircraft import (ResolvedAircraft, check_jsbsim_loads, default_envelope, file_sha256,
-                       resolve_aircraft, split_envelope)
-from .engine import DEFAULT_ENGINE, ENGINES, check_dask_address
+from .aircraft import (
+    ResolvedAircraft,
+    check_jsbsim_loads,
+    default_envelope,
+    file_sha256,
+    resolve_aircraft,
+    split_envelope,
+)
 from .provenance import factory_name
 from .sampling import LEGACY_KEYS, SamplingConfig
 from .work import SOLVER_SCOPES, ChunkJob, call_solver_factory
@@ -53,18 +60,9 @@ SAMPLING_BASE_ENVELOPE = "airframe envelope from trim sweeps"
 SAMPLING_BASE_GIVEN = "given"
 
 
-class FactoryError(ValueError):
+class FactoryError(InputError):
     """Bad input to the factory, found before anything is written. ``field``: the
     BuildConfig field (or build argument) it concerns, None when the message names it."""
-
-    def __init__(self, message: str, *, field: str | None = None):
-        super().__init__(f"{field}: {message}" if field else message)
-        self.field = field
-        self.reason = message
-
-
-class BuildFailed(RuntimeError):
-    """The build could not finish (e.g. workers keep dying); finished parts are kept."""
 
 
 def default_output_path(aircraft: str, backend: str, fidelity: str, lateral: str, seed: int,
@@ -114,10 +112,10 @@ class BuildConfig:
                        or None (make_solver); it must be picklable unless mp_context is 'fork'
     solver_scope       'worker' (one solver per worker, reused) or 'chunk' (fresh per chunk)
     workers, mp_context  how many local worker processes, started how
-    engine             'multiprocessing' (a local process pool) or 'dask' (a Dask cluster)
-    dask_address       engine 'dask': an existing scheduler, tcp://HOST:PORT (None: a
+    runner             'multiprocessing' (a local process pool) or 'dask' (a Dask cluster)
+    dask_address       runner 'dask': an existing scheduler, tcp://HOST:PORT (None: a
                        LocalCluster of `workers` single-threaded processes on this machine)
-    dask_timeout_s     engine 'dask': how long to try to reach the scheduler and to wait for
+    dask_timeout_s     runner 'dask': how long to try to reach the scheduler and to wait for
                        its first worker
     randomise          None, or a randomisation TOML file (`wind_factory.randomise`): each sample
                        draws airframe parameters from its distributions (sample i's depend only
@@ -139,9 +137,9 @@ class BuildConfig:
     solver_scope: str = "worker"
     workers: int = DEFAULT_WORKERS
     mp_context: str = "spawn"
-    engine: str = DEFAULT_ENGINE
+    runner: str = DEFAULT_RUNNER
     dask_address: str | None = None
-    dask_timeout_s: float = 10.0
+    dask_timeout_s: float = DEFAULT_DASK_TIMEOUT_S
     randomise: str | os.PathLike | None = None
 
     def __post_init__(self) -> None:
@@ -160,11 +158,11 @@ class BuildConfig:
         if self.mp_context not in mp.get_all_start_methods():
             raise FactoryError(f"must be one of {tuple(mp.get_all_start_methods())}, got "
                                f"{self.mp_context!r}", field="mp_context")
-        if self.engine not in ENGINES:
-            raise FactoryError(f"must be one of {ENGINES}, got {self.engine!r}", field="engine")
+        if self.runner not in RUNNERS:
+            raise FactoryError(f"must be one of {RUNNERS}, got {self.runner!r}", field="runner")
         if self.dask_address is not None:
-            if self.engine != "dask":
-                raise FactoryError("a Dask scheduler's address needs engine 'dask'",
+            if self.runner != "dask":
+                raise FactoryError("a Dask scheduler's address needs runner 'dask'",
                                    field="dask_address")
             try:
                 check_dask_address(self.dask_address)
@@ -233,7 +231,7 @@ class BuildConfig:
         model for the in-house backend and the paper level)."""
         if self.randomise is None:
             return None
-        from ..airframe import load_airframe
+        from ..model.airframe import load_airframe
         from ..randomise import RandomiseError, load_randomise
         try:
             airframe = load_airframe(ac.solver_arg, fidelity="paper" if self.backend == "inhouse" else fidelity)
@@ -265,16 +263,12 @@ class BuildConfig:
         except ValueError as e:
             raise FactoryError(str(e)) from None
 
-    def make_engine(self):
-        """The engine this config asks for (`engine.make_engine`; nothing started yet)."""
-        from .engine import make_engine
-        return make_engine(self.engine, workers=self.workers, mp_context=self.mp_context,
+    def make_runner(self):
+        """The runner this config asks for (`runner.make_runner`; nothing started yet)."""
+        from ..runner import make_runner
+        return make_runner(self.runner, workers=self.workers, mp_context=self.mp_context,
                            dask_address=self.dask_address, dask_timeout_s=self.dask_timeout_s)
 
-    def build(self, out: str | os.PathLike | None = None, **kwargs: Any):
-        """`build_dataset(self, out, **kwargs)`."""
-        from .build import build_dataset
-        return build_dataset(self, out, **kwargs)
 
 
 @dataclass(frozen=True)

@@ -19,8 +19,9 @@ from typing import Any
 import polars as pl
 
 from .. import dataset as ds
+from ..errors import BuildFailed
 from ..fileio import atomic_path, atomic_write_text, is_temp_name
-from .config import BuildFailed, FactoryError
+from .config import FactoryError
 from .work import ChunkJob
 
 MANIFEST_NAME = "manifest.json"

@@ -9,16 +9,15 @@ from __future__ import annotations
 import datetime as _dt
 import functools
 import hashlib
-import platform
 import shutil
 import subprocess
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable
 
-from .. import __version__
 from .. import dataset as ds
 from ..jsbsim.engines import engine_record
 from ..jsbsim.location import AircraftLocation, jsbsim_root_dir
+from ..versions import versions
 from .aircraft import REPO_ROOT, file_sha256
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -56,16 +55,6 @@ def git_info() -> dict[str, Any]:
         return {"git_commit": commit or None, "git_dirty": dirty if commit else None}
     except Exception:
         return {"git_commit": None}
-
-
-def versions() -> dict[str, str | None]:
-    out: dict[str, str | None] = {"wind_factory": __version__, "python": platform.python_version()}
-    for mod in ("jsbsim", "numpy", "scipy", "polars"):
-        try:
-            out[mod] = getattr(__import__(mod), "__version__", None)
-        except Exception:
-            out[mod] = None
-    return out
 
 
 def _file_name(path: Path, root: Path) -> str:

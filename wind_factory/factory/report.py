@@ -1,10 +1,9 @@
-"""What a build tells its user: the live progress bar (`Progress`, fed by any engine) and
-the final `BuildReport` (counts, speed, converged fraction per horizontal-wind bin)."""
+"""What a build tells its user: the final `BuildReport` (counts, speed, converged fraction
+per horizontal-wind bin). The live progress bar is `wind_factory.runner.progress`."""
 
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -57,8 +56,8 @@ class BuildReport:
     wind_h_mps: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
     converged_mask: np.ndarray = field(default_factory=lambda: np.zeros(0, bool), repr=False)
     wind_h_max_mps: float | None = None
-    engine: str = "multiprocessing"
-    where: str = ""  # the engine's own words ('2 worker process(es)', '4 Dask worker(s) at ...')
+    runner: str = "multiprocessing"
+    where: str = ""  # the runner's own words ('2 worker process(es)', '4 Dask worker(s) at ...')
 
     @property
     def converged_fraction(self) -> float:
@@ -86,46 +85,3 @@ class BuildReport:
             frac = f"{100 * b.converged_fraction:6.2f} %" if b.n else "     - "
             lines.append(f"  [{b.lo_mps:5.1f}, {b.hi_mps:5.1f}) m/s  n={b.n:6d}  converged {frac}")
         return "\n".join(lines)
-
-
-class Progress:
-    """A tqdm bar over all samples (chunks reused from an earlier run count as done);
-    engines report ``set(chunk, rows done, rows converged)`` and call ``refresh()``
-    (`engine.ProgressSink`). Other jobs name their own unit (flights: log samples shown
-    as seconds flown, ``unit_scale`` = 1 / rate) and ``extra=None`` drops the postfix."""
-
-    def __init__(self, total: int, initial: int, initial_conv: int, enabled: bool, *,
-                 unit: str = "trim", desc: str = "trims", extra: str | None = "converged",
-                 unit_scale: float = 1.0):
-        self.base, self.base_conv = initial, initial_conv
-        self.extra = extra
-        self.chunks: dict[int, tuple[int, int]] = {}
-        self.bar = None
-        if enabled:
-            from tqdm.auto import tqdm
-            self.bar = tqdm(total=total, initial=initial, unit=unit, desc=desc,
-                            unit_scale=unit_scale if unit_scale != 1.0 else False,
-                            dynamic_ncols=True, file=sys.stderr, smoothing=0.1)
-
-    def set(self, chunk: int, done: int, conv: int) -> None:
-        self.chunks[chunk] = (done, conv)
-
-    def forget(self, chunk: int) -> None:
-        """A chunk whose work was lost (its worker died): it starts again from zero."""
-        self.chunks.pop(chunk, None)
-
-    def refresh(self) -> None:
-        if self.bar is None:
-            return
-        n = self.base + sum(d for d, _ in self.chunks.values())
-        c = self.base_conv + sum(c for _, c in self.chunks.values())
-        self.bar.n = n
-        if self.extra is not None:
-            self.bar.set_postfix_str(f"{self.extra}={100 * c / n:.1f}%" if n else f"{self.extra}=-",
-                                     refresh=False)
-        self.bar.refresh()
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.refresh()
-            self.bar.close()

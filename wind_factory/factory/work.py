@@ -3,11 +3,11 @@ a table of rows.
 
 `ChunkJob` holds everything a worker needs (picklable: it travels to worker processes, and
 later to other machines); `solve_chunk` turns one chunk id into its rows as a DataFrame.
-An engine (`pool.PoolEngine`, `dask_engine.DaskEngine`; the seam is `engine`) only decides
+A runner (`pool.PoolRunner`, `dask_runner.DaskRunner`; the seam is `runner`) only decides
 where `solve_chunk` runs; the results come back to the client, which writes them as parts
 (`parts`). Sample i's
 spec depends only on (seed, i) and every chunk is solved in sub-batches of `batch_size`
-counted from the chunk's start, so a chunk's rows do not depend on which engine, worker
+counted from the chunk's start, so a chunk's rows do not depend on which runner, worker
 or attempt solved it (given a solver whose results depend on the spec alone, or
 ``solver_scope='chunk'``).
 """
@@ -68,8 +68,8 @@ class ChunkJob:
     def make_solver(self) -> Any:
         return call_solver_factory(self.solver_factory, self.solver_kwargs)
 
-    # -- what an engine runs (`engine.TaskJob`): task c is chunk c ---------------------
-    task_name = "chunk"   # class attributes (not fields): for the engines' messages
+    # -- what a runner runs (`runner.TaskJob`): task c is chunk c ---------------------
+    task_name = "chunk"   # class attributes (not fields): for the runners' messages
     state_name = "solver"
 
     def worker_state(self) -> Any:

@@ -4,12 +4,12 @@
     python scripts/simulate_flight.py --flights 40 --workers 2 --wind-random 10 1 \\
         --rotate-mission --turbulence light --out data/flights/
 
-    python scripts/simulate_flight.py --flights 1000 --engine dask --dask-address tcp://HOST:8786 \
+    python scripts/simulate_flight.py --flights 1000 --runner dask --dask-address tcp://HOST:8786 \
         --wind-random 10 1 --rotate-mission --turbulence light --out data/flights/
 
 One flight: ``--out`` is a .parquet file. ``--flights N`` (N > 1): ``--out`` is a folder
 that receives ``flight_00000.parquet`` ...; flight k depends only on ``--seed`` and k, so
-the files are the same for any ``--workers`` and ``--engine`` (the factory's engines:
+the files are the same for any ``--workers`` and ``--runner`` (the factory's runners:
 local processes, or Dask). Every log is written here, atomically, as it comes back.
 Exit codes: 0 done; 1 a flight failed in a worker, or workers kept dying (the flights
 written so far are complete); 2 bad input, an unreachable Dask scheduler included (one
@@ -23,18 +23,15 @@ import sys
 import time
 from pathlib import Path
 
-from ..cliargs import Parser, positive_float, positive_int
-from ..factory.cli import add_engine_arguments, error_line
-from ..factory.config import BuildFailed, FactoryError
-from ..factory.engine import check_dask_address, make_engine
-from ..jsbsim.errors import AircraftLoadError
+from ..cliargs import Parser, add_runner_arguments, error_line, positive_float, positive_int
+from ..errors import BuildFailed, InputError
+from ..runner import check_dask_address, make_runner
 from . import log as flog
 from . import turbulence as turb
 from .autopilot import LONGITUDINAL_MODES
 from .fleet import MP_CONTEXT, Randomize, check_randomize, flight_config, flight_path, fly_to, still_to_fly
-from .mission import MissionError, resolve_mission
-from .noise import NoiseError
-from .simulate import FIDELITIES, FlightConfig, FlightError, FlightFailed
+from .mission import resolve_mission
+from .simulate import FIDELITIES, FlightConfig, FlightFailed
 
 
 def build_parser() -> Parser:
@@ -62,7 +59,7 @@ def build_parser() -> Parser:
     p.add_argument("--workers", type=positive_int, default=1,
                    help="worker processes, one simulator each (default 1: this process); with --dask-address "
                         "the cluster's workers are used instead")
-    add_engine_arguments(p, work="flights", verb="fly")
+    add_runner_arguments(p, work="flights", verb="fly")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--out", default=None, help="output .parquet (one flight) or folder (several)")
     p.add_argument("--overwrite", action="store_true", help="replace existing output files")
@@ -111,8 +108,8 @@ def main(argv: list[str] | None = None) -> int:
             if clash and not (args.overwrite or args.resume):
                 parser.error(f"--out {out} already holds {len(clash)} of these flights (use --resume or --overwrite)")
         if args.dask_address is not None:
-            if args.engine != "dask":
-                parser.error("--dask-address: needs --engine dask")
+            if args.runner != "dask":
+                parser.error("--dask-address: needs --runner dask")
             try:
                 check_dask_address(args.dask_address)
             except ValueError as e:
@@ -124,30 +121,30 @@ def main(argv: list[str] | None = None) -> int:
             if not configs:
                 print(f"all {n_all} flight(s) are already in {out}: nothing to fly")
                 return 0
-        engine = None
-        if args.engine == "dask" or (args.workers > 1 and len(configs) > 1):
-            engine = make_engine(args.engine, workers=min(args.workers, len(configs)), mp_context=MP_CONTEXT,
+        runner = None
+        if args.runner == "dask" or (args.workers > 1 and len(configs) > 1):
+            runner = make_runner(args.runner, workers=min(args.workers, len(configs)), mp_context=MP_CONTEXT,
                                  dask_address=args.dask_address, dask_timeout_s=args.dask_timeout_s)
         t0 = time.perf_counter()
         try:
-            if engine is not None:
-                engine.open()  # FactoryError (an unreachable scheduler): still nothing written
+            if runner is not None:
+                runner.open()  # InputError (an unreachable scheduler): still nothing written
             out.parent.mkdir(parents=True, exist_ok=True)
             if args.flights > 1:
                 out.mkdir(exist_ok=True)
-            fleet = fly_to(configs, paths, engine=engine, progress=not args.no_progress and args.flights > 1)
+            fleet = fly_to(configs, paths, runner=runner, progress=not args.no_progress and args.flights > 1)
         finally:
-            if engine is not None:
-                engine.close()
+            if runner is not None:
+                runner.close()
         wall = time.perf_counter() - t0
-    except FactoryError as exc:  # the Dask scheduler cannot be reached, or has no workers
-        sys.stderr.write(f"simulate_flight: error: {' '.join(error_line(exc).split())}\n")
+    except InputError as exc:  # e.g. the Dask scheduler cannot be reached, or has no workers
+        sys.stderr.write(f"simulate_flight: error: {error_line(exc)}\n")
         return 2
     except FlightFailed as exc:  # flown in this process: exit 1, as BuildFailed from a worker
         sys.stderr.write(f"simulate_flight: error: {' '.join(str(exc).split())} "
                          f"(the flights written so far are complete)\n")
         return 1
-    except (MissionError, FlightError, NoiseError, AircraftLoadError, ValueError) as exc:
+    except ValueError as exc:  # bad input found by a library (every InputError is caught above)
         sys.stderr.write(f"simulate_flight: error: {' '.join(str(exc).split())}\n")
         return 2
     except BuildFailed as exc:  # a flight raised in a worker, or workers kept dying

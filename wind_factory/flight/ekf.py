@@ -44,7 +44,7 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
-from ..frames import C_bn
+from ..model.frames import C_bn
 
 
 @dataclass(frozen=True)

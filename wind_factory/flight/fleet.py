@@ -1,6 +1,6 @@
 """Many flights: flight k of a run is `flight_config(base, k, randomize)` flown by its own
 FGFDMExec, so it depends only on the base config, the seed and k (the factory's
-determinism rule: any number of workers, and any engine, gives the same files, bit for bit).
+determinism rule: any number of workers, and any runner, gives the same files, bit for bit).
 
 Per-flight randomisation (`Randomize`), drawn from ``flight_rng(seed, k, 'draws')`` in a
 fixed order: the steady wind (horizontal speed ~ U[0, wind_h_max], direction ~ U[0, 360),
@@ -8,14 +8,14 @@ vertical ~ U[-wind_v_max, wind_v_max]) and the mission's rotation (~ U[0, 360) d
 tracks turned together), each drawn even when unused so that one switch changes nothing
 else.
 
-Where the flights are flown: by an engine of the factory's (`wind_factory.factory.engine`,
+Where the flights are flown: by a runner of the factory's (`wind_factory.runner.seam`,
 the one seam for both): `FlightJob` is a job whose task k is flight k. One worker flies in
-this process; more use the process pool (`pool.PoolEngine`), or the Dask engine passed in
-(`dask_engine.DaskEngine`: a LocalCluster or a running scheduler). A worker encodes its log
+this process; more use the process pool (`pool.PoolRunner`), or the Dask runner passed in
+(`dask_runner.DaskRunner`: a LocalCluster or a running scheduler). A worker encodes its log
 as the Parquet file's bytes (`log.log_bytes`); they come back to this process, which writes
 them atomically (`log.write_log_bytes`): a run cut short leaves complete files only, workers
 on other hosts never write to this disk, and all the client does per flight is write ~7 MB
-(default mission). A worker lost mid-flight costs that flight, which the engine flies again
+(default mission). A worker lost mid-flight costs that flight, which the runner flies again
 (same config, so the same file). What one client can take: its network or disk bandwidth
 over the file size (a 1 Gb/s link, ~110 MB/s: ~15 default-mission flights a second).
 
@@ -108,13 +108,13 @@ def flight_path(out_dir: Path, k: int) -> Path:
 
 @dataclass(frozen=True)
 class FlightJob:
-    """Flights as an engine's job (`wind_factory.factory.engine.TaskJob`): task k is the
+    """Flights as a runner's job (`wind_factory.runner.seam.TaskJob`): task k is the
     flight whose flight_id is k. A worker builds one Simulator and reuses it (its trim
     solver starts every trim from a canonical state, so a flight does not depend on the
     flights flown before it in that worker: the tests compare 1 and 2 workers)."""
 
     configs: tuple[FlightConfig, ...]
-    task_name = "flight"  # class attributes (not fields): for the engines' messages
+    task_name = "flight"  # class attributes (not fields): for the runners' messages
     state_name = "simulator"
 
     def __post_init__(self) -> None:
@@ -160,22 +160,22 @@ class FlightJob:
 class FleetReport:
     paths: list[Path]      # in the order of the configs
     restarts: int          # flights flown again because a worker was lost
-    where: str             # the engine's description
+    where: str             # the runner's description
 
 
 def fly_to(configs: Iterable[FlightConfig], paths: Mapping[int, str | os.PathLike], *,
-           workers: int = 1, engine: Any = None, progress: bool = False,
+           workers: int = 1, runner: Any = None, progress: bool = False,
            on_written: Callable[[int, str], None] | None = None) -> FleetReport:
     """Fly every config into ``paths[flight_id]``.
 
-    engine: where the flights are flown (`wind_factory.factory.engine`); default: this
-    process for one worker (or one flight), else the process pool of `workers`. An engine
+    runner: where the flights are flown (`wind_factory.runner.seam`); default: this
+    process for one worker (or one flight), else the process pool of `workers`. A runner
     passed in is the caller's to open and close. progress: a bar of seconds flown (stderr).
-    on_written(k, path): after flight k is on disk. Raises `BuildFailed` when the engine
+    on_written(k, path): after flight k is on disk. Raises `BuildFailed` when the runner
     cannot finish (a flight that raises in a worker included); files already written are
     complete."""
-    from ..factory.engine import make_engine
-    from ..factory.report import Progress
+    from ..runner import make_runner
+    from ..runner.progress import Progress
     configs = list(configs)
     job = FlightJob(tuple(configs))
     out = {k: Path(paths[k]) for k in job.by_id}
@@ -190,7 +190,7 @@ def fly_to(configs: Iterable[FlightConfig], paths: Mapping[int, str | os.PathLik
 
     restarts = 0
     try:
-        if engine is None and (workers <= 1 or len(configs) <= 1):
+        if runner is None and (workers <= 1 or len(configs) <= 1):
             where = "this process"
             sim = job.worker_state()
             for k in out:
@@ -201,34 +201,34 @@ def fly_to(configs: Iterable[FlightConfig], paths: Mapping[int, str | os.PathLik
                 write(k, result)
                 bar.set(k, *job.result_progress(result))
         else:
-            owned = engine is None
+            owned = runner is None
             if owned:
-                engine = make_engine("multiprocessing", workers=min(workers, len(configs)),
+                runner = make_runner("multiprocessing", workers=min(workers, len(configs)),
                                      mp_context=MP_CONTEXT)
             try:
-                engine.open()
-                where = engine.describe()
+                runner.open()
+                where = runner.describe()
                 scratch = next(iter(out.values())).parent
                 scratch.mkdir(parents=True, exist_ok=True)
-                restarts = engine.run(job, sorted(out), on_result=write, progress=bar,
+                restarts = runner.run(job, sorted(out), on_result=write, progress=bar,
                                       scratch_dir=scratch)
             finally:
                 if owned:
-                    engine.close()
+                    runner.close()
     finally:
         bar.close()
     return FleetReport([out[c.flight_id] for c in configs], restarts, where)
 
 
 def fly_many(configs: Iterable[FlightConfig], out_dir: str | os.PathLike, *, workers: int = 1,
-             progress: Callable[[int, str], None] | None = None, engine: Any = None) -> list[Path]:
+             progress: Callable[[int, str], None] | None = None, runner: Any = None) -> list[Path]:
     """Fly every config into ``out_dir/flight_KKKKK.parquet``; returns the paths in flight order
     (`fly_to` says where they are flown). progress(k, path): after flight k is written."""
     configs = list(configs)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = {c.flight_id: flight_path(out_dir, c.flight_id) for c in configs}
-    return fly_to(configs, paths, workers=workers, engine=engine, on_written=progress).paths
+    return fly_to(configs, paths, workers=workers, runner=runner, on_written=progress).paths
 
 
 def check_randomize(base: FlightConfig, randomize: Randomize) -> None:

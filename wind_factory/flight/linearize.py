@@ -15,7 +15,7 @@ import numpy as np
 from ..jsbsim import engines as jeng
 from ..jsbsim import state as jst
 from ..jsbsim.properties import P, get
-from ..frames import C_bn
+from ..model.frames import C_bn
 from ..trim.spec import TrimResult
 from .autopilot import Linearization
 

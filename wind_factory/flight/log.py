@@ -29,6 +29,7 @@ from typing import Any, Iterable, Mapping
 
 import polars as pl
 
+from ..errors import InputError
 from ..fileio import atomic_path, is_temp_name
 
 METADATA_KEY = "wind_factory_flight"
@@ -121,7 +122,7 @@ TRUTH_OF: dict[str, str] = {
     "aileron_rad": "true_aileron_rad", "rudder_rad": "true_rudder_rad"}
 
 
-class LogError(ValueError):
+class LogError(InputError):
     """A file that is not a flight log of this schema (one line)."""
 
 

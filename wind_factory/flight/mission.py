@@ -35,12 +35,14 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+from ..errors import InputError
+
 #: the envelope a leg may ask for (the paper's is 20-35 m/s, 100-2000 m, |gamma| <= 10 deg)
 ALTITUDE_RANGE_M = (10.0, 10000.0)
 MAX_CLIMB_ANGLE_DEG = 15.0
 
 
-class MissionError(ValueError):
+class MissionError(InputError):
     """A mission that cannot be flown as written (one line)."""
 
 

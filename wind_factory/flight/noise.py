@@ -9,28 +9,20 @@ from __future__ import annotations
 
 import polars as pl
 
-from ..sensors import NoiseProfileError, apply_noise as _apply_noise, load_profile
-from ..sensors.noise import _rederive     # the one definition of the derived columns
+from ..sensors import apply_noise as _apply_noise
+from ..sensors import load_profile
+from ..sensors.noise import _rederive  # the one definition of the derived columns
 from . import log as flog
 
 
-class NoiseError(ValueError):
-    """An unknown or unusable noise profile (one line)."""
-
-
 def check_profile(name: str) -> None:
-    try:
-        load_profile(name)
-    except NoiseProfileError as exc:
-        raise NoiseError(str(exc)) from None
+    """`sensors.NoiseProfileError` (an InputError, one line) unless `name` is a usable profile."""
+    load_profile(name)
 
 
 def apply_noise(df: pl.DataFrame, name: str, *, seed: int, scale: float = 1.0) -> pl.DataFrame:
     """The log with the profile's noise on its measured columns (derived ones recomputed)."""
-    try:
-        out = _apply_noise(df, name, seed, scale=scale, flight_column="flight_id")
-    except NoiseProfileError as exc:
-        raise NoiseError(str(exc)) from None
+    out = _apply_noise(df, name, seed, scale=scale, flight_column="flight_id")
     return out.select(df.columns)
 
 

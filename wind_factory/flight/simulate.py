@@ -25,10 +25,11 @@ from typing import Callable
 import numpy as np
 import polars as pl
 
+from ..errors import FlightFailed, InputError
 from ..jsbsim.errors import AircraftLoadError
 from ..jsbsim.fdmexec import open_fdm
-from ..airframe import paper_model_name
 from ..jsbsim.flight import FlightFDM
+from ..model.airframe import paper_model_name
 from ..trim.spec import TrimSpec
 from . import log as flog
 from . import turbulence as turb
@@ -47,14 +48,8 @@ DEFAULT_LATITUDE_DEG = 52.07     # Cranfield, as the trim factory
 DEFAULT_LONGITUDE_DEG = -0.63
 
 
-class FlightError(ValueError):
+class FlightError(InputError):
     """A flight that cannot be flown as configured (one line)."""
-
-
-class FlightFailed(FlightError):
-    """A well-formed flight that failed while being flown: its first leg does not trim or the
-    flight diverged (one line). The command line exits 1 for it, as for a flight that fails in
-    a worker, and 2 for bad input."""
 
 
 @dataclass(frozen=True)
@@ -141,7 +136,7 @@ class Simulator:
             report: Callable[[int, int], None] | None = None) -> tuple[pl.DataFrame, dict]:
         """The log (noise-free measured columns copy the truth; `fleet.fly_one` adds noise)
         and its metadata. ``report(log samples done, 0)``, if given, about once per second
-        of flight and at the end (an engine's progress: `wind_factory.factory.engine`)."""
+        of flight and at the end (a runner's progress: `wind_factory.runner.seam`)."""
         cfg.check()
         mission = cfg.flown_mission()
         model = model_name(cfg.aircraft, cfg.fidelity)

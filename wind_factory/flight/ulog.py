@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 import polars as pl
 
+from ..errors import InputError
 from ..fileio import atomic_path
 from . import log as flog
 from .noise import with_derived
@@ -37,7 +38,7 @@ SOURCE_KEYS = {"topic", "field", "instance", "scale", "offset", "transform", "pw
 EKF2_METHOD = "ekf2_log"
 
 
-class ULogError(ValueError):
+class ULogError(InputError):
     """A ULog or mapping file that cannot be read as asked (one line)."""
 
 

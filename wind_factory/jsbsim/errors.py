@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from ..errors import InputError
 
-class AircraftLoadError(ValueError):
+
+class AircraftLoadError(InputError):
     """An aircraft that does not exist, that JSBSim cannot load, or that this package cannot
     trim; the message is one line naming the file and the reason."""

@@ -13,10 +13,11 @@ from __future__ import annotations
 from contextlib import contextmanager
 from typing import Iterator
 
+from ..errors import InputError
 from .properties import P, get, has, put
 
 
-class ParameterError(ValueError):
+class ParameterError(InputError):
     """A parameter the loaded model does not have."""
 
 

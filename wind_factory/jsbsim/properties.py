@@ -12,8 +12,18 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass
 
-from .units import (FT_TO_M, G0_FPS2, LB_TO_KG, LBF_TO_N, LBFFT_TO_NM, PSF_TO_PA, RANKINE_TO_K,
-                    SLUG_TO_KG, SLUGFT2_TO_KGM2, SLUGFT3_TO_KGM3)
+from .units import (
+    FT_TO_M,
+    G0_FPS2,
+    LB_TO_KG,
+    LBF_TO_N,
+    LBFFT_TO_NM,
+    PSF_TO_PA,
+    RANKINE_TO_K,
+    SLUG_TO_KG,
+    SLUGFT2_TO_KGM2,
+    SLUGFT3_TO_KGM3,
+)
 
 
 @dataclass(frozen=True)
@@ -216,13 +226,13 @@ class P:
 
 class Declared:
     """Suffixes of the properties an airframe file declares (``<property value=...>``) for the
-    in-house model; `wind_factory.airframe` finds each by suffix in the XML files."""
+    in-house model; `wind_factory.model.airframe` finds each by suffix in the XML files."""
     elevator_max_rad = "limits/elevator-max-rad"
     aileron_max_rad = "limits/aileron-max-rad"
     rudder_max_rad = "limits/rudder-max-rad"
     thrust_max_n = "thrust/max-N"
     fidelity_full = "fidelity/full"
-    # the thrust-law family (aircraft/maraal/thrust.xml, wind_factory.propulsion)
+    # the thrust-law family (aircraft/maraal/thrust.xml, wind_factory.model.propulsion)
     propeller_fraction = "thrust/propeller-fraction"
     propeller_disk_area_m2 = "propeller/disk-area-m2"
     propeller_c = "propeller/C-prop"

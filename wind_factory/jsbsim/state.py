@@ -16,7 +16,6 @@ from .fdmexec import DONT_EXECUTE_RUN_IC, suspended
 from .parameters import write_parameters
 from .properties import ACCELERATIONS, P, get, has
 
-
 #: The canonical IC (`load_canonical_ic`): an initialisation file (format 2) with a zero
 #: position and attitude and no <velocity>, so that FGInitialCondition::Load_v2 sets the
 #: ground and the air velocity to exactly zero (kept short: it is parsed at every trim)

@@ -1,6 +1,6 @@
 """JSBSim's units and constants (FGJSBBase.h, FGXMLElement.cpp), nowhere else.
 
-Imports nothing from ``jsbsim``: the airframe reader (`wind_factory.airframe`) converts an
+Imports nothing from ``jsbsim``: the airframe reader (`wind_factory.model.airframe`) converts an
 aircraft file's numbers with these without loading JSBSim.
 """
 

@@ -4,8 +4,7 @@ with the sensors' per-flight biases (`distribution`)."""
 
 from .distribution import Distribution, DistributionError
 from .parameters import airframe_with, nominal_parameters, physical_range
-from .spec import (COLUMN_PREFIX, RandomiseError, RandomiseSpec, column_name, load_randomise,
-                   parse_randomise)
+from .spec import COLUMN_PREFIX, RandomiseError, RandomiseSpec, column_name, load_randomise, parse_randomise
 
 __all__ = ["Distribution", "DistributionError", "airframe_with", "nominal_parameters",
            "physical_range", "COLUMN_PREFIX", "RandomiseError", "RandomiseSpec", "column_name",

@@ -24,6 +24,8 @@ from typing import Any
 import numpy as np
 from scipy.special import ndtr, ndtri
 
+from ..errors import InputError
+
 DISTRIBUTIONS = ("uniform", "normal")
 MODES = ("scale", "offset", "value")
 #: the normal's truncation [standard deviations]
@@ -32,7 +34,7 @@ _P_LO = float(ndtr(-TRUNCATE_SD))
 _P_HI = float(ndtr(TRUNCATE_SD))
 
 
-class DistributionError(ValueError):
+class DistributionError(InputError):
     """A distribution spec that cannot be used (one line)."""
 
 

@@ -6,7 +6,7 @@ A parameter is
   (Maraal's aerodynamic coefficients, the thrust-law family's T_max and
   propeller terms; not the control limits), keyed by its JSBSim path (``maraal/aero/CD0``);
 - the thrust law's blend ``*/thrust/propeller-fraction`` (declared by each model file: 0 at
-  the paper level, 1 at the full level; `wind_factory.propulsion`);
+  the paper level, 1 at the full level; `wind_factory.model.propulsion`);
 - the payload point mass: ``payload/mass-kg`` and its location ``payload/x-m``,
   ``payload/z-m`` (JSBSim's structural frame: x aft, z up), which move the mass, the CG and
   the inertia (JSBSim: ``inertia/pointmass-*[0]``, `wind_factory.jsbsim.properties.PAYLOAD`;
@@ -24,9 +24,9 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Mapping
 
-from ..airframe import AeroCoefficients, Airframe
 from ..jsbsim.properties import PAYLOAD, Declared
-from ..xmlfiles import aircraft_elements
+from ..model.airframe import AeroCoefficients, Airframe
+from ..model.xmlfiles import aircraft_elements
 
 PAYLOAD_KEYS = tuple(PAYLOAD)
 #: physical ranges by path suffix: a drawn value outside is refused before anything runs

@@ -28,7 +28,8 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from ..airframe import Airframe
+from ..errors import InputError
+from ..model.airframe import Airframe
 from .distribution import Distribution, DistributionError
 from .parameters import inhouse_field, nominal_parameters, physical_range
 
@@ -36,7 +37,7 @@ from .parameters import inhouse_field, nominal_parameters, physical_range
 COLUMN_PREFIX = "param:"
 
 
-class RandomiseError(ValueError):
+class RandomiseError(InputError):
     """A randomisation file that cannot be used (one line naming the problem)."""
 
 

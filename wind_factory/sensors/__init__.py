@@ -13,8 +13,17 @@ This package imports nothing from the learning side.
 
 from .draws import derive_seed, standard_normal
 from .noise import apply_noise, default_flight_column, noised_columns, rederive, with_ground_velocity
-from .profile import (BUNDLED, DEFAULT_PROFILE, KINDS, MEASURED_COLUMNS, NoiseProfile, NoiseProfileError,
-                      NoiseTerm, load_profile, profile_from_dict)
+from .profile import (
+                      BUNDLED,
+                      DEFAULT_PROFILE,
+                      KINDS,
+                      MEASURED_COLUMNS,
+                      NoiseProfile,
+                      NoiseProfileError,
+                      NoiseTerm,
+                      load_profile,
+                      profile_from_dict,
+)
 
 __all__ = ["apply_noise", "rederive", "noised_columns", "with_ground_velocity", "default_flight_column",
            "load_profile", "profile_from_dict", "NoiseProfile", "NoiseTerm", "NoiseProfileError",

@@ -40,7 +40,7 @@ import numpy as np
 import polars as pl
 
 from ..dataset import GROUND_VELOCITY_COLUMNS, ground_velocity_exprs
-from ..frames import ned_to_body_components, wrap_angle
+from ..model.frames import ned_to_body_components, wrap_angle
 from . import draws
 from .profile import NoiseProfile, load_profile
 

@@ -30,6 +30,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Iterable
 
+from ..errors import InputError
 from ..randomise.distribution import Distribution
 
 #: The signals a profile may perturb: what an autopilot logs (and the trim dataset holds).
@@ -43,7 +44,7 @@ BUNDLED: tuple[str, ...] = ("none", "typical", "conservative")
 DEFAULT_PROFILE = "typical"
 
 
-class NoiseProfileError(ValueError):
+class NoiseProfileError(InputError):
     """A profile that cannot be used; the message is one line naming the problem."""
 
 

@@ -19,8 +19,8 @@ from typing import TYPE_CHECKING, Callable, Iterable
 
 import numpy as np
 
-from ..atmosphere import G0_MPS2
-from ..frames import wrap_angle
+from ..model.atmosphere import G0_MPS2
+from ..model.frames import wrap_angle
 from . import equations as eq
 from .spec import TrimSpec
 

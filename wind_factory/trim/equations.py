@@ -21,10 +21,10 @@ from typing import Callable
 import numpy as np
 from scipy.linalg import lapack
 
-from ..airframe import Airframe, ControlLimits
-from ..atmosphere import G0_MPS2
-from ..frames import ground_velocity_ned, ned_to_body, ned_to_body_components, wrap_angle
-from ..propulsion import throttle_for_thrust
+from ..model.airframe import Airframe, ControlLimits
+from ..model.atmosphere import G0_MPS2
+from ..model.frames import ground_velocity_ned, ned_to_body, ned_to_body_components, wrap_angle
+from ..model.propulsion import throttle_for_thrust
 
 UNKNOWNS = {
     "sideslip": ("theta", "phi", "elevator", "aileron", "rudder", "throttle"),

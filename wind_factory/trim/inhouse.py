@@ -26,11 +26,11 @@ from typing import Sequence
 import numpy as np
 from scipy.optimize import minimize
 
-from .. import atmosphere
-from ..airframe import Airframe, load_airframe
-from ..dynamics import body_accelerations_components, gravity_mps2
+from ..model import atmosphere
+from ..model.airframe import Airframe, load_airframe
+from ..model.dynamics import body_accelerations_components, gravity_mps2
+from ..model.frames import air_relative_body, airdata, ned_to_body_components, wrap_angle
 from ..randomise.parameters import airframe_with
-from ..frames import airdata, air_relative_body, ned_to_body_components, wrap_angle
 from . import equations as eq
 from . import jacobian as jac
 from .spec import TrimResult, TrimSpec

@@ -9,7 +9,7 @@ the rotation, and gravity directly. The controls enter the coefficients linearly
 throttle the thrust only. One definition for one spec on Python floats (`jacobian_row`,
 what a Newton step on one spec can afford: numpy's per-call overhead on 6-vectors costs
 more than the arithmetic) and for a batch on arrays (`jacobian_batch`): the same
-expressions, written once (`_entries_angles`) over `wind_factory.scalar`'s namespaces.
+expressions, written once (`_entries_angles`) over `wind_factory.model.scalar`'s namespaces.
 
 Checked against central differences of the residual in tests/test_trim_jacobian.py.
 """
@@ -18,10 +18,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..airframe import Airframe
-from ..dynamics import gravity_mps2
-from ..propulsion import thrust_N
-from ..scalar import ARRAY, SCALAR
+from ..model.airframe import Airframe
+from ..model.dynamics import gravity_mps2
+from ..model.propulsion import thrust_N
+from ..model.scalar import ARRAY, SCALAR
 from . import equations as eq
 
 _SCALE = [float(s) for s in eq.RESIDUAL_SCALE]

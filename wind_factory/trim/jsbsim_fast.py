@@ -20,11 +20,11 @@ from typing import Sequence
 
 import numpy as np
 
-from .. import atmosphere
-from .. import dynamics as dyn
-from ..airframe import ControlLimits
 from ..jsbsim.properties import P
-from ..propulsion import thrust_N
+from ..model import atmosphere
+from ..model import dynamics as dyn
+from ..model.airframe import ControlLimits
+from ..model.propulsion import thrust_N
 from . import equations as eq
 from . import inhouse
 from . import jacobian as jac

@@ -21,8 +21,6 @@ from typing import Sequence
 
 import numpy as np
 
-from ..airframe import ControlLimits, load_airframe, paper_model_name
-from ..frames import ground_velocity_ned, ned_to_body_components, wrap_angle
 from ..jsbsim import engines as jeng
 from ..jsbsim import fdmexec
 from ..jsbsim import parameters as jparams
@@ -32,6 +30,8 @@ from ..jsbsim.fixed_wing import fixed_wing_problem
 from ..jsbsim.location import locate_aircraft
 from ..jsbsim.properties import P, get, put
 from ..jsbsim.units import FT_TO_M
+from ..model.airframe import ControlLimits, load_airframe, paper_model_name
+from ..model.frames import ground_velocity_ned, ned_to_body_components, wrap_angle
 from . import envelope
 from . import equations as eq
 from . import jsbsim_fast as fast

@@ -14,7 +14,7 @@ from typing import Any, Literal
 import numpy as np
 
 from ..dataset import engine_column
-from ..frames import body_to_ned_components
+from ..model.frames import body_to_ned_components
 
 LateralMode = Literal["sideslip", "crab"]
 LATERAL_MODES: tuple[str, ...] = ("sideslip", "crab")

@@ -1,4 +1,4 @@
-"""The seam between what is computed and where: an engine runs the tasks of a job.
+"""The seam between what is computed and where: a runner runs the tasks of a job.
 
 A job (`TaskJob`; the factory's `work.ChunkJob`, the flights' job) is picklable and says
 how to build one worker's reusable state and how to turn a task id into a result:
@@ -8,11 +8,11 @@ how to build one worker's reusable state and how to turn a task id into a result
     job.task_size(task_id); job.result_progress(result) -> (done, extra)
     job.task_name, job.state_name       # 'chunk', 'solver': for messages
 
-An engine runs a set of task ids somewhere and hands every result back to the client:
+A runner runs a set of task ids somewhere and hands every result back to the client:
 
-    engine.open()        # connect / check; FactoryError (nothing written yet) if it cannot
-    engine.run(job, task_ids, on_result=..., progress=..., scratch_dir=...) -> restarts
-    engine.close()
+    runner.open()        # connect / check; InputError (nothing written yet) if it cannot
+    runner.run(job, task_ids, on_result=..., progress=..., scratch_dir=...) -> restarts
+    runner.close()
 
 `run` calls ``on_result(task_id, result)`` in the client's process once per task (the
 client writes the result, so a task counts as done once it is on the client's disk: workers
@@ -22,10 +22,10 @@ lost, raises `BuildFailed` when it cannot finish (a task that raises included), 
 or cancels its work on any exception (Ctrl-C included). `scratch_dir`: a folder of the
 client's where the test fault hook may leave its marker.
 
-Engines: `pool.PoolEngine` (N local processes, ``engine='multiprocessing'``) and
-`dask_engine.DaskEngine` (a Dask LocalCluster, or an existing scheduler by address).
+Runners: `pool.PoolRunner` (N local processes, ``runner='multiprocessing'``) and
+`dask_runner.DaskRunner` (a Dask LocalCluster, or an existing scheduler by address).
 
-Test hook (fault injection), for every engine: with ``WIND_FACTORY_FAULT_KILL_CHUNK=K`` in
+Test hook (fault injection), for every runner: with ``WIND_FACTORY_FAULT_KILL_CHUNK=K`` in
 a worker's environment, the worker SIGKILLs its own process half-way through task K, once
 (marker file ``WIND_FACTORY_FAULT_MARKER``, default ``<scratch_dir>/.fault-fired-K``).
 """
@@ -40,8 +40,10 @@ import signal
 from pathlib import Path
 from typing import Any, Callable, Iterable, Protocol
 
-ENGINES = ("multiprocessing", "dask")
-DEFAULT_ENGINE = "multiprocessing"
+RUNNERS = ("multiprocessing", "dask")
+DEFAULT_RUNNER = "multiprocessing"
+#: how long the Dask runner tries to reach a scheduler and waits for its first worker [s]
+DEFAULT_DASK_TIMEOUT_S = 10.0
 FAULT_ENV = "WIND_FACTORY_FAULT_KILL_CHUNK"
 FAULT_MARKER_ENV = "WIND_FACTORY_FAULT_MARKER"
 #: one thread per worker process for the numeric libraries (a worker is one solver)
@@ -69,7 +71,7 @@ class ProgressSink(Protocol):
     def refresh(self) -> None: ...
 
 
-class Engine(Protocol):
+class Runner(Protocol):
     def open(self) -> None: ...
     def run(self, job: TaskJob, task_ids: Iterable[int], *, on_result: OnResult,
             progress: ProgressSink, scratch_dir: str | Path) -> int: ...
@@ -83,19 +85,6 @@ def check_dask_address(address: str) -> str:
     if m is None or not 0 < int(m.group(2)) < 65536:
         raise ValueError(f"expected tcp://HOST:PORT (a Dask scheduler's address), got {address!r}")
     return address
-
-
-def make_engine(engine: str = DEFAULT_ENGINE, *, workers: int, mp_context: str = "spawn",
-                dask_address: str | None = None, dask_timeout_s: float | None = None) -> Engine:
-    """The engine called `engine` ('multiprocessing' or 'dask'); nothing is started yet."""
-    if engine == "multiprocessing":
-        from .pool import PoolEngine
-        return PoolEngine(workers, mp_context)
-    if engine == "dask":
-        from .dask_engine import DEFAULT_TIMEOUT_S, DaskEngine
-        return DaskEngine(workers=workers, address=dask_address,
-                          timeout_s=dask_timeout_s or DEFAULT_TIMEOUT_S)
-    raise ValueError(f"unknown engine {engine!r} (one of {ENGINES})")
 
 
 def worker_thread_env() -> dict[str, str]:
@@ -138,6 +127,6 @@ def code_fingerprint() -> dict[str, str | None]:
     h = hashlib.sha256()
     for p in sorted(root.rglob("*.py")):
         h.update(p.relative_to(root).as_posix().encode() + b"\0" + p.read_bytes() + b"\0")
-    from .provenance import versions  # the libraries a dataset's metadata records
+    from ..versions import versions  # the libraries a dataset's metadata records
     libs = {k: v for k, v in versions().items() if k not in ("python", "wind_factory")}
     return {"wind_factory source sha256": h.hexdigest(), **libs}

@@ -6,7 +6,7 @@ way JSBSim's loader converts it (`wind_factory.jsbsim.units.xml_value_si`). The 
 are the ``<property value=...>`` declarations of the aircraft's component files, looked up
 by suffix (``.../aero/CL0``, `wind_factory.jsbsim.properties.Declared`), so any airframe
 written in the same way can be read. Reading them does not import ``jsbsim``
-(`wind_factory.xmlfiles` reads the files).
+(`wind_factory.model.xmlfiles` reads the files).
 """
 
 from __future__ import annotations
@@ -18,10 +18,10 @@ from dataclasses import dataclass, fields
 from functools import lru_cache
 from pathlib import Path
 
-from .jsbsim.errors import AircraftLoadError
-from .jsbsim.location import aircraft_xml
-from .jsbsim.properties import Declared
-from .jsbsim.units import xml_value_si
+from ..jsbsim.errors import AircraftLoadError
+from ..jsbsim.location import aircraft_xml
+from ..jsbsim.properties import Declared
+from ..jsbsim.units import xml_value_si
 from .xmlfiles import aircraft_elements
 
 
@@ -106,7 +106,7 @@ class ControlLimits:
 
 @dataclass(frozen=True)
 class Thrust:
-    """The thrust-law family of ``thrust.xml`` (`wind_factory.propulsion.thrust_N`):
+    """The thrust-law family of ``thrust.xml`` (`wind_factory.model.propulsion.thrust_N`):
     T = (1 - f) throttle T_max + f 0.5 rho S_prop C_prop ((k_motor throttle)^2 - V^2);
     f = 0 is the paper level (Eq. 16, thrust proportional to throttle), f = 1 the full
     level's Beard & McLain propeller. The propeller terms default to 0 for an airframe that

@@ -1,5 +1,5 @@
-"""The multiprocessing engine: the tasks of a job (the factory's chunks, or flights) on N
-local worker processes (the engine contract and the fault hook: `engine`).
+"""The multiprocessing runner: the tasks of a job (the factory's chunks, or flights) on N
+local worker processes (the runner contract and the fault hook: `runner`).
 
 A ProcessPoolExecutor ('spawn' by default). Each worker builds its state once in its
 initializer (``job.worker_state()``: the solver, for scope 'worker') and reuses it. A
@@ -23,8 +23,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable
 
-from .config import BuildFailed
-from .engine import WORKER_THREAD_ENV, OnResult, ProgressSink, TaskJob, fault_reporter
+from ..errors import BuildFailed
+from .seam import WORKER_THREAD_ENV, OnResult, ProgressSink, TaskJob, fault_reporter
 
 MAX_CHUNK_ATTEMPTS = 3
 MAX_BREAKS_WITHOUT_PROGRESS = 3
@@ -164,7 +164,7 @@ def _drain(q: Any, progress: ProgressSink, started: set[int]) -> None:
         progress.set(c, d, cv)
 
 
-class PoolEngine:
+class PoolRunner:
     """Tasks on `workers` local processes started with `mp_context`."""
 
     name = "multiprocessing"

@@ -1,6 +1,6 @@
 """The one reader of an airframe's JSBSim XML files: the aircraft file with its ``file=``
 includes, and the engine and thruster files of its propulsion, looked up the way JSBSim
-looks them up. Used by `wind_factory.airframe` (the in-house model's numbers) and by the
+looks them up. Used by `wind_factory.model.airframe` (the in-house model's numbers) and by the
 JSBSim boundary (`wind_factory.jsbsim.engines`: what the engines are; the factory: which
 files shaped a dataset). Imports nothing from ``jsbsim``.
 """
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Sequence
 
-from .jsbsim.errors import AircraftLoadError
+from ..jsbsim.errors import AircraftLoadError
 
 
 def read_xml(path: str | os.PathLike) -> ET.Element:

@@ -24,11 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .cliargs import Parser
-from .fileio import atomic_write_text
-from .factory.sampling import SamplingConfig, sample_specs
-from .frames import wrap_angle
-from .trim import make_solver
+from ..cliargs import Parser
+from ..factory.sampling import SamplingConfig, sample_specs
+from ..fileio import atomic_write_text
+from ..model.frames import wrap_angle
+from . import make_solver
 
 QUANTITIES = ("elevator_rad", "aileron_rad", "rudder_rad", "throttle", "alpha_rad", "beta_rad",
               "phi_rad", "theta_rad", "psi_rad")

@@ -1,5 +1,5 @@
-"""The Dask engine: the tasks of a job on a Dask cluster (`distributed`), beside
-`pool.PoolEngine` behind the same seam (`engine`).
+"""The Dask runner: the tasks of a job on a Dask cluster (`distributed`), beside
+`pool.PoolRunner` behind the same seam (`runner`).
 
 Where: an existing scheduler (``address='tcp://HOST:PORT'``: workers on any number of
 hosts, started by ``dask worker``, dask-jobqueue, dask-kubernetes, ...) or, without an
@@ -9,8 +9,8 @@ thread builds its state (the solver) once, on its first task, and reuses it. Res
 back to the client, which writes them (`on_result`); workers never touch the client's disk.
 
 Guarantees, as for the pool: a task's result depends only on the job and the task id, so
-the data are the same whatever the engine and the number of workers. Before a worker runs
-anything it checks that it has the client's code and libraries (`engine.code_fingerprint`)
+the data are the same whatever the runner and the number of workers. Before a worker runs
+anything it checks that it has the client's code and libraries (`runner.code_fingerprint`)
 and whatever the job pins (``job.worker_fingerprint()``: the aircraft file's hash): a
 worker that differs fails the build with one line instead of making other data.
 
@@ -19,7 +19,7 @@ again on another worker (the lost attempt's result never arrives, so nothing is 
 a task that has lost ``distributed.scheduler.allowed-failures`` + 1 workers (default 4)
 fails the build; a task that raises fails the build (`BuildFailed`) at once; a scheduler
 that cannot be reached within `timeout_s`, or that has no worker by then ->
-`FactoryError` from `open` (before anything is written); a scheduler lost mid-build ->
+`InputError` from `open` (before anything is written); a scheduler lost mid-build ->
 `BuildFailed` (finished results already written are kept).
 """
 
@@ -35,11 +35,18 @@ import uuid
 from pathlib import Path
 from typing import Any, Iterable
 
-from .config import BuildFailed, FactoryError
-from .engine import (OnResult, ProgressSink, TaskJob, check_dask_address, code_fingerprint,
-                     fault_reporter, worker_thread_env)
+from ..errors import BuildFailed, InputError, WorkerMismatch
+from .seam import (
+    DEFAULT_DASK_TIMEOUT_S,
+    OnResult,
+    ProgressSink,
+    TaskJob,
+    check_dask_address,
+    code_fingerprint,
+    fault_reporter,
+    worker_thread_env,
+)
 
-DEFAULT_TIMEOUT_S = 10.0
 #: progress messages from a running task: at most one per this many seconds, times the
 #: number of workers / 4, so that the scheduler gets at most ~16 a second from any cluster
 #: (on a big one the bar moves by whole chunks, which is fine grained enough there)
@@ -50,10 +57,6 @@ try:  # the plugin base class, so that a worker calls setup() (dask imported laz
     from distributed.diagnostics.plugin import WorkerPlugin as _WorkerPluginBase
 except Exception:  # pragma: no cover - distributed is a dependency; keep import errors for open()
     _WorkerPluginBase = object
-
-
-class WorkerMismatch(RuntimeError):
-    """A Dask worker's code, libraries or files differ from the client's."""
 
 
 def _one_line(e: BaseException) -> str:
@@ -133,21 +136,21 @@ def _run_on_worker(plugin_name: str, task_id: int) -> Any:
 
 # --------------------------------------------------------------------------- client side
 
-class DaskEngine:
+class DaskRunner:
     """Tasks on a Dask cluster: the scheduler at `address`, or a LocalCluster of `workers`
     single-threaded processes. `open()` before `run()`, `close()` after (or ``with``)."""
 
     name = "dask"
 
     def __init__(self, workers: int = 2, address: str | None = None,
-                 timeout_s: float = DEFAULT_TIMEOUT_S):
+                 timeout_s: float = DEFAULT_DASK_TIMEOUT_S):
         if address is not None:
             check_dask_address(address)
         self.workers, self.address, self.timeout_s = workers, address, float(timeout_s)
         self.client: Any = None
         self.cluster: Any = None
 
-    def __enter__(self) -> "DaskEngine":
+    def __enter__(self) -> "DaskRunner":
         self.open()
         return self
 
@@ -157,14 +160,14 @@ class DaskEngine:
     # -- lifecycle ----------------------------------------------------------------------
     def open(self) -> None:
         """Connect to the scheduler (or start the LocalCluster) and wait for a worker;
-        FactoryError (field 'dask_address') when that fails within `timeout_s`."""
+        InputError (field 'dask_address') when that fails within `timeout_s`."""
         if self.client is not None:
             return
         try:
             from distributed import Client, LocalCluster
         except ImportError as e:  # pragma: no cover - a dependency
-            raise FactoryError(f"the Dask engine needs dask and distributed: {e}",
-                               field="engine") from None
+            raise InputError(f"the Dask runner needs dask and distributed: {e}",
+                               field="runner") from None
         if self.address is None:
             self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
                                         processes=True, host="127.0.0.1", scheduler_port=0,
@@ -178,14 +181,14 @@ class DaskEngine:
         try:
             self.client = Client(self.address, timeout=self.timeout_s, set_as_default=False)
         except (OSError, TimeoutError):
-            raise FactoryError(f"no Dask scheduler answered at {self.address} within "
+            raise InputError(f"no Dask scheduler answered at {self.address} within "
                                f"{self.timeout_s:g} s (is 'dask scheduler' running there, and the "
                                f"port reachable from here?)", field="dask_address") from None
         try:
             self.client.wait_for_workers(1, timeout=self.timeout_s)
         except (OSError, TimeoutError):
             self.close()
-            raise FactoryError(f"the Dask scheduler at {self.address} has no workers (waited "
+            raise InputError(f"the Dask scheduler at {self.address} has no workers (waited "
                                f"{self.timeout_s:g} s; start some with 'dask worker "
                                f"{self.address}')", field="dask_address") from None
 

@@ -1,0 +1,34 @@
+"""Where a job's tasks are computed: the runners and their seam.
+
+A job (the factory's chunks, the flights of a fleet) says how to build one worker's state
+and how to run task k (`seam.TaskJob`); a runner runs a set of task ids somewhere and hands
+every result back to the client (`seam.Runner`):
+
+    runner = make_runner("multiprocessing", workers=2)   # or "dask" (a LocalCluster / an address)
+    runner.open(); runner.run(job, task_ids, on_result=..., progress=..., scratch_dir=...)
+    runner.close()
+
+`pool.PoolRunner` (local processes), `dask_runner.DaskRunner` (a Dask cluster),
+`progress.Progress` (the bar they feed). The command-line word for a runner is
+``--runner`` (``--engine`` is accepted as the same option).
+
+May import: the standard library, numpy/tqdm/dask, and `wind_factory.errors`,
+`wind_factory.versions`. Never the factory, the flights or the physics (they import it).
+"""
+
+from .pool import PoolRunner
+from .seam import DEFAULT_DASK_TIMEOUT_S, DEFAULT_RUNNER, RUNNERS, Runner, TaskJob, check_dask_address
+
+__all__ = ["Runner", "TaskJob", "make_runner", "RUNNERS", "DEFAULT_RUNNER", "check_dask_address", "PoolRunner"]
+
+
+def make_runner(runner: str = DEFAULT_RUNNER, *, workers: int, mp_context: str = "spawn",
+                dask_address: str | None = None, dask_timeout_s: float | None = None) -> Runner:
+    """The runner called `runner` ('multiprocessing' or 'dask'); nothing is started yet."""
+    if runner == "multiprocessing":
+        return PoolRunner(workers, mp_context)
+    if runner == "dask":
+        from .dask_runner import DaskRunner
+        return DaskRunner(workers=workers, address=dask_address,
+                          timeout_s=dask_timeout_s or DEFAULT_DASK_TIMEOUT_S)
+    raise ValueError(f"unknown runner {runner!r} (one of {RUNNERS})")
