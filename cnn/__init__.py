@@ -12,6 +12,9 @@ ONNX model needs neither torch nor matplotlib):
 - :mod:`cnn.export`   -- ONNX and TorchScript export / loading
 - :mod:`cnn.predict`  -- ``wf-predict-wind``
 - :mod:`cnn.synthetic`-- a synthetic trim table with a known wind function (tests, benchmark)
+
+May import: torch, onnx/onnxruntime and `wind_factory` (datasets, sensors, the classical
+baselines). Never `evaluation` or `shift`.
 """
 from cnn.columns import COMPONENTS, INPUT_COLUMNS, OUTPUT_COLUMNS, PREDICTION_COLUMNS
 

@@ -28,7 +28,7 @@ import polars as pl
 
 from cnn.columns import ID_COLUMN, INPUT_COLUMNS, PREDICTION_COLUMNS
 from cnn.data import DataError, read_table
-from wind_factory.cliargs import Parser
+from wind_factory.cliargs import Parser, command
 from wind_factory.errors import InputError
 
 __all__ = ["predict_table", "main"]
@@ -76,6 +76,7 @@ def _write(df: pl.DataFrame, path: Path) -> None:
         df.write_parquet(path)
 
 
+@command(PROG)
 def main(argv: Sequence[str] | None = None) -> int:
     p = Parser(prog=PROG, description="Predict wind N/E/D (m/s) from trims with an exported "
                                 "model (model.onnx or model.pt).")

@@ -62,7 +62,7 @@ from cnn.inputs import (
 from cnn.metrics import PAPER_TABLE3, error_metrics
 from cnn.model import ARCHITECTURES, OUTPUT_MODES, build_model
 from cnn.noisy import EXTRA_COLUMNS, NoisySplit, unperturbed_inputs
-from wind_factory.cliargs import Parser, open_fraction, positive_float, positive_int
+from wind_factory.cliargs import Parser, command, open_fraction, positive_float, positive_int
 from wind_factory.errors import InputError
 from wind_factory.sensors import load_profile
 
@@ -477,6 +477,7 @@ def parse_args(argv: Sequence[str] | None = None) -> TrainConfig:
                        lateral_mode=a.lateral_mode, figures=a.figures, export=a.export, progress=a.progress)
 
 
+@command(PROG)
 def main(argv: Sequence[str] | None = None) -> int:
     cfg = parse_args(argv)
     try:

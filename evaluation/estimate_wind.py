@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 import polars as pl
 
-from wind_factory.cliargs import Parser, positive_float
+from wind_factory.cliargs import Parser, command, positive_float
 from wind_factory.errors import InputError
 from wind_factory.estimation import wind_triangle_frame
 from wind_factory.fileio import atomic_path
@@ -186,6 +186,7 @@ def build_parser() -> Parser:
     return p
 
 
+@command("estimate_wind")
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     out = Path(args.out)

@@ -37,7 +37,7 @@ from cnn.columns import COMPONENTS, ID_COLUMN, OUTPUT_COLUMNS
 from cnn.data import DataError, load_trim_frame, read_split
 from cnn.metrics import error_metrics, horizontal_rmse, sector_rmse
 from cnn.noisy import EXTRA_COLUMNS
-from wind_factory.cliargs import Parser
+from wind_factory.cliargs import Parser, command
 from wind_factory.errors import InputError
 from wind_factory.sensors import apply_noise, derive_seed, load_profile
 
@@ -281,6 +281,7 @@ def write(report: Report, arrays: dict, out: str | Path) -> list[Path]:
     return [out / "report.json", out / "report.md", *save_figures(out, report, arrays)]
 
 
+@command(PROG)
 def main(argv: Sequence[str] | None = None) -> int:
     p = Parser(prog=PROG, description="Every wind estimator on the same test rows and the same noisy inputs, "
                                       "at several noise scales, with the error-propagation floor.")

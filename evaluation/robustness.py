@@ -46,7 +46,7 @@ from typing import Sequence
 import numpy as np
 import polars as pl
 
-from wind_factory.cliargs import Parser
+from wind_factory.cliargs import Parser, command
 from wind_factory.dataset import PARAM_PREFIX, read_metadata
 from wind_factory.errors import InputError
 from wind_factory.fileio import atomic_write_text
@@ -347,6 +347,7 @@ def write_report(rep: RobustnessReport, out: Path) -> None:
     atomic_write_text(out / "report.md", to_markdown(rep))
 
 
+@command(PROG)
 def main(argv: Sequence[str] | None = None) -> int:
     from cnn.inputs import INPUT_SETS
 

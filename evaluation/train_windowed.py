@@ -30,7 +30,7 @@ import polars as pl
 import torch
 
 from cnn.windowed import OUTPUT_COLUMNS, WINDOW_COLUMNS, WindowedCNN, WindowedCNNConfig
-from wind_factory.cliargs import Parser, open_fraction, positive_float, positive_int
+from wind_factory.cliargs import Parser, command, open_fraction, positive_float, positive_int
 from wind_factory.errors import InputError
 from wind_factory.fileio import atomic_path, atomic_write_text
 from wind_factory.flight.log import read_log
@@ -161,6 +161,7 @@ def build_parser() -> Parser:
     return p
 
 
+@command("train_flight_cnn")
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     torch.set_num_threads(args.threads)

@@ -14,4 +14,6 @@ Modules, one concern each:
 - :mod:`shift.markdown`     -- the verdict lines and report.md
 - :mod:`shift.figures`      -- the PNG figures
 - :mod:`shift.cli`          -- ``wf-domain-shift``
+
+May import: `cnn` and `wind_factory`. Nothing imports it.
 """

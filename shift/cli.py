@@ -34,7 +34,7 @@ import time
 from pathlib import Path
 from typing import Sequence
 
-from wind_factory.cliargs import Parser, nonnegative_int, positive_float, positive_int, probability
+from wind_factory.cliargs import Parser, command, nonnegative_int, positive_float, positive_int, probability
 from wind_factory.errors import InputError
 
 from .convergence import convergence_disagreement
@@ -199,6 +199,7 @@ def _gate_failure(name: str, g: Gate, blamed: str | None) -> str:
     return f"{g.what} {g.value:.4f} > {g.threshold} ({g.option})"
 
 
+@command(PROG)
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     try:

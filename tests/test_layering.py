@@ -218,3 +218,58 @@ def test_the_cycle_check_finds_cycles_deferred_or_not():
     assert cycles(import_graph(tc)) == []
     sib = {**base, "p.a": ("from . import b\nx = 1\n", False), "p.b": ("y = 2\n", False)}
     assert cycles(import_graph(sib)) == []
+
+
+# --------------------------------------------------------------------------- the layers
+
+#: what each low layer may import of the project (each package's docstring says the same):
+#: the physics, the JSBSim boundary, the runners, the sensors and the classical estimators
+#: never reach up into trims, factory, flights or the learning side
+LOW_LAYERS = {
+    "wind_factory.errors": set(),
+    "wind_factory.xmlfiles": {"wind_factory.jsbsim"},   # its error type only (jsbsim.errors)
+    "wind_factory.jsbsim": {"wind_factory.errors", "wind_factory.xmlfiles"},
+    "wind_factory.model": {"wind_factory.errors", "wind_factory.xmlfiles", "wind_factory.jsbsim"},
+    "wind_factory.runner": {"wind_factory.errors", "wind_factory.versions"},
+    "wind_factory.randomise": {"wind_factory.errors", "wind_factory.fileio", "wind_factory.jsbsim",
+                               "wind_factory.model", "wind_factory.xmlfiles"},
+    "wind_factory.sensors": {"wind_factory.errors", "wind_factory.fileio", "wind_factory.dataset",
+                             "wind_factory.model", "wind_factory.randomise"},
+    "wind_factory.estimation": {"wind_factory.errors", "wind_factory.fileio", "wind_factory.dataset",
+                                "wind_factory.model", "wind_factory.sensors", "wind_factory.randomise"},
+}
+
+
+def _unit(module: str) -> str:
+    parts = module.split(".")
+    return ".".join(parts[:2]) if parts[0] == "wind_factory" and len(parts) > 1 else parts[0]
+
+
+def layer_violations(graph: dict[str, set[str]]) -> list[str]:
+    bad = []
+    for mod, targets in sorted(graph.items()):
+        u = _unit(mod)
+        if u not in LOW_LAYERS:
+            continue
+        bad += [f"{mod} imports {t}" for t in sorted(targets)
+                if _unit(t) != u and (_unit(t) not in LOW_LAYERS[u] or _unit(t) == "wind_factory.jsbsim"
+                                      and u == "wind_factory.xmlfiles" and t != "wind_factory.jsbsim.errors")]
+    return bad
+
+
+def test_low_layers_import_only_what_they_may():
+    sources = _project_sources()
+    bad = layer_violations(import_graph(sources))
+    assert bad == [], "\n".join(bad)
+    for unit in LOW_LAYERS:  # each package's docstring says what it may import
+        path = ROOT / (unit.replace(".", "/") + "/__init__.py")
+        if path.exists():
+            assert "May import" in (ast.get_docstring(ast.parse(path.read_text())) or ""), unit
+
+
+def test_the_layer_check_catches_an_upward_import():
+    graph = {"wind_factory.model.frames": {"wind_factory.trim.spec"},
+             "wind_factory.runner.pool": {"wind_factory.factory.config"},
+             "wind_factory.model.dynamics": {"wind_factory.jsbsim.units"}}
+    assert layer_violations(graph) == ["wind_factory.model.frames imports wind_factory.trim.spec",
+                                       "wind_factory.runner.pool imports wind_factory.factory.config"]

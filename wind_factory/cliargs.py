@@ -5,11 +5,12 @@ one-line error."""
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import sys
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
-from .errors import InputError
+from .errors import InputError, WindFactoryError
 from .runner.seam import DEFAULT_DASK_TIMEOUT_S, DEFAULT_RUNNER, RUNNERS
 
 
@@ -82,3 +83,26 @@ def add_runner_arguments(p: Any, *, work: str, verb: str) -> None:
                    dest="dask_timeout_s",
                    help="how long to try to reach the scheduler, and to wait for its first "
                         f"worker [s] (default {DEFAULT_DASK_TIMEOUT_S:g})")
+
+
+def command(prog: str) -> Callable[[Callable[..., int]], Callable[..., int]]:
+    """Decorate a command's ``main``: the exit codes every command keeps. An `InputError`
+    (bad input) is one line and exit 2, any other `WindFactoryError` (a failure while
+    running) one line and exit 1, Ctrl-C exit 130; what ``main`` catches itself is its own."""
+
+    def wrap(main: Callable[..., int]) -> Callable[..., int]:
+        @functools.wraps(main)
+        def run(*args: Any, **kwargs: Any) -> int:
+            try:
+                return main(*args, **kwargs)
+            except InputError as e:
+                sys.stderr.write(f"{prog}: error: {error_line(e)}\n")
+                return 2
+            except WindFactoryError as e:
+                sys.stderr.write(f"{prog}: error: {' '.join(str(e).split()) or type(e).__name__}\n")
+                return 1
+            except KeyboardInterrupt:
+                sys.stderr.write(f"{prog}: interrupted\n")
+                return 130
+        return run
+    return wrap

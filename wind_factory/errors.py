@@ -46,5 +46,6 @@ class FlightFailed(WindFactoryError):
 
 
 class TrimError(WindFactoryError, RuntimeError):
-    """A trim that did not converge (or could not be attempted). Also a RuntimeError,
-    as JSBSim's own trim failure is."""
+    """A trim that could not be set up at all (not: a spec that does not trim, which is a
+    `TrimResult` with ``converged=False``). Also a RuntimeError, as JSBSim's own trim
+    failure is."""

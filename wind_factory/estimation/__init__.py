@@ -5,6 +5,10 @@
 - `inversion`: `model_inversion`, the wind and the unmeasured alpha, beta that make the
   measured controls and states a trim of the in-house model (batched weighted least squares);
 - `floor`: `error_covariance` / `floor_rmse`, the first-order error-propagation floor.
+
+May import: numpy, scipy, `wind_factory.errors`, `fileio`, `dataset`, `model` (the in-house
+physics the inversion and the floor use), `randomise` and `sensors` (the noise figures).
+Not the trims' solvers, the factory, the flights or the learning side.
 """
 
 from .triangle import (

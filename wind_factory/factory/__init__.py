@@ -5,10 +5,12 @@
 
 Modules: `config` (BuildConfig, BuildPlan: what is built), `sampling` (specs per sample),
 `aircraft` (finding and checking an airframe), `work` (a chunk of samples -> rows),
-`runner` (the seam: what a runner runs, `make_runner`), `pool` (the multiprocessing
-runner), `dask_runner` (the Dask runner; imported on use), `parts` (the parts folder),
-`provenance` (metadata),
-`report` (progress and summary), `build` (orchestration), `cli` (``wf-build-dataset``).
+`parts` (the parts folder), `provenance` (metadata), `report` (the summary), `build`
+(orchestration), `cli` (``wf-build-dataset``). Chunks run on a `wind_factory.runner`.
+
+May import: `wind_factory.trim`, `jsbsim`, `model`, `randomise`, `dataset`, `runner`
+(where chunks run), `versions`, `errors`, `fileio`, `cliargs`. Never the flights or the
+learning side.
 """
 
 from ..errors import BuildFailed

@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from ..cliargs import Parser, add_runner_arguments, error_line, positive_float
+from ..cliargs import Parser, add_runner_arguments, command, error_line, positive_float
 from ..errors import BuildFailed
 from ..trim import BACKENDS, DEFAULT_FIDELITY
 from .aircraft import aircraft_listing
@@ -199,6 +199,7 @@ class _Signalled(KeyboardInterrupt):
     pass
 
 
+@command(PROG)
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     try:

@@ -23,7 +23,7 @@ import sys
 import time
 from pathlib import Path
 
-from ..cliargs import Parser, add_runner_arguments, error_line, positive_float, positive_int
+from ..cliargs import Parser, add_runner_arguments, command, error_line, positive_float, positive_int
 from ..errors import BuildFailed, InputError
 from ..runner import check_dask_address, make_runner
 from . import log as flog
@@ -70,6 +70,7 @@ def build_parser() -> Parser:
     return p
 
 
+@command("simulate_flight")
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)

@@ -18,4 +18,8 @@ Modules (only `fdmexec` and `loadcheck` import ``jsbsim``; the others load witho
 
 Nothing is imported here, so that ``wind_factory.jsbsim.units`` and friends stay free of
 ``jsbsim`` (the airframe reader uses them).
+
+May import: the standard library, the ``jsbsim`` library (only in `fdmexec` and the
+subprocess `loadcheck`), `wind_factory.errors` and `wind_factory.xmlfiles`. Nothing of the
+project's physics, trims, factory, flights or learning side.
 """

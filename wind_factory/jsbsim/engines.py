@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ..model.xmlfiles import engine_elements
+from ..xmlfiles import engine_elements
 from .fdmexec import DT
 from .location import AircraftLocation
 from .properties import P, has, put
@@ -115,7 +115,7 @@ def engine_record(loc: AircraftLocation) -> dict[str, Any]:
 
 
 def propulsion_info(fdm) -> list[EngineInfo]:
-    """The engines of the loaded model, read from its XML files (`wind_factory.model.xmlfiles`:
+    """The engines of the loaded model, read from its XML files (`wind_factory.xmlfiles`:
     the engine and thruster files are looked up the way JSBSim does). An engine whose file
     cannot be read is of kind 'unknown'."""
     info = list(_propulsion_from_files(fdm.get_full_aircraft_path(), fdm.get_engine_path(),

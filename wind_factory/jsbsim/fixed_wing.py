@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from ..model.xmlfiles import read_xml_or_none
+from ..xmlfiles import read_xml_or_none
 from .engines import EngineInfo, propulsion_info
 from .fdmexec import suspended
 from .properties import P, get

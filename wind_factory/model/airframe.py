@@ -6,7 +6,7 @@ way JSBSim's loader converts it (`wind_factory.jsbsim.units.xml_value_si`). The 
 are the ``<property value=...>`` declarations of the aircraft's component files, looked up
 by suffix (``.../aero/CL0``, `wind_factory.jsbsim.properties.Declared`), so any airframe
 written in the same way can be read. Reading them does not import ``jsbsim``
-(`wind_factory.model.xmlfiles` reads the files).
+(`wind_factory.xmlfiles` reads the files).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from ..jsbsim.errors import AircraftLoadError
 from ..jsbsim.location import aircraft_xml
 from ..jsbsim.properties import Declared
 from ..jsbsim.units import xml_value_si
-from .xmlfiles import aircraft_elements
+from ..xmlfiles import aircraft_elements
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ from typing import Mapping
 
 from ..jsbsim.properties import PAYLOAD, Declared
 from ..model.airframe import AeroCoefficients, Airframe
-from ..model.xmlfiles import aircraft_elements
+from ..xmlfiles import aircraft_elements
 
 PAYLOAD_KEYS = tuple(PAYLOAD)
 #: physical ranges by path suffix: a drawn value outside is refused before anything runs

@@ -9,6 +9,10 @@ Bundled profiles (``wind_factory/sensors/profiles/*.toml``): ``none``; ``typical
 default for realistic evaluation: simulator and datasheet figures for a Pixhawk-class
 autopilot); ``conservative`` (the measurement-noise defaults of PX4 EKF2 / ArduPilot EKF3).
 This package imports nothing from the learning side.
+
+May import: numpy, polars, `wind_factory.errors`, `fileio`, `dataset` (column names),
+`model` (frames) and `randomise` (the distribution spec). Not the trims, factory, flights,
+runners or learning side.
 """
 
 from .draws import derive_seed, standard_normal

@@ -16,6 +16,10 @@ is the default on JSBSim: over 500 random specs at the full level it converged o
 3e-4 m/s^2), and it is ~5.5x faster than a bare loop of JSBSim's own trim on the same specs
 (benchmarks/bench_trim.py; Maraal: the in-house trim as the warm start and its analytic
 Jacobian as the Newton Jacobian, `jsbsim_fast`).
+
+May import: `wind_factory.model`, `jsbsim`, `randomise`, `dataset`, `errors`, `fileio`,
+`cliargs`; `crosscheck` (the cross-validation command) also the factory's spec sampling.
+Never the flights, the runners or the learning side.
 """
 
 from __future__ import annotations

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..cliargs import Parser
+from ..cliargs import Parser, command
 from ..factory.sampling import SamplingConfig, sample_specs
 from ..fileio import atomic_write_text
 from ..model.frames import wrap_angle
@@ -136,6 +136,7 @@ def to_markdown(rep: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+@command("crosscheck_trims")
 def main(argv: list[str] | None = None) -> int:
     ap = Parser(prog="crosscheck_trims", description=__doc__.split("\n\n")[0])
     ap.add_argument("--samples", type=int, default=500, help="number of random specs (default 500)")

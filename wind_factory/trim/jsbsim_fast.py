@@ -20,6 +20,7 @@ from typing import Sequence
 
 import numpy as np
 
+from ..errors import WindFactoryError
 from ..jsbsim.properties import P
 from ..model import atmosphere
 from ..model import dynamics as dyn
@@ -44,8 +45,8 @@ FD_STEP = 1e-7            # forward-difference step of the fallback JSBSim Jacob
 _INV_SCALE = [1.0 / float(k) for k in eq.RESIDUAL_SCALE]
 
 
-class TimeLimit(Exception):
-    """A trim ran past its time limit."""
+class TimeLimit(WindFactoryError):
+    """A trim ran past its time limit (caught by the solver: the trim is not converged)."""
 
 
 def check_time(t0: float, limit: float | None) -> None:

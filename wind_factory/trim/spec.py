@@ -14,6 +14,7 @@ from typing import Any, Literal
 import numpy as np
 
 from ..dataset import engine_column
+from ..errors import TrimError  # noqa: F401  (trim's own error, re-exported by wind_factory.trim)
 from ..model.frames import body_to_ned_components
 
 LateralMode = Literal["sideslip", "crab"]
@@ -21,11 +22,6 @@ LATERAL_MODES: tuple[str, ...] = ("sideslip", "crab")
 #: Altitudes a trim may be asked for [m]; the one definition (TrimSpec and the factory's
 #: sampling check it)
 ALTITUDE_RANGE_M: tuple[float, float] = (-1000.0, 30000.0)
-
-
-class TrimError(RuntimeError):
-    """A trim could not be set up at all (not: a spec that does not trim, which is a
-    `TrimResult` with ``converged=False``)."""
 
 
 @dataclass(frozen=True)

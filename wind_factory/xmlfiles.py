@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Sequence
 
-from ..jsbsim.errors import AircraftLoadError
+from .jsbsim.errors import AircraftLoadError
 
 
 def read_xml(path: str | os.PathLike) -> ET.Element:
