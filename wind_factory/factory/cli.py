@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from ..cliargs import Parser, add_runner_arguments, command, error_line, positive_float
-from ..errors import BuildFailed
+from ..errors import BuildFailed, InputError
 from ..trim import BACKENDS, DEFAULT_FIDELITY
 from .aircraft import aircraft_listing
 from .build import build_dataset
@@ -233,7 +233,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         finally:
             for s, h in old.items():
                 signal.signal(s, h)
-    except FactoryError as e:
+    except InputError as e:  # FactoryError, or an InputError from the runner (the scheduler)
         err(error_line(e, OPTION_OF_FIELD))
         return 2
     except BuildFailed as e:
