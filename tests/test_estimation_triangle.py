@@ -83,3 +83,34 @@ def test_ideal_triangle_is_exact_on_noise_free_inhouse_trims(inhouse_trims):
 def test_frame_forms_name_missing_columns():
     with pytest.raises(ValueError, match="v_d_mps"):
         wind_triangle_frame(pl.DataFrame({"airspeed_mps": [1.0], "v_n_mps": [1.0], "v_e_mps": [0.0]}))
+
+
+def test_triangle_holds_at_bank_30_deg():
+    """A banked, pitched, sideslipping state (phi 30, theta 6, psi 120 deg; alpha 4, beta 1
+    deg; 25 m/s) in wind (4, -6, 1): the air velocity is rotated body->NED by scipy's
+    independent ZYX Euler rotation, the ground velocity is air + wind. The ideal triangle
+    returns the wind to 1e-12 (it uses the full rotation, roll included); the alpha = beta =
+    0 triangle errs by exactly V ((cos a - 1) x_b + sin a z_b) for beta = 0, whose horizontal
+    part at bank phi is V sin a sin phi across the nose (0.87 m/s here at a = 4 deg): in a
+    turn alpha shows up as a lateral wind error, which averages out over an orbit. Dropping
+    the roll from the rotation breaks the ideal triangle by that much: the check can fail."""
+    from scipy.spatial.transform import Rotation
+
+    V, a, b = 25.0, math.radians(4.0), math.radians(1.0)
+    phi, theta, psi = math.radians(30.0), math.radians(6.0), math.radians(120.0)
+    wind = np.array([4.0, -6.0, 1.0])
+    R = Rotation.from_euler("ZYX", [psi, theta, phi]).as_matrix()          # body -> NED
+    air_b = V * np.array([math.cos(a) * math.cos(b), math.sin(b), math.sin(a) * math.cos(b)])
+    vg = R @ air_b + wind
+    w = wind_triangle_ideal(V, a, b, *vg, phi, theta, psi)
+    assert w == pytest.approx(wind, abs=1e-12)
+    # alpha = beta = 0 at beta = 0: the error is the air velocity's part off the body x axis
+    air_b0 = V * np.array([math.cos(a), 0.0, math.sin(a)])
+    vg0 = R @ air_b0 + wind
+    err = wind_triangle(V, *vg0, phi, theta, psi) - wind
+    expected = R @ (V * np.array([math.cos(a) - 1.0, 0.0, math.sin(a)]))
+    assert err == pytest.approx(expected, abs=1e-12)
+    y_h = R[:2, 1] / np.linalg.norm(R[:2, 1])                               # the wing's horizontal direction
+    assert abs(err[:2] @ y_h) == pytest.approx(V * math.sin(a) * math.sin(phi), rel=0.02)
+    assert abs(err[:2] @ y_h) == pytest.approx(0.872, abs=0.02)
+    assert np.abs(wind_triangle_ideal(V, a, b, *vg, 0.0, theta, psi) - wind).max() > 0.8

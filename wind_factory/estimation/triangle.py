@@ -7,7 +7,12 @@
   PX4 initialises its wind states (zero sideslip). In level trim its errors are along the
   nose V (1 - cos alpha), vertical V sin alpha (a spurious sink when alpha > 0) and lateral
   V sin beta (see ``tests/test_estimation_triangle.py`` for the hand case). Needs only the
-  airspeed, the GNSS velocity and the attitude; roll does not enter.
+  airspeed, the GNSS velocity and the attitude; roll does not enter the body x axis, so the
+  form holds at any attitude, but in a bank phi the neglected alpha tilts with the wings:
+  its error's horizontal part is V sin alpha sin phi across the nose (0.87 m/s at 25 m/s,
+  alpha 4 deg, bank 30 deg), turning with the heading and averaging out over an orbit.
+- Both use the full body->NED rotation (roll, pitch, yaw; `model.frames`), checked at
+  30 deg of bank against an independent rotation in ``tests/test_estimation_triangle.py``.
 - `wind_triangle_ideal`: with the true alpha and beta (what flow vanes would give): exact
   on noise-free trims; a reference, not a competitor.
 
