@@ -15,6 +15,16 @@ Loops (Beard & McLain, *Small Unmanned Aircraft*, 2012, ch. 6, successive loop c
   - ``longitudinal='tecs'``: a TECS-like split (Lambregts; PX4's and ArduPlane's TECS):
     throttle drives the specific total-energy rate error (hdot/V + Vdot/g), pitch the
     energy-balance error (hdot/V - Vdot/g), both PI;
+- **orbit guidance** (orbit legs): the L1 loiter law of PX4's fixed-wing position
+  controller (``ECL_L1_Pos_Controller::navigate_loiter``; S. Park, J. Deyst, J. How, "A New
+  Nonlinear Guidance Logic for Trajectory Tracking", AIAA GNC 2004): a lateral acceleration
+  command from the ground velocity and the position about the circle's centre, a PD on the
+  radial error plus the centripetal term v_t^2 / R of the ground-relative tangential speed
+  (so the wind is accounted for through the ground velocity, as in PX4's later NPFG,
+  T. Stastny and R. Siegwart, "On Flying Backwards: Preventing Run-away of Small, Low-speed,
+  Fixed-wing UAVs in Strong Winds", IROS 2019), switching to the L1 capture of the centre
+  when far outside; bank command atan(a / g), bank-limited. Period 20 s and damping 0.75:
+  PX4's ``FW_L1_PERIOD`` and ``FW_L1_DAMPING`` defaults;
 - **yaw**: a yaw damper on r - r_turn (r_turn = g sin(phi) cos(theta) / V, the coordinated
   turn rate) and turn coordination by an integrator that drives the lateral specific force
   (the accelerometer's "ball") to zero, as ArduPlane's yaw controller does: beta stays
@@ -233,6 +243,17 @@ class Measured:
     h: float
     rho: float
     f_y: float
+    pos_n: float = 0.0
+    pos_e: float = 0.0
+
+
+@dataclass(frozen=True)
+class Orbit:
+    """A circle to fly: centre north/east [m], radius [m], direction +1 cw / -1 ccw."""
+    centre_n_m: float
+    centre_e_m: float
+    radius_m: float
+    direction: int
 
 
 @dataclass(frozen=True)
@@ -241,6 +262,40 @@ class Target:
     airspeed_mps: float
     altitude_m: float | None
     climb_rate_mps: float
+    orbit: Orbit | None = None
+
+
+L1_PERIOD_S = 20.0      # PX4 FW_L1_PERIOD default
+L1_DAMPING = 0.75       # PX4 FW_L1_DAMPING default
+
+
+def l1_loiter_accel(m: Measured, orbit: Orbit, period_s: float = L1_PERIOD_S,
+                    damping: float = L1_DAMPING) -> float:
+    """Lateral acceleration command [m/s^2, positive right] of PX4's L1 loiter (see the
+    module docstring), from the position and ground velocity."""
+    vg_n, vg_e = m.v_n, m.v_e
+    vg = max(math.hypot(vg_n, vg_e), 0.1)
+    d_n, d_e = m.pos_n - orbit.centre_n_m, m.pos_e - orbit.centre_e_m
+    dist = math.hypot(d_n, d_e)
+    u_n, u_e = (d_n / dist, d_e / dist) if dist > 1e-6 else (1.0, 0.0)
+    k_l1 = 4.0 * damping * damping
+    l1_dist = damping * period_s / math.pi * vg
+    xtrack_vel_center = u_n * vg_e - u_e * vg_n          # 2-D cross product (NED: x north, y east)
+    ltrack_vel_center = -(u_n * vg_n + u_e * vg_e)
+    eta = _clip(math.atan2(xtrack_vel_center, ltrack_vel_center), -math.pi / 2, math.pi / 2)
+    a_center = k_l1 * vg * vg / l1_dist * math.sin(eta)
+    xtrack_vel_circle = -ltrack_vel_center
+    xtrack_err_circle = dist - orbit.radius_m
+    omega = 2.0 * math.pi / period_s
+    a_pd = xtrack_err_circle * omega * omega + xtrack_vel_circle * 2.0 * damping * omega
+    tangent_vel = xtrack_vel_center * orbit.direction
+    if tangent_vel < 0.0:
+        a_pd = max(a_pd, 0.0)
+    a_centripetal = tangent_vel * tangent_vel / max(0.5 * orbit.radius_m, orbit.radius_m + xtrack_err_circle)
+    a_circle = orbit.direction * (a_pd + a_centripetal)
+    capture = xtrack_err_circle > 0.0 and ((orbit.direction > 0 and a_center < a_circle)
+                                           or (orbit.direction < 0 and a_center > a_circle))
+    return a_center if capture else a_circle
 
 
 class Autopilot:
@@ -268,10 +323,14 @@ class Autopilot:
         chi = math.atan2(m.v_e, m.v_n)
         e_chi = _wrap(target.track_rad - chi)
         vg_scale = max(v_h, 5.0) / g.v_ref_mps
-        phi_c_raw = vg_scale * (g.kp_chi * e_chi + g.ki_chi * self.i_chi)
-        phi_c = _clip(phi_c_raw, -g.max_bank_rad, g.max_bank_rad)
-        if abs(e_chi) < math.radians(10.0) and phi_c == phi_c_raw:
-            self.i_chi += e_chi * dt
+        if target.orbit is not None:
+            phi_c = _clip(math.atan(l1_loiter_accel(m, target.orbit) / G0), -g.max_bank_rad, g.max_bank_rad)
+            self.i_chi = 0.0
+        else:
+            phi_c_raw = vg_scale * (g.kp_chi * e_chi + g.ki_chi * self.i_chi)
+            phi_c = _clip(phi_c_raw, -g.max_bank_rad, g.max_bank_rad)
+            if abs(e_chi) < math.radians(10.0) and phi_c == phi_c_raw:
+                self.i_chi += e_chi * dt
         e_phi = phi_c - m.phi
         da_raw = g.aileron_trim + g.s_a * sched * (g.kp_phi * e_phi + g.ki_phi * self.i_phi - g.kd_phi * m.p)
         da = _clip(da_raw, -1.0, 1.0)

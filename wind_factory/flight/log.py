@@ -33,9 +33,9 @@ from ..errors import InputError
 from ..fileio import atomic_path, is_temp_name
 
 METADATA_KEY = "wind_factory_flight"
-LOG_VERSION = 1
+LOG_VERSION = 2   # 2: true_pos_*, mission_kind, mission_orbit_* (orbit legs)
 
-_F, _I, _B = pl.Float64, pl.Int64, pl.Boolean
+_F, _I, _B, _S = pl.Float64, pl.Int64, pl.Boolean, pl.Utf8
 _COLUMNS: dict[str, tuple[Any, str]] = {
     "flight_id": (_I, "flight index k (its random draws depend only on the seed and k)"),
     "time_s": (_F, "simulation time [s]"),
@@ -76,6 +76,8 @@ _COLUMNS: dict[str, tuple[Any, str]] = {
     "true_v_e_mps": (_F, "ground velocity east [m/s]"),
     "true_v_d_mps": (_F, "ground velocity down [m/s]"),
     "true_altitude_m": (_F, "geometric altitude above sea level [m]"),
+    "true_pos_n_m": (_F, "position north of the start (true ground velocity integrated at the sim step) [m]"),
+    "true_pos_e_m": (_F, "position east of the start [m]"),
     "true_p_radps": (_F, "roll rate [rad/s]"),
     "true_q_radps": (_F, "pitch rate [rad/s]"),
     "true_r_radps": (_F, "yaw rate [rad/s]"),
@@ -102,6 +104,10 @@ _COLUMNS: dict[str, tuple[Any, str]] = {
     "mission_altitude_m": (_F, "altitude held (NaN on a climb leg) [m]"),
     "mission_climb_rate_mps": (_F, "climb rate asked for (0 on a level leg) [m/s]"),
     "mission_settled": (_B, "truth label: inside the settled part of a straight leg (see flight.settled)"),
+    "mission_kind": (_S, "truth label: straight (= settled), orbit, turn, manoeuvre (flight.settled)"),
+    "mission_orbit_radius_m": (_F, "radius of the circle an orbit leg flies (NaN on a straight leg) [m]"),
+    "mission_orbit_centre_n_m": (_F, "its centre, north of the start (NaN on a straight leg) [m]"),
+    "mission_orbit_centre_e_m": (_F, "its centre, east of the start (NaN on a straight leg) [m]"),
 }
 
 SCHEMA: dict[str, Any] = {k: v[0] for k, v in _COLUMNS.items()}

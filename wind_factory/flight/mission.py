@@ -20,6 +20,26 @@ A mission file is TOML::
     airspeed_mps = 25.0
     duration_s = 60.0
 
+A leg of ``kind = "orbit"`` flies a circle instead of a track::
+
+    [[leg]]
+    kind = "orbit"
+    radius_m = 300.0             # optional: default the smallest the wind allows (below)
+    direction = "cw"             # "cw" (turning right, default) or "ccw"
+    airspeed_mps = 25.0
+    altitude_m = 150.0
+    duration_s = 600.0
+    track_deg = 0.0              # optional: the track the flight starts on (first leg only)
+
+The circle's centre lies one radius to the side of where the leg starts (to the right of
+the ground track then for cw, to the left for ccw), so the aircraft starts on it. The
+default radius (`default_orbit_radius`) is the smallest the airframe flies at 80 % of its
+bank limit at the highest ground speed the set wind gives, R = Vg_max^2 / (g tan(0.8
+phi_max)) with Vg_max = V + |w_h|; a radius needing more than the bank limit there
+(`check_orbit_radius`) is refused. Bundled missions: `loiter_mission` (one orbit for the
+duration) and `survey_mission` (straight legs of ~20 s, alternately on a track and its
+reverse, joined by the autopilot's 180-deg turns).
+
 Each leg starts when the one before ends (the turn to its track belongs to it). The
 planned altitude of a leg's start is where the previous leg planned to end: a climb leg
 ends ``climb_rate_mps x duration_s`` higher; a level leg without ``altitude_m`` holds its
@@ -46,15 +66,27 @@ class MissionError(InputError):
     """A mission that cannot be flown as written (one line)."""
 
 
+LEG_KINDS = ("straight", "orbit")
+DIRECTIONS = {"cw": 1, "ccw": -1}
+G0 = 9.80665
+#: the fraction of the bank limit the default orbit radius is sized for
+ORBIT_BANK_FRACTION = 0.8
+
+
 @dataclass(frozen=True)
 class Leg:
-    """One straight leg. ``altitude_m`` is the altitude held (None on a climb leg);
-    ``climb_rate_mps`` the rate flown (0 on a level leg)."""
+    """One leg. ``altitude_m`` is the altitude held (None on a climb leg);
+    ``climb_rate_mps`` the rate flown (0 on a level leg). An orbit leg (``kind='orbit'``)
+    has ``radius_m`` (None: the default for the flight's wind) and ``direction`` (+1 cw,
+    -1 ccw); its ``track_rad`` is only the track a flight starting on it is trimmed for."""
     track_rad: float
     airspeed_mps: float
     duration_s: float
     altitude_m: float | None = None
     climb_rate_mps: float = 0.0
+    kind: str = "straight"
+    radius_m: float | None = None
+    direction: int = 1
 
     @property
     def level(self) -> bool:
@@ -88,9 +120,12 @@ class Mission:
         return replace(self, legs=legs)
 
     def cycled(self, duration_s: float) -> "Mission":
-        """Legs repeated in order (the last one cut short) until ``duration_s``."""
+        """Legs repeated in order (the last one cut short) until ``duration_s``; a mission of
+        one orbit leg keeps flying that orbit (its duration becomes ``duration_s``)."""
         if duration_s <= 0:
             raise MissionError(f"duration must be > 0 s, got {duration_s:g}")
+        if len(self.legs) == 1 and self.legs[0].kind == "orbit":
+            return replace(self, legs=(replace(self.legs[0], duration_s=float(duration_s)),))
         legs: list[Leg] = []
         t = 0.0
         while t < duration_s - 1e-9:
@@ -110,13 +145,41 @@ def _number(raw: Mapping[str, Any], key: str, where: str) -> float:
     return float(v)
 
 
-LEG_KEYS = ("track_deg", "airspeed_mps", "duration_s", "altitude_m", "climb_rate_mps")
+LEG_KEYS = ("track_deg", "airspeed_mps", "duration_s", "altitude_m", "climb_rate_mps", "kind", "radius_m",
+            "direction")
 
 
-def leg_from_mapping(raw: Mapping[str, Any], where: str) -> dict[str, float]:
+def _orbit_keys(raw: Mapping[str, Any], where: str) -> dict[str, Any]:
+    kind = raw.get("kind", "straight")
+    if kind not in LEG_KINDS:
+        raise MissionError(f"{where}: kind must be one of {', '.join(LEG_KINDS)}, got {kind!r}")
+    if kind == "straight":
+        extra = sorted(set(raw) & {"radius_m", "direction"})
+        if extra:
+            raise MissionError(f"{where}: {', '.join(extra)} belong to an orbit leg (kind = \"orbit\")")
+        return {"kind": kind}
+    if "climb_rate_mps" in raw:
+        raise MissionError(f"{where}: an orbit leg holds an altitude (climb_rate_mps is for straight legs)")
+    direction = raw.get("direction", "cw")
+    if direction not in DIRECTIONS:
+        raise MissionError(f"{where}: direction must be cw or ccw, got {direction!r}")
+    out: dict[str, Any] = {"kind": kind, "direction": DIRECTIONS[direction]}
+    if "radius_m" in raw:
+        r = _number(raw, "radius_m", where)
+        if r <= 0:
+            raise MissionError(f"{where}: radius_m must be > 0, got {r:g}")
+        out["radius_m"] = r
+    return out
+
+
+def leg_from_mapping(raw: Mapping[str, Any], where: str) -> dict[str, Any]:
     unknown = sorted(set(raw) - set(LEG_KEYS))
     if unknown:
         raise MissionError(f"{where}: unknown key(s) {', '.join(unknown)} (a leg has {', '.join(LEG_KEYS)})")
+    orbit = _orbit_keys(raw, where)
+    raw = {k: v for k, v in raw.items() if k not in ("kind", "radius_m", "direction")}
+    if orbit["kind"] == "orbit":
+        raw.setdefault("track_deg", 0.0)
     for key in ("track_deg", "airspeed_mps", "duration_s"):
         if key not in raw:
             raise MissionError(f"{where}: missing {key}")
@@ -131,6 +194,7 @@ def leg_from_mapping(raw: Mapping[str, Any], where: str) -> dict[str, float]:
     if abs(climb) > out["airspeed_mps"] * math.sin(math.radians(MAX_CLIMB_ANGLE_DEG)):
         raise MissionError(f"{where}: climb_rate_mps {climb:g} is steeper than {MAX_CLIMB_ANGLE_DEG:g} deg "
                            f"at {out['airspeed_mps']:g} m/s")
+    out.update(orbit)
     return out
 
 
@@ -159,8 +223,10 @@ def build_mission(raw_legs: Sequence[Mapping[str, Any]], *, name: str = "mission
             if not ALTITUDE_RANGE_M[0] <= value <= ALTITUDE_RANGE_M[1]:
                 raise MissionError(f"{where}: leg {i}: planned altitude {value:.0f} m is outside "
                                    f"{ALTITUDE_RANGE_M[0]:g}-{ALTITUDE_RANGE_M[1]:g} m")
-        legs.append(Leg(track_rad=math.radians(p["track_deg"]) % (2 * math.pi), airspeed_mps=p["airspeed_mps"],
-                        duration_s=p["duration_s"], altitude_m=alt, climb_rate_mps=climb))
+        legs.append(Leg(track_rad=math.radians(p["track_deg"]) % (2 * math.pi),
+                        airspeed_mps=p["airspeed_mps"], duration_s=p["duration_s"], altitude_m=alt,
+                        climb_rate_mps=climb, kind=p["kind"], radius_m=p.get("radius_m"),
+                        direction=p.get("direction", 1)))
         h = h_end
     return Mission(name=name, legs=tuple(legs), start_altitude_m=float(start_altitude_m))
 
@@ -209,6 +275,68 @@ def default_mission() -> Mission:
     return build_mission(DEFAULT_LEGS, name="default")
 
 
+def loiter_mission(duration_s: float = 600.0, *, airspeed_mps: float = 25.0, altitude_m: float = 150.0,
+                   radius_m: float | None = None, direction: str = "cw") -> Mission:
+    """One orbit leg for the whole flight (radius None: the default for the flight's wind)."""
+    leg = {"kind": "orbit", "airspeed_mps": airspeed_mps, "altitude_m": altitude_m, "duration_s": duration_s,
+           "direction": direction, "track_deg": 0.0}
+    if radius_m is not None:
+        leg["radius_m"] = radius_m
+    return build_mission([leg], name="loiter")
+
+
+#: survey legs: ~20 s straight after the 180-deg turn that starts each leg (the autopilot
+#: turns at its 25-deg bank limit: about 17 s for 180 deg at 25 m/s)
+SURVEY_STRAIGHT_S = 20.0
+
+
+def survey_mission(n_legs: int = 12, *, airspeed_mps: float = 25.0, altitude_m: float = 150.0,
+                   track_deg: float = 0.0, max_bank_rad: float = math.radians(25.0)) -> Mission:
+    """Straight legs alternately on ``track_deg`` and its reverse, each ~`SURVEY_STRAIGHT_S`
+    after its 180-deg turn (the first leg has no turn)."""
+    turn_s = math.pi * airspeed_mps / (G0 * math.tan(max_bank_rad))
+    legs = [{"track_deg": (track_deg + 180.0 * (i % 2)) % 360.0, "airspeed_mps": airspeed_mps,
+             "altitude_m": altitude_m, "duration_s": SURVEY_STRAIGHT_S + (turn_s if i else 0.0)}
+            for i in range(n_legs)]
+    return build_mission(legs, name="survey")
+
+
+BUNDLED = {"default": default_mission, "loiter": loiter_mission, "survey": survey_mission}
+
+
 def resolve_mission(arg: str) -> Mission:
-    """'default' or a path to a TOML mission file."""
-    return default_mission() if arg == "default" else load_mission(arg)
+    """A bundled mission ('default', 'loiter', 'survey') or a path to a TOML mission file."""
+    return BUNDLED[arg]() if arg in BUNDLED else load_mission(arg)
+
+
+def default_orbit_radius(airspeed_mps: float, wind_h_mps: float, max_bank_rad: float) -> float:
+    """The smallest radius flown at `ORBIT_BANK_FRACTION` of the bank limit at the highest
+    ground speed V + |w_h|: Vg_max^2 / (g tan(0.8 phi_max))."""
+    vg = airspeed_mps + abs(wind_h_mps)
+    return vg * vg / (G0 * math.tan(ORBIT_BANK_FRACTION * max_bank_rad))
+
+
+def check_orbit_radius(leg: Leg, wind_h_mps: float, max_bank_rad: float, where: str = "mission") -> None:
+    """`MissionError` (one line) when the leg's circle needs more than the bank limit at the
+    highest ground speed the wind gives."""
+    if leg.kind != "orbit" or leg.radius_m is None:
+        return
+    vg = leg.airspeed_mps + abs(wind_h_mps)
+    need = math.atan(vg * vg / (G0 * leg.radius_m))
+    if need > max_bank_rad:
+        r_min = vg * vg / (G0 * math.tan(max_bank_rad))
+        raise MissionError(f"{where}: orbit radius {leg.radius_m:g} m cannot be flown in "
+                           f"{abs(wind_h_mps):.1f} m/s of wind at {leg.airspeed_mps:g} m/s: it needs "
+                           f"{math.degrees(need):.0f} deg of bank "
+                           f"(limit {math.degrees(max_bank_rad):.0f} deg; at least {r_min:.0f} m)")
+
+
+def with_orbit_radii(mission: Mission, wind_h_mps: float, max_bank_rad: float) -> Mission:
+    """Orbit legs without a radius get the default for this wind; every radius checked."""
+    legs = []
+    for i, leg in enumerate(mission.legs):
+        if leg.kind == "orbit" and leg.radius_m is None:
+            leg = replace(leg, radius_m=default_orbit_radius(leg.airspeed_mps, wind_h_mps, max_bank_rad))
+        check_orbit_radius(leg, wind_h_mps, max_bank_rad, where=f"mission {mission.name}: leg {i}")
+        legs.append(leg)
+    return replace(mission, legs=tuple(legs))

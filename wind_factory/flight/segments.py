@@ -18,6 +18,17 @@ turning (the transients of the roll-out). Runs of quasi-steady samples lasting a
 with how they were chosen; `score` measures a detection against the mission's truth label
 (`log.mission_settled`): precision = the fraction of detected time that is settled,
 recall = the fraction of settled time that is detected.
+
+Kinds (`detect_kinds`, from measured signals only): a sample is in a *steady turn* when,
+over the same window, the mean bank is at least ``turn_min_bank_deg``, the bank trends by
+less than ``turn_max_bank_rate_dps``, the **heading** (the magnetometer/AHRS yaw, not the
+GNSS track: in wind the track does not turn steadily) turns at least
+``turn_min_heading_rate_dps`` in the bank's direction, and airspeed and climb rate are
+steady as for a straight segment. A run of such samples lasting ``turn_min_s`` or more is an
+``orbit`` when its heading sweeps 360 deg or more, else a ``turn``; the straight segments are
+``straight``; everything else is ``manoeuvre`` (not estimated on). `split_orbits` cuts an
+orbit run into consecutive whole orbits (360 deg of heading each), the pieces an orbit
+fit uses; `score_kinds` gives precision and recall per kind against ``mission_kind``.
 """
 
 from __future__ import annotations
@@ -54,6 +65,14 @@ class DetectorConfig:
     max_throttle_rate_ps: float = 0.15
     guard_s: float = 10.0
     min_duration_s: float = 15.0
+    # steady turns and orbits: an orbit in wind banks 5-20 deg (25 m/s, 8 m/s of wind, the
+    # default loiter radius), slowly (< 1 deg/s); a roll-in or roll-out moves the bank at
+    # the roll loop's pace (tens of deg/s). Assumptions checked on loiter and default-mission
+    # flights (tests/test_flight_segments_kinds.py), not tuned on a scored set.
+    turn_min_bank_deg: float = 3.0
+    turn_max_bank_rate_dps: float = 3.0
+    turn_min_heading_rate_dps: float = 0.5
+    turn_min_s: float = 5.0
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -66,6 +85,7 @@ class Segment:
     t_end_s: float
     i_start: int      # first row (of the flight's rows sorted by time)
     i_end: int        # one past the last row
+    kind: str = "straight"
 
     @property
     def duration_s(self) -> float:
@@ -103,7 +123,22 @@ def features(f: pl.DataFrame, cfg: DetectorConfig) -> dict[str, np.ndarray]:
         "airspeed_rate_mps2": np.abs(_rolling_slope(tc, f["airspeed_mps"].to_numpy(), n)),
         "climb_accel_mps2": np.abs(_rolling_slope(tc, -f["v_d_mps"].to_numpy(), n)),
         "throttle_rate_ps": np.abs(_rolling_slope(tc, f["throttle"].to_numpy(), n)),
+        "bank_signed_deg": np.degrees(_rolling_mean(f["phi_rad"].to_numpy(), n)),
+        "bank_rate_dps": np.degrees(_rolling_slope(tc, f["phi_rad"].to_numpy(), n)),
+        "heading_rate_dps": np.degrees(_rolling_slope(tc, np.unwrap(f["psi_rad"].to_numpy()), n)),
     }
+
+
+def steady_turn_mask(f: pl.DataFrame, cfg: DetectorConfig = DetectorConfig()) -> np.ndarray:
+    """Samples of one flight (sorted by time) in a steady turn (see the module docstring)."""
+    ft = features(f, cfg)
+    bank, rate = ft["bank_signed_deg"], ft["heading_rate_dps"]
+    banked = np.abs(bank) >= cfg.turn_min_bank_deg
+    banked &= np.abs(ft["bank_rate_dps"]) < cfg.turn_max_bank_rate_dps
+    turning = (np.abs(rate) >= cfg.turn_min_heading_rate_dps) & (np.sign(rate) == np.sign(bank))
+    quiet = ft["airspeed_rate_mps2"] < cfg.max_airspeed_rate_mps2
+    quiet &= ft["climb_accel_mps2"] < cfg.max_climb_accel_mps2
+    return banked & turning & quiet
 
 
 def steady_mask(f: pl.DataFrame, cfg: DetectorConfig = DetectorConfig()) -> np.ndarray:
@@ -150,6 +185,57 @@ def detect(df: pl.DataFrame, cfg: DetectorConfig = DetectorConfig()) -> tuple[li
         segs += s
         parts.append(f.with_columns(pl.Series("detected_steady", m)))
     return segs, pl.concat(parts)
+
+
+def detect_kinds(f: pl.DataFrame, cfg: DetectorConfig = DetectorConfig()) -> tuple[list[Segment], np.ndarray]:
+    """Pieces of every kind of one flight (sorted by time): straight segments, turns and
+    orbits, in time order, and the per-sample kind ('manoeuvre' outside every piece)."""
+    t = f["time_s"].to_numpy()
+    fid = int(f["flight_id"][0])
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+    straight, smask = detect_flight(f, cfg)
+    labels = np.full(len(t), "manoeuvre", dtype=object)
+    labels[smask] = "straight"
+    heading = np.unwrap(f["psi_rad"].to_numpy())
+    pieces = list(straight)
+    for i0, i1 in _runs(steady_turn_mask(f, cfg) & ~smask):
+        if (i1 - i0) * dt + 1e-9 < cfg.turn_min_s:
+            continue
+        kind = "orbit" if abs(heading[i1 - 1] - heading[i0]) >= 2 * np.pi else "turn"
+        pieces.append(Segment(fid, float(t[i0]), float(t[i1 - 1]) + dt, int(i0), int(i1), kind))
+        labels[i0:i1] = kind
+    return sorted(pieces, key=lambda s: s.i_start), labels.astype(str)
+
+
+def split_orbits(f: pl.DataFrame, pieces: list[Segment]) -> list[Segment]:
+    """Each orbit piece cut into consecutive whole orbits (360 deg of measured heading each;
+    a shorter remainder is dropped); other pieces are left out."""
+    t = f["time_s"].to_numpy()
+    heading = np.unwrap(f["psi_rad"].to_numpy())
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+    out = []
+    for s in pieces:
+        if s.kind != "orbit":
+            continue
+        i0 = s.i_start
+        while True:
+            after = np.flatnonzero(np.abs(heading[i0:s.i_end] - heading[i0]) >= 2 * np.pi)
+            if not after.size:
+                break
+            i1 = i0 + int(after[0])
+            out.append(Segment(s.flight_id, float(t[i0]), float(t[i1 - 1]) + dt, i0, i1, "orbit"))
+            i0 = i1
+    return out
+
+
+def score_kinds(detected: np.ndarray, truth: np.ndarray, dt_s: float) -> dict[str, "DetectionScore"]:
+    """Precision and recall of each kind: detected samples of the kind against the truth's."""
+    detected, truth = np.asarray(detected).astype(str), np.asarray(truth).astype(str)
+    out = {}
+    for kind in ("straight", "orbit", "turn", "manoeuvre"):
+        d = detected == kind
+        out[kind] = score(d, truth == kind, dt_s, int(np.sum(np.diff(np.r_[0, d.astype(np.int8)]) == 1)))
+    return out
 
 
 def split_segments(segs: list[Segment], length_s: float, rate_hz: float) -> list[Segment]:

@@ -1,4 +1,5 @@
-"""The truth label of a segment detector: the *settled* part of each straight leg.
+"""The truth labels of a segment detector: the *settled* part of each straight leg
+(`settled_mask`), and the kind of every sample (`kind_labels`).
 
 A leg's settled part starts ``SETTLE_S`` after the aircraft has finished the turn onto the
 leg (true ground track within ``TRACK_TOL_DEG`` of the leg's and true bank within
@@ -10,6 +11,14 @@ altitude or climb rate to the leg's after the turn (measured on the default miss
 `tests/test_flight_autopilot.py` checks that the label's calm-air errors are within
 those bounds). The first leg needs no settling when the flight starts on its track (it
 starts trimmed for it). Legs whose settled part would be shorter than ``MIN_SETTLED_S`` get none.
+
+Kinds (`kind_labels`, the log's ``mission_kind``): ``straight`` where settled; a *steady
+turn* where the true bank, averaged over ``SMOOTH_S``, is at least ``TURN_BANK_DEG`` and
+changes by less than ``TURN_BANK_RATE_DPS``, for at least ``MIN_TURN_S``; such a run on an
+orbit leg that sweeps 360 deg of true heading or more is ``orbit``, any other is ``turn``;
+everything else ``manoeuvre`` (roll-in and roll-out, captures). In an orbit in wind the bank
+varies with the ground speed around the circle (5-20 deg at 25 m/s in 8 m/s of wind on the
+default radius): slowly, well inside the bank-rate bound.
 """
 
 from __future__ import annotations
@@ -21,6 +30,10 @@ BANK_TOL_DEG = 5.0
 SMOOTH_S = 2.0
 SETTLE_S = 10.0
 MIN_SETTLED_S = 10.0
+TURN_BANK_DEG = 3.0
+TURN_BANK_RATE_DPS = 3.0
+MIN_TURN_S = 5.0
+KINDS = ("straight", "orbit", "turn", "manoeuvre")
 
 
 def moving_average(x: np.ndarray, n: int) -> np.ndarray:
@@ -56,3 +69,31 @@ def settled_mask(time_s: np.ndarray, leg_index: np.ndarray, leg_track_rad: np.nd
             continue
         out[idx] = time_s[idx] >= t_start
     return out
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1), strict=True))
+
+
+def kind_labels(time_s: np.ndarray, settled: np.ndarray, true_phi: np.ndarray, true_psi: np.ndarray,
+                on_orbit_leg: np.ndarray, leg_index: np.ndarray, rate_hz: float) -> np.ndarray:
+    """The kind of every sample (see the module docstring): an array of str."""
+    n = max(1, int(round(SMOOTH_S * rate_hz)))
+    phi_s = np.degrees(moving_average(true_phi, n))
+    bank_rate = np.gradient(phi_s, time_s) if len(time_s) > 1 else np.zeros_like(phi_s)
+    steady = (np.abs(phi_s) >= TURN_BANK_DEG) & (np.abs(moving_average(bank_rate, n)) < TURN_BANK_RATE_DPS)
+    steady &= ~np.asarray(settled, bool)
+    out = np.full(time_s.shape, "manoeuvre", dtype=object)
+    out[np.asarray(settled, bool)] = "straight"
+    heading = np.unwrap(true_psi)
+    for i0, i1 in _runs(steady):
+        # a run does not cross legs: each leg's part is labelled on its own
+        for leg in np.unique(leg_index[i0:i1]):
+            idx = i0 + np.flatnonzero(leg_index[i0:i1] == leg)
+            j0, j1 = idx[0], idx[-1] + 1
+            if time_s[j1 - 1] - time_s[j0] < MIN_TURN_S:
+                continue
+            swept = abs(heading[j1 - 1] - heading[j0])
+            out[j0:j1] = "orbit" if (on_orbit_leg[j0] and swept >= 2 * np.pi) else "turn"
+    return out.astype(str)

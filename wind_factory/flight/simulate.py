@@ -33,12 +33,12 @@ from ..model.airframe import paper_model_name
 from ..trim.spec import TrimSpec
 from . import log as flog
 from . import turbulence as turb
-from .autopilot import Autopilot, DesignTargets, Measured, Target, design_gains
+from .autopilot import Autopilot, DesignTargets, Measured, Orbit, Target, design_gains
 from .linearize import linearize
-from .mission import Mission, default_mission
+from .mission import Mission, default_mission, with_orbit_radii
 from .noise import check_profile, with_derived
 from .seeds import flight_seeds
-from .settled import settled_mask
+from .settled import kind_labels, settled_mask
 
 FIDELITIES = ("full", "paper")
 MAX_DT_S = 1.0 / 120.0
@@ -71,7 +71,13 @@ class FlightConfig:
     longitude_deg: float = DEFAULT_LONGITUDE_DEG
 
     def flown_mission(self) -> Mission:
-        return self.mission.cycled(self.duration_s) if self.duration_s is not None else self.mission
+        """The mission as flown: cycled to the duration, orbit radii set for the wind (the
+        default radius for the autopilot's default bank limit; `mission.with_orbit_radii`)."""
+        m = self.mission.cycled(self.duration_s) if self.duration_s is not None else self.mission
+        if any(leg.kind == "orbit" for leg in m.legs):
+            m = with_orbit_radii(m, math.hypot(self.wind_ned_mps[0], self.wind_ned_mps[1]),
+                                 DesignTargets().max_bank_rad)
+        return m
 
     def check(self) -> None:
         if self.fidelity not in FIDELITIES:
@@ -89,6 +95,7 @@ class FlightConfig:
                               f"({slowest:g} m/s airspeed; at most {MAX_WIND_FRACTION:g} x airspeed)")
         if self.duration_s is not None and not self.duration_s > 0:
             raise FlightError(f"duration must be > 0 s, got {self.duration_s:g}")
+        self.flown_mission()   # MissionError (an InputError) for an orbit the wind makes unflyable
 
 
 def step_layout(rate_hz: float) -> tuple[int, float]:
@@ -162,6 +169,10 @@ class Simulator:
         cols["mission_settled"] = settled_mask(cols["time_s"], cols["mission_leg_index"], cols["mission_track_rad"],
                                                cols["true_v_n_mps"], cols["true_v_e_mps"], cols["true_phi_rad"],
                                                cfg.rate_hz)
+        cols["mission_settled"] &= ~np.isfinite(cols["mission_orbit_radius_m"])
+        cols["mission_kind"] = kind_labels(cols["time_s"], cols["mission_settled"], cols["true_phi_rad"],
+                                           cols["true_psi_rad"], np.isfinite(cols["mission_orbit_radius_m"]),
+                                           cols["mission_leg_index"], cfg.rate_hz)
         for c in flog.DERIVED_COLUMNS:
             cols[c] = np.zeros(len(cols["time_s"]))
         df = with_derived(flog.frame(cols))
@@ -186,16 +197,29 @@ def _fly_loop(sim: FlightFDM, ap: Autopilot, mission: Mission, n_sub: int, dt: f
     li = 0
     i = 0
     n_steps = n_samples * n_sub
+    pos_n = pos_e = 0.0
+    st0 = sim.state()
+    v_prev = (st0[0], st0[1])
+    orbit = _orbit_at(legs[0], 0.0, 0.0, v_prev[0], v_prev[1])
     for k in range(1, n_steps + 1):
         # the commands of this step were chosen for the leg in force at its start
         sim.command(*cmds)
         sim.run()
         t = k * dt
+        st = sim.state()
+        pos_n += 0.5 * (v_prev[0] + st[0]) * dt     # trapezoidal: the navigation position
+        pos_e += 0.5 * (v_prev[1] + st[1]) * dt
+        v_prev = (st[0], st[1])
         while li + 1 < len(legs) and t >= starts[li + 1] - 1e-9:
             li += 1
-        st = sim.state()
+            orbit = _orbit_at(legs[li], pos_n, pos_e, st[0], st[1])
         if k % n_sub == 0:
             _record(rec, i, (i + 1) / rate_hz, st, sim.airdata(), cmds, legs[li], sim.throttle_position())
+            rec["true_pos_n_m"][i], rec["true_pos_e_m"][i] = pos_n, pos_e
+            o = orbit if orbit is not None else Orbit(math.nan, math.nan, math.nan, 0)
+            rec["mission_orbit_radius_m"][i] = o.radius_m
+            rec["mission_orbit_centre_n_m"][i] = o.centre_n_m
+            rec["mission_orbit_centre_e_m"][i] = o.centre_e_m
             leg_rec[i] = li
             i += 1
             if report is not None and (i % every == 0 or i == n_samples):
@@ -205,10 +229,22 @@ def _fly_loop(sim: FlightFDM, ap: Autopilot, mission: Mission, n_sub: int, dt: f
         V, fy, rho = sim.fast_airdata()
         leg = legs[li]
         meas = Measured(airspeed=V, v_n=st[0], v_e=st[1], v_d=st[2], phi=st[3], theta=st[4], psi=st[5],
-                        p=st[7], q=st[8], r=st[9], h=st[6], rho=rho, f_y=fy)
-        cmds = ap.update(meas, Target(leg.track_rad, leg.airspeed_mps, leg.altitude_m, leg.climb_rate_mps), dt)
+                        p=st[7], q=st[8], r=st[9], h=st[6], rho=rho, f_y=fy, pos_n=pos_n, pos_e=pos_e)
+        cmds = ap.update(meas, Target(leg.track_rad, leg.airspeed_mps, leg.altitude_m, leg.climb_rate_mps,
+                                      orbit), dt)
     rec["mission_leg_index"] = leg_rec
     return rec
+
+
+def _orbit_at(leg, pos_n: float, pos_e: float, v_n: float, v_e: float) -> Orbit | None:
+    """An orbit leg's circle: centre one radius to the side of where it starts (right of the
+    ground track for cw, left for ccw)."""
+    if leg.kind != "orbit":
+        return None
+    chi = math.atan2(v_e, v_n)
+    side = chi + leg.direction * math.pi / 2
+    return Orbit(pos_n + leg.radius_m * math.cos(side), pos_e + leg.radius_m * math.sin(side), leg.radius_m,
+                 leg.direction)
 
 
 _RECORDED = (
@@ -219,7 +255,8 @@ _RECORDED = (
     "true_specific_force_x_mps2", "true_specific_force_y_mps2", "true_specific_force_z_mps2",
     "true_turb_p_radps", "true_turb_q_radps", "true_turb_r_radps", "elevator_cmd", "aileron_cmd",
     "rudder_cmd", "throttle", "true_throttle_pos", "mission_track_rad", "mission_airspeed_mps",
-    "mission_altitude_m", "mission_climb_rate_mps")
+    "mission_altitude_m", "mission_climb_rate_mps", "true_pos_n_m", "true_pos_e_m",
+    "mission_orbit_radius_m", "mission_orbit_centre_n_m", "mission_orbit_centre_e_m")
 _STATE_COLS = ("true_v_n_mps", "true_v_e_mps", "true_v_d_mps", "true_phi_rad", "true_theta_rad", "true_psi_rad",
                "true_altitude_m", "true_p_radps", "true_q_radps", "true_r_radps")
 _AIR_COLS = ("true_airspeed_mps", "true_alpha_rad", "true_beta_rad", "true_wind_n_mps", "true_wind_e_mps",
