@@ -139,7 +139,7 @@ def test_ground_velocity_is_derived_for_frames_without_it():
 
 def test_bundled_profiles_cite_every_sigma_and_conservative_is_looser():
     typ, con = load_profile("typical"), load_profile("conservative")
-    assert load_profile("none").terms == () and set(BUNDLED) == {"none", "typical", "conservative"}
+    assert load_profile("none").terms == () and set(BUNDLED) == {"none", "typical", "conservative", "field"}
     for p in (typ, con):
         assert set(p.columns) == set(MEASURED_COLUMNS)
         assert all(len(t.source) > 20 for t in p.terms)

@@ -2,8 +2,9 @@
 (`wind_factory.sensors`: one definition for trims and flights) applied to the measured
 columns by name, seeded by the run seed with the flight index as the flight key (so
 flight k's noise depends only on the seed and k), the derived columns recomputed from the
-noisy ones by the same module. The bundled profiles carry no gyro terms: ``p/q/r_radps``
-stay exact (nothing in the estimators or the detector reads them)."""
+noisy ones by the same module. Of the bundled profiles only ``field`` has gyro terms (white
+noise and a per-flight bias on ``p/q/r_radps``), GNSS sampling and latency (needs the
+log's ``time_s``) and Gauss-Markov errors; with the others ``p/q/r_radps`` stay exact."""
 
 from __future__ import annotations
 

@@ -7,7 +7,9 @@ standard deviation for every term (`profile`), seeded draws independent of row o
 
 Bundled profiles (``wind_factory/sensors/profiles/*.toml``): ``none``; ``typical`` (the
 default for realistic evaluation: simulator and datasheet figures for a Pixhawk-class
-autopilot); ``conservative`` (the measurement-noise defaults of PX4 EKF2 / ArduPilot EKF3).
+autopilot); ``conservative`` (the measurement-noise defaults of PX4 EKF2 / ArduPilot EKF3);
+``field`` (what field logs show: pitot scale U[0.75, 1.25] per flight, 5-Hz GNSS velocity
+with Gauss-Markov error and latency, gyro noise and bias; `field` applies its terms).
 This package imports nothing from the learning side.
 """
 

@@ -14,6 +14,8 @@ What it does, in this order:
    x (1 + s sigma b) per flight, with n a standard normal, b a standard normal truncated at
    3 sd (the per-flight biases are drawn by the airframe randomisation's distribution code,
    `NoiseTerm.bias`) and s the noise scale;
+   then a column's field terms (`sensors.field`: per-flight uniform scale, Gauss-Markov
+   error, sample rate and latency), for profiles that have them;
    ``psi_rad`` is wrapped to [-pi, pi) afterwards;
 3. the columns derived from measured ones are recomputed from the noisy values, so that a
    frame stays self-consistent: ``gamma_rad`` (ground flight-path angle), ``track_rad``
@@ -42,6 +44,7 @@ import polars as pl
 from ..dataset import GROUND_VELOCITY_COLUMNS, ground_velocity_exprs
 from ..model.frames import ned_to_body_components, wrap_angle
 from . import draws
+from .field import apply_field_terms
 from .profile import NoiseProfile, load_profile
 
 WHITE_STREAM, BIAS_STREAM = 1, 2
@@ -127,6 +130,13 @@ def apply_noise(frame: pl.DataFrame, profile: "NoiseProfile | str", seed: int, *
             x = bias.draw(x, draws.uniform(seed, BIAS_STREAM, ch, 2, flight))
         if w:
             x = x + scale * w * draws.standard_normal(seed, WHITE_STREAM, ch, flight, occ)
+        field_terms = profile.field_terms(column)
+        if field_terms:
+            t = frame.get_column("time_s").cast(pl.Float64).to_numpy() if "time_s" in frame.columns else None
+            if column == "psi_rad":
+                x = np.unwrap(x)                      # a held / delayed heading must not jump at +-pi
+            x = apply_field_terms(x, field_terms, scale=scale, seed=seed, channel=ch, flight=flight, occ=occ,
+                                  time_s=t)
         if column == "psi_rad":
             x = wrap_angle(x)
         new[column] = x

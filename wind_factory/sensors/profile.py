@@ -14,10 +14,29 @@ refused)::
     offset = { sigma_deg = 1.0,  source = "..." } # per flight: x + b
 
 ``sigma`` is in the column's unit (``scale`` is dimensionless); ``sigma_deg`` may replace it
-for a ``*_rad`` column. The per-flight terms are the per-flight part of the airframe
-randomisation's spread (`NoiseTerm.bias`: one distribution spec and one draw code,
+for a ``*_rad`` column (deg/s for a ``*_radps`` one). The per-flight terms are the per-flight
+part of the airframe randomisation's spread (`NoiseTerm.bias`: one distribution spec and one draw code,
 `wind_factory.randomise.distribution`). The profiles shipped with the package: `BUNDLED` (``none``,
-``typical``, ``conservative``); any other ``.toml`` file is accepted by path.
+``typical``, ``conservative``, ``field``); any other ``.toml`` file is accepted by path.
+
+Field terms (`FIELD_KINDS`; the ``field`` profile uses them; `sensors.field` applies them,
+after the three terms above)::
+
+    [airspeed_mps]
+    uniform_scale = { low = 0.75, high = 1.25, source = "..." }  # per flight: x u, u ~ U[low, high]
+    [v_n_mps]
+    gauss_markov = { sigma = 0.15, tau_s = 5.0, source = "..." } # first-order Gauss-Markov error
+    sampling = { rate_hz = 5.0, latency_low_s = 0.1, latency_high_s = 0.2, source = "..." }
+
+``gauss_markov``: stationary standard deviation ``sigma`` (or ``sigma_deg``), correlation
+time ``tau_s``: e_k = a e_(k-1) + sigma sqrt(1 - a^2) n_k, a = exp(-dt / tau), started
+stationary, dt the flight's median sample interval (rows each their own flight, as trims:
+one stationary draw). ``sampling``: the column comes from a sensor at ``rate_hz`` whose
+reading reaches the log ``latency`` later (per flight ~ U[low, high]; columns with the same
+sampling table share one draw: one receiver), held between fixes: at log time t the value
+is the (noisy) signal at the last fix time floor((t - latency) rate) / rate; needs a
+``time_s`` column (a frame without one, a trim dataset, is left as it is: a steady trim is
+unchanged by a delay). Gyro columns ``p/q/r_radps`` (`RATE_COLUMNS`) may carry terms too.
 """
 
 from __future__ import annotations
@@ -40,7 +59,13 @@ MEASURED_COLUMNS: tuple[str, ...] = (
 #: white: independent per sample; offset: one additive bias per flight; scale: one
 #: multiplicative bias per flight (x -> x (1 + b)).
 KINDS: tuple[str, ...] = ("white", "offset", "scale")
-BUNDLED: tuple[str, ...] = ("none", "typical", "conservative")
+#: gyro rates: measured columns of a flight log (and of turning trims), not of every frame
+RATE_COLUMNS: tuple[str, ...] = ("p_radps", "q_radps", "r_radps")
+#: the field terms (see the module docstring) and the keys each takes besides ``source``
+FIELD_KINDS: dict[str, tuple[str, ...]] = {"uniform_scale": ("low", "high"),
+                                           "gauss_markov": ("sigma", "tau_s"),
+                                           "sampling": ("rate_hz", "latency_low_s", "latency_high_s")}
+BUNDLED: tuple[str, ...] = ("none", "typical", "conservative", "field")
 DEFAULT_PROFILE = "typical"
 
 
@@ -54,6 +79,10 @@ class NoiseTerm:
     kind: str          # one of KINDS
     sigma: float       # SI unit of the column (rad for *_rad); dimensionless for 'scale'
     source: str
+    params: tuple[tuple[str, float], ...] = ()   # a field term's numbers (FIELD_KINDS), SI
+
+    def param(self, key: str) -> float:
+        return dict(self.params)[key]
 
     @property
     def bias(self) -> Distribution | None:
@@ -90,7 +119,10 @@ class NoiseProfile:
         return tuple(dict.fromkeys(t.column for t in self.terms))
 
     def is_zero(self) -> bool:
-        return all(t.sigma == 0.0 for t in self.terms)
+        return all(t.sigma == 0.0 and not t.params for t in self.terms)
+
+    def field_terms(self, column: str) -> tuple[NoiseTerm, ...]:
+        return tuple(t for t in self.terms if t.column == column and t.kind in FIELD_KINDS)
 
     def scaled(self, factor: float) -> "NoiseProfile":
         """Every standard deviation times ``factor`` (>= 0)."""
@@ -115,7 +147,50 @@ class NoiseProfile:
                           for t in self.terms]}
 
 
+def _number_key(spec: dict, key: str, column: str, kind: str, where: str) -> float:
+    v = spec.get(key)
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+        raise NoiseProfileError(f"{where}: [{column}].{kind}.{key} must be a number >= 0, got {v!r}")
+    return float(v)
+
+
+def _field_term(column: str, kind: str, spec: Any, where: str) -> NoiseTerm:
+    if not isinstance(spec, dict):
+        raise NoiseProfileError(f"{where}: [{column}].{kind} must be a table with "
+                                f"{', '.join(FIELD_KINDS[kind])} and source")
+    keys = set(FIELD_KINDS[kind]) | {"source"}
+    if kind == "gauss_markov" and "sigma_deg" in spec:
+        if not column.endswith(("_rad", "_radps")):
+            raise NoiseProfileError(f"{where}: [{column}].{kind}: sigma_deg is only for a *_rad(ps) column")
+        spec = {**spec, "sigma": math.radians(_number_key(spec, "sigma_deg", column, kind, where))}
+        spec.pop("sigma_deg")
+    unknown = sorted(set(spec) - keys)
+    missing = sorted(keys - set(spec))
+    if unknown or missing:
+        what = f"unknown key(s) {', '.join(unknown)}" if unknown else f"missing {', '.join(missing)}"
+        raise NoiseProfileError(f"{where}: [{column}].{kind}: {what}")
+    source = spec.get("source")
+    if not isinstance(source, str) or not source.strip():
+        raise NoiseProfileError(f"{where}: [{column}].{kind} has no source: every figure must say where it "
+                                f"comes from")
+    params = tuple((k, _number_key(spec, k, column, kind, where)) for k in FIELD_KINDS[kind])
+    d = dict(params)
+    if kind == "uniform_scale" and not 0 < d["low"] <= d["high"]:
+        raise NoiseProfileError(f"{where}: [{column}].{kind}: needs 0 < low <= high")
+    if kind == "sampling" and not (d["rate_hz"] > 0 and d["latency_low_s"] <= d["latency_high_s"]):
+        raise NoiseProfileError(f"{where}: [{column}].{kind}: needs rate_hz > 0 and latency_low_s <= "
+                                f"latency_high_s")
+    if kind == "gauss_markov" and not d["tau_s"] > 0:
+        raise NoiseProfileError(f"{where}: [{column}].{kind}: tau_s must be > 0")
+    # the term's standard deviation (of the scale for uniform_scale; none for sampling)
+    sigma = ((d["high"] - d["low"]) / math.sqrt(12.0) if kind == "uniform_scale"
+             else d["sigma"] if kind == "gauss_markov" else 0.0)
+    return NoiseTerm(column, kind, sigma, source.strip(), params)
+
+
 def _term(column: str, kind: str, spec: Any, where: str) -> NoiseTerm:
+    if kind in FIELD_KINDS:
+        return _field_term(column, kind, spec, where)
     if not isinstance(spec, dict):
         raise NoiseProfileError(f"{where}: [{column}].{kind} must be a table "
                                 f"{{ sigma = ..., source = \"...\" }}")
@@ -125,7 +200,7 @@ def _term(column: str, kind: str, spec: Any, where: str) -> NoiseTerm:
     has = [k for k in ("sigma", "sigma_deg") if k in spec]
     if len(has) != 1:
         raise NoiseProfileError(f"{where}: [{column}].{kind} needs exactly one of sigma, sigma_deg")
-    if has[0] == "sigma_deg" and (not column.endswith("_rad") or kind == "scale"):
+    if has[0] == "sigma_deg" and (not column.endswith(("_rad", "_radps")) or kind == "scale"):
         raise NoiseProfileError(f"{where}: [{column}].{kind}: sigma_deg is only for an offset or "
                                 f"white term of a *_rad column")
     value = spec[has[0]]
@@ -151,16 +226,17 @@ def profile_from_dict(doc: dict[str, Any], *, where: str = "profile", path: str 
     for column, table in doc.items():
         if column in ("name", "description"):
             continue
-        if column not in MEASURED_COLUMNS:
+        if column not in MEASURED_COLUMNS + RATE_COLUMNS:
             raise NoiseProfileError(f"{where}: unknown column {column!r} "
-                                    f"(a profile may perturb: {', '.join(MEASURED_COLUMNS)})")
+                                    f"(a profile may perturb: {', '.join(MEASURED_COLUMNS + RATE_COLUMNS)})")
         if not isinstance(table, dict):
             raise NoiseProfileError(f"{where}: [{column}] must be a table of terms ({', '.join(KINDS)})")
-        bad = sorted(set(table) - set(KINDS))
+        known = KINDS + tuple(FIELD_KINDS)
+        bad = sorted(set(table) - set(known))
         if bad:
             raise NoiseProfileError(f"{where}: [{column}]: unknown term(s) {', '.join(bad)} "
-                                    f"(known: {', '.join(KINDS)})")
-        terms += [_term(column, kind, table[kind], where) for kind in KINDS if kind in table]
+                                    f"(known: {', '.join(known)})")
+        terms += [_term(column, kind, table[kind], where) for kind in known if kind in table]
     return NoiseProfile(name=name, description=description, terms=tuple(terms), path=path)
 
 
