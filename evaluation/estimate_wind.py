@@ -17,7 +17,17 @@ per piece, per method, the mean estimate:
   tile the piece (30 s = three 10-s windows), averaged;
 - ``trim_cnn`` (``--model`` of any other kind: a trim model exported by ``train_cnn.py``,
   fed its ``input_columns`` by name per sample), averaged: the issue-11 CNN;
-- ``ekf2_log``: EKF2's own wind when the log carries it (a PX4 log).
+- ``ekf2_log``: EKF2's own wind when the log carries it (a PX4 log);
+- ``ekf_px4_scale``: the wind estimator of PX4's airspeed selector (wind N/E + airspeed
+  scale, `wind_factory.flight.scale_ekf`) over the whole flight, averaged over the piece;
+  its scale as ``airspeed_scale_ekf_px4_scale``;
+- ``orbit_fit``: on orbit pieces (whole orbits of 360 deg of heading, `segments.split_orbits`),
+  the circle fit of the GNSS ground-velocity hodograph (`wind_factory.estimation.orbit`):
+  horizontal wind from GNSS velocity alone, ``airspeed_scale_orbit_fit`` from the pitot's
+  mean against the radius; NaN on other pieces.
+
+Pieces carry ``kind`` (straight or orbit); ``true_airspeed_scale`` (simulated logs) is the
+piece's mean pitot reading over its mean true airspeed.
 
 Truth (simulated logs): ``true_wind_*`` is the piece's mean total wind (steady plus
 turbulence: what the aircraft flew through) and ``true_wind_steady_*`` its steady wind.
@@ -42,12 +52,21 @@ import polars as pl
 
 from wind_factory.cliargs import Parser, positive_float
 from wind_factory.errors import InputError
-from wind_factory.estimation import wind_triangle_frame
+from wind_factory.estimation import OrbitFitError, orbit_fit, wind_triangle_frame
 from wind_factory.fileio import atomic_path
 from wind_factory.flight.ekf import PRESETS, run_wind_ekf
 from wind_factory.flight.log import flights, read_log
 from wind_factory.flight.noise import apply_noise, check_profile
-from wind_factory.flight.segments import DetectorConfig, Segment, detect_flight, score, split_segments
+from wind_factory.flight.scale_ekf import run_scale_ekf
+from wind_factory.flight.segments import (
+    DetectorConfig,
+    Segment,
+    detect_flight,
+    detect_kinds,
+    score,
+    split_orbits,
+    split_segments,
+)
 from wind_factory.flight.ulog import EKF2_METHOD, read_ulog
 
 from .flight_report import write_report
@@ -146,10 +165,29 @@ def estimate_flight(f: pl.DataFrame, pieces: list[Segment], models: list[Model],
     truth = {k: f.select([f"{k}_{c}_mps" for c in COMPONENTS]).to_numpy()
              for k in ("true_wind", "true_wind_steady") if f"{k}_n_mps" in f.columns}
     win = {m.method: windowed_estimates(m, f, pieces) for m in models if m.kind == "windowed"}
+    vel = f.select(["v_n_mps", "v_e_mps", "v_d_mps"]).to_numpy()
+    pitot = f["airspeed_mps"].to_numpy()
+    sc = run_scale_ekf(f["time_s"].to_numpy(), vel, pitot, *(f[c].to_numpy() for c in ("phi_rad", "theta_rad",
+                                                                                         "psi_rad")))
+    per_sample["ekf_px4_scale"] = sc.wind_ned_mps
     rows = []
     for j, s in enumerate(pieces):
         sl = slice(s.i_start, s.i_end)
-        row = {"flight_id": s.flight_id, "t_start_s": s.t_start_s, "t_end_s": s.t_end_s}
+        row = {"flight_id": s.flight_id, "t_start_s": s.t_start_s, "t_end_s": s.t_end_s, "kind": s.kind}
+        scale = sc.airspeed_scale[sl]
+        row["airspeed_scale_ekf_px4_scale"] = float(np.nanmean(scale)) if np.isfinite(scale).any() else np.nan
+        try:
+            if s.kind != "orbit":
+                raise OrbitFitError("not an orbit piece")
+            fit = orbit_fit(vel[sl, 0], vel[sl, 1], airspeed=pitot[sl], v_d=vel[sl, 2])
+            row.update(wind_n_mps_orbit_fit=fit.wind_n_mps, wind_e_mps_orbit_fit=fit.wind_e_mps,
+                       wind_d_mps_orbit_fit=np.nan, airspeed_scale_orbit_fit=fit.airspeed_scale)
+        except OrbitFitError:      # not a whole orbit (a straight piece): no estimate
+            row.update(wind_n_mps_orbit_fit=np.nan, wind_e_mps_orbit_fit=np.nan, wind_d_mps_orbit_fit=np.nan,
+                       airspeed_scale_orbit_fit=np.nan)
+        if "true_airspeed_mps" in f.columns:
+            true_v = f["true_airspeed_mps"].to_numpy()[sl]
+            row["true_airspeed_scale"] = float(pitot[sl].mean() / true_v.mean())
         for method, w in per_sample.items():
             mean = np.nanmean(w[sl], axis=0) if np.isfinite(w[sl]).any() else np.full(3, np.nan)
             for c, v in zip(COMPONENTS, mean):
@@ -209,6 +247,7 @@ def main(argv: list[str] | None = None) -> int:
                 detected.append(mask)
                 settled.append(f["mission_settled"].to_numpy())
             pieces = split_segments(segs, args.segment_s, rate)
+            pieces = sorted(pieces + split_orbits(f, detect_kinds(f)[0]), key=lambda s: s.i_start)
             flight_rows = estimate_flight(f, pieces, models, ekf)
             rows += flight_rows
             if figure_data is None and (args.figure_flight is None or args.figure_flight == fid):

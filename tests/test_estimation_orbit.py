@@ -71,6 +71,10 @@ def test_refuses_short_arc_and_accepts_full_one():
     assert orbit_fit(vn, ve).coverage_rad >= MIN_COVERAGE_RAD
     with pytest.raises(OrbitFitError, match="finite samples"):
         orbit_fit([1.0, 2.0], [0.0, 1.0])
+    # a straight leg's hodograph is a noisy blob: refused whatever the sweep about its centre
+    rng = np.random.default_rng(1)
+    with pytest.raises(OrbitFitError):
+        orbit_fit(20.0 + 0.3 * rng.standard_normal(300), -4.0 + 0.3 * rng.standard_normal(300))
 
 
 def test_coverage_counts_more_than_one_turn():

@@ -27,7 +27,8 @@ its horizontal hodograph (v_n, v_e) is a circle whose **centre is the horizontal
   It refuses (`OrbitFitError`, an InputError) a hodograph whose air-velocity direction
   about the fitted centre sweeps less than ``min_coverage_rad`` (default 300 deg: a short
   arc leaves centre and radius nearly collinear, and its centre error grows without bound
-  as the arc shrinks).
+  as the arc shrinks), and one whose RMS residual exceeds `MAX_RESIDUAL_FRACTION` of the
+  radius (not a circle: a straight leg's noisy blob).
 
 What the model assumes, and where it breaks: constant airspeed and constant wind over the
 orbit (turbulence and airspeed-hold errors become the residual; a wind changing over the
@@ -46,6 +47,9 @@ from ..errors import InputError
 
 #: the least sweep of the air-velocity direction the fit accepts (see the module docstring)
 MIN_COVERAGE_RAD = math.radians(300.0)
+#: the largest RMS residual, as a fraction of the radius, of a hodograph taken for a circle
+#: (a straight leg's noisy blob fits a small circle through its own scatter: residual ~ R)
+MAX_RESIDUAL_FRACTION = 0.2
 CIRCLE_METHODS = ("taubin", "kasa")
 
 
@@ -145,6 +149,10 @@ def orbit_fit(v_n, v_e, *, airspeed=None, v_d=None, wind_d_mps: float = 0.0, met
         cx, cy, r = refine_circle(v_n[ok], v_e[ok], cx, cy, r)
         method = method + "+geometric"
     resid = np.hypot(v_n[ok] - cx, v_e[ok] - cy) - r
+    rms = float(np.sqrt(np.mean(resid ** 2)))
+    if rms > MAX_RESIDUAL_FRACTION * r:
+        raise OrbitFitError(f"orbit fit: not a circle (RMS residual {rms:.2f} m/s against a radius "
+                            f"of {r:.2f} m/s)")
     vd = np.zeros_like(v_n) if v_d is None else np.asarray(v_d, float).ravel()
     tas = np.sqrt(r * r + (vd - wind_d_mps) ** 2)
     scale = None
@@ -154,5 +162,5 @@ def orbit_fit(v_n, v_e, *, airspeed=None, v_d=None, wind_d_mps: float = 0.0, met
         scale = float(a[use].mean() / tas[use].mean())
     return OrbitFit(wind_n_mps=cx, wind_e_mps=cy, horizontal_airspeed_mps=r,
                     true_airspeed_mps=float(np.nanmean(tas[ok])), airspeed_scale=scale, coverage_rad=cov,
-                    residual_rms_mps=float(np.sqrt(np.mean(resid ** 2))), samples=int(ok.sum()),
+                    residual_rms_mps=rms, samples=int(ok.sum()),
                     method=method)
