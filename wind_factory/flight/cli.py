@@ -39,7 +39,9 @@ def build_parser() -> Parser:
                "and Dryden turbulence; write flight logs (Parquet).")
     p.add_argument("--aircraft", default="maraal", help="aircraft name or path (default maraal)")
     p.add_argument("--fidelity", choices=FIDELITIES, default="full", help="full (default) or the paper-equivalent level")
-    p.add_argument("--mission", default="default", help="'default' or a mission TOML file")
+    p.add_argument("--mission", default="default",
+                   help="'default', 'loiter' (one orbit for the duration), 'survey' (20-s legs, "
+                        "180-deg turns) or a mission TOML file")
     p.add_argument("--wind", nargs=3, type=float, default=(0.0, 0.0, 0.0), metavar=("N", "E", "D"),
                    help="steady wind NED, direction the air moves [m/s] (default 0 0 0)")
     p.add_argument("--wind-random", nargs=2, type=float, metavar=("H_MAX", "V_MAX"), default=None,
