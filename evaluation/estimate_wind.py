@@ -4,6 +4,8 @@ every method on the same (noisy) samples, against the truth.
     python scripts/estimate_wind.py --log data/flights_test --noise typical --out reports/flights
     python scripts/estimate_wind.py --log F.parquet --model runs/windowed/model.onnx --out DIR
     python scripts/estimate_wind.py --log flight.ulg --out DIR             # a real PX4 log
+    python scripts/estimate_wind.py --log flight.bin --out DIR             # a real ArduPilot log
+    python scripts/estimate_wind.py --log my.csv [--mapping my.toml] --out DIR   # any table
 
 Pipeline (the paper's Fig. 1): the detector (`wind_factory.flight.segments`) finds the
 steady segments from the measured signals; each is cut into ``--segment-s`` pieces (30 s);
@@ -17,12 +19,20 @@ per piece, per method, the mean estimate:
   tile the piece (30 s = three 10-s windows), averaged;
 - ``trim_cnn`` (``--model`` of any other kind: a trim model exported by ``train_cnn.py``,
   fed its ``input_columns`` by name per sample), averaged: the issue-11 CNN;
-- ``ekf2_log``: EKF2's own wind when the log carries it (a PX4 log).
+- ``ekf2_log``: EKF2's own wind when the log carries it (a PX4 log); ``ardupilot_ekf3_log`` /
+  ``ardupilot_ekf2_log``: EKF3's / EKF2's own wind of an ArduPilot log (any ``wind_*_mps_M``
+  columns a log carries are its method M).
+
+Each method declares the columns it needs (`wind_factory.flight.logs.requirements`; a CNN:
+its ONNX metadata's ``input_columns``): every method the log can feed runs, the others are
+listed in ``report.json`` under ``unavailable`` with the columns each lacked; a log that feeds
+no method is refused (one line, exit 2).
 
 Truth (simulated logs): ``true_wind_*`` is the piece's mean total wind (steady plus
 turbulence: what the aircraft flew through) and ``true_wind_steady_*`` its steady wind.
-Simulated logs are read noise-free (their measured columns copy the truth) and get
-``--noise`` (default typical) with ``--noise-seed``; a real log is used as it is.
+Every log is used as it is (its own noise, recorded in a simulated log's metadata). ``--noise P``
+(with ``--noise-seed``) adds noise to a noise-free simulated log only: asked of a noisy or a
+real log it is refused (one line, exit 2), so a log's noise is never doubled.
 
 Writes ``segments.parquet``, ``report.json`` (RMSE / MAE per method and component against
 both truths, the turbulence floor, detection precision and recall), ``report.md`` and
@@ -45,10 +55,10 @@ from wind_factory.errors import InputError
 from wind_factory.estimation import wind_triangle_frame
 from wind_factory.fileio import atomic_path
 from wind_factory.flight.ekf import PRESETS, run_wind_ekf
-from wind_factory.flight.log import flights, read_log
-from wind_factory.flight.noise import apply_noise, check_profile
+from wind_factory.flight.log import flights
+from wind_factory.flight.logs import requirements as req
+from wind_factory.flight.logs.sources import SIMULATED, LoadedLog, load_any, with_requested_noise
 from wind_factory.flight.segments import DetectorConfig, Segment, detect_flight, score, split_segments
-from wind_factory.flight.ulog import EKF2_METHOD, read_ulog
 
 from .flight_report import write_report
 from .flight_windows import log_rate_hz
@@ -91,9 +101,11 @@ def _run(model: Model, x: np.ndarray) -> np.ndarray:
     return s.run(None, {s.get_inputs()[0].name: x.astype(np.float32)})[0]
 
 
-def ekf_columns(frames: list[pl.DataFrame]) -> list[dict[str, np.ndarray]]:
+def ekf_columns(frames: list[pl.DataFrame], methods=tuple(EKF_METHODS)) -> list[dict[str, np.ndarray]]:
     """Per-sample EKF winds [T, 3] per EKF method, for each flight: all flights in one batch
     (padded with NaN to the longest, which the filter skips)."""
+    if not methods:
+        return [{} for _ in frames]
     T = max(f.height for f in frames)
 
     def pad(f, cols):
@@ -106,7 +118,7 @@ def ekf_columns(frames: list[pl.DataFrame]) -> list[dict[str, np.ndarray]]:
         row[f.height:] = row[f.height - 1] + dt * np.arange(1, T - f.height + 1)
     v = np.stack([pad(f, ["v_n_mps", "v_e_mps", "v_d_mps"]) for f in frames])
     other = [np.stack([pad(f, [c])[:, 0] for f in frames]) for c in ("airspeed_mps", "phi_rad", "theta_rad", "psi_rad")]
-    res = {m: run_wind_ekf(t, v, *other, PRESETS[p]) for m, p in EKF_METHODS.items()}
+    res = {m: run_wind_ekf(t, v, *other, PRESETS[p]) for m, p in EKF_METHODS.items() if m in methods}
     return [{m: w[i, :f.height] for m, w in res.items()} for i, f in enumerate(frames)]
 
 
@@ -133,13 +145,33 @@ def trim_estimates(model: Model, f: pl.DataFrame) -> np.ndarray:
     return _run(model, f.select(cols).to_numpy())
 
 
+def method_needs(models: list[Model]) -> dict[str, tuple[str, ...]]:
+    """Every method this run could compute -> the log columns it needs."""
+    from cnn.windowed import WINDOW_COLUMNS
+    needs = {"wind_triangle": req.TRIANGLE_NEEDS, **{m: req.EKF_NEEDS for m in EKF_METHODS}}
+    for m in models:
+        cols = ("time_s",) + tuple(WINDOW_COLUMNS) if m.kind == "windowed" else tuple(m.meta["input_columns"])
+        needs[m.method] = cols
+    return needs
+
+
+def log_methods(f: pl.DataFrame) -> list[str]:
+    """Methods whose estimates the log itself carries (``wind_{n,e,d}_mps_M`` columns)."""
+    return [c[len("wind_n_mps_"):] for c in f.columns
+            if c.startswith("wind_n_mps_") and all(f"wind_{k}_mps_{c[11:]}" in f.columns for k in "ed")]
+
+
 def estimate_flight(f: pl.DataFrame, pieces: list[Segment], models: list[Model],
-                    ekf: dict[str, np.ndarray]) -> list[dict]:
-    """One row per piece: flight, times, per-method means, truth means."""
-    per_sample: dict[str, np.ndarray] = {"wind_triangle": wind_triangle_frame(f)}
+                    ekf: dict[str, np.ndarray], run: tuple[str, ...] | None = None) -> list[dict]:
+    """One row per piece: flight, times, per-method means, truth means (``run``: the methods
+    the log can feed; default all)."""
+    per_sample: dict[str, np.ndarray] = {}
+    if run is None or "wind_triangle" in run:
+        per_sample["wind_triangle"] = wind_triangle_frame(f)
     per_sample.update(ekf)
-    if all(f"wind_{c}_mps_{EKF2_METHOD}" in f.columns for c in COMPONENTS):
-        per_sample[EKF2_METHOD] = f.select([f"wind_{c}_mps_{EKF2_METHOD}" for c in COMPONENTS]).to_numpy()
+    for lm in log_methods(f):
+        per_sample[lm] = f.select([f"wind_{c}_mps_{lm}" for c in COMPONENTS]).to_numpy()
+    models = [m for m in models if run is None or m.method in run]
     for m in models:
         if m.kind != "windowed":
             per_sample[m.method] = trim_estimates(m, f)
@@ -164,24 +196,27 @@ def estimate_flight(f: pl.DataFrame, pieces: list[Segment], models: list[Model],
     return rows
 
 
-def load_logs(path: Path, mapping: str | None) -> tuple[pl.DataFrame, bool]:
-    """(log frame, simulated?)."""
-    if path.suffix.lower() == ".ulg":
-        return read_ulog(path, mapping=mapping)[0], False
-    df = read_log(path, require_truth=False)
-    return df, "true_wind_n_mps" in df.columns
+def load_logs(path: Path, mapping: str | None, rate_hz: float | None = None,
+              min_duration_s: float = 0.0) -> LoadedLog:
+    """The log as `wind_factory.flight.logs.sources.load_any` reads it."""
+    return load_any(path, mapping=mapping, rate_hz=rate_hz, min_duration_s=min_duration_s)
 
 
 def build_parser() -> Parser:
     p = Parser(prog="estimate_wind", description="Steady segments of flight logs and the wind per segment by "
                "every method (wind triangle, EKFs, CNNs), against the truth.")
-    p.add_argument("--log", required=True, help="a flight log (.parquet), a folder of them, or a PX4 .ulg")
+    p.add_argument("--log", required=True, help="a flight log (.parquet), a folder of them, a PX4 .ulg, an "
+                   "ArduPilot .bin, or any .csv/.parquet table (schema names, or --mapping)")
     p.add_argument("--model", action="append", default=[], help="an exported CNN (.onnx); repeatable")
     p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--noise", default="typical", help="noise profile for simulated logs (default typical)")
+    p.add_argument("--noise", default=None, help="noise profile to add to a noise-free simulated log "
+                   "(default: none; every log is used as it is)")
     p.add_argument("--noise-seed", type=int, default=0, help="noise seed (default 0)")
     p.add_argument("--segment-s", type=positive_float, default=30.0, help="piece length [s] (default 30)")
-    p.add_argument("--mapping", default=None, help="ULog mapping file (default: the bundled fixed-wing one)")
+    p.add_argument("--mapping", default=None, help="mapping file: of a .csv/.parquet table (flight/README.md,"
+                   " 'Generic logs'), or of a ULog (default: the bundled fixed-wing one)")
+    p.add_argument("--rate-hz", type=positive_float, default=None,
+                   help="resampling rate of a .csv/.parquet/.bin/.ulg log (default: the log's median rate)")
     p.add_argument("--figure-flight", type=int, default=None, help="flight shown in the figure (default: the first)")
     return p
 
@@ -192,14 +227,23 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     try:
         models = [load_model(m) for m in args.model]
-        df, simulated = load_logs(Path(args.log), args.mapping)
-        if simulated:
-            check_profile(args.noise)
-            df = apply_noise(df, args.noise, seed=args.noise_seed)
+        loaded = with_requested_noise(load_logs(Path(args.log), args.mapping, args.rate_hz, args.segment_s),
+                                      args.noise, args.noise_seed)
+        df = loaded.df
+        present = req.present_columns(df)
+        run, unavailable = req.split(method_needs(models), present)
+        if not run and not log_methods(df):
+            raise InputError(f"{args.log} feeds no method: " + "; ".join(
+                f"{u.method} lacks {', '.join(u.missing)}" for u in unavailable))
+        lack = [c for c in req.DETECTOR_NEEDS if c not in present]
+        if lack:
+            raise InputError(f"{args.log}: the segment detector needs column(s) {', '.join(lack)}")
         rows, detected, settled, n_segments, dt = [], [], [], 0, None
         figure_data = None
         all_flights = list(flights(df))
-        ekfs = ekf_columns([f for _, f in all_flights])
+        if max(f["time_s"][-1] - f["time_s"][0] for _, f in all_flights) < args.segment_s - 1e-9:
+            raise InputError(f"{args.log}: every flight is shorter than one piece ({args.segment_s:g} s)")
+        ekfs = ekf_columns([f for _, f in all_flights], [m for m in run if m in EKF_METHODS])
         for (fid, f), ekf in zip(all_flights, ekfs):
             rate = log_rate_hz(f)
             dt = 1.0 / rate
@@ -209,7 +253,7 @@ def main(argv: list[str] | None = None) -> int:
                 detected.append(mask)
                 settled.append(f["mission_settled"].to_numpy())
             pieces = split_segments(segs, args.segment_s, rate)
-            flight_rows = estimate_flight(f, pieces, models, ekf)
+            flight_rows = estimate_flight(f, pieces, models, ekf, tuple(run))
             rows += flight_rows
             if figure_data is None and (args.figure_flight is None or args.figure_flight == fid):
                 figure_data = (fid, f, segs, flight_rows)
@@ -225,13 +269,27 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     with atomic_path(out / "segments.parquet") as tmp:
         seg.write_parquet(tmp)
-    info = {"log": str(args.log), "models": [str(m) for m in args.model], "noise": args.noise if simulated else None,
-            "noise_seed": args.noise_seed if simulated else None, "segment_s": args.segment_s,
+    added = loaded.info.get("noise_added")
+    info = {"log": str(args.log), "reader": loaded.kind + "/" + loaded.reader,
+            "models": [str(m) for m in args.model],
+            "noise": added["profile"] if added else _own_noise(loaded),
+            "noise_seed": added["seed"] if added else None,
+            "log_noise": [{"file": f, "profile": p, "seed": s} for f, p, s in loaded.noise],
+            "segment_s": args.segment_s,
             "detector": DetectorConfig().to_dict(), "detection": detection, "wall_s": time.perf_counter() - t0,
             "flights": int(df["flight_id"].n_unique())}
-    report = write_report(out, seg, info, figure_data)
+    extra = {"unavailable": [u.to_dict() for u in unavailable]}
+    md = "".join(f"- {u.method}: not run, the log lacks {', '.join(u.missing)}\n" for u in unavailable)
+    report = write_report(out, seg, info, figure_data, extra=extra,
+                          extra_md=f"## Methods this log cannot feed\n\n{md}\n" if md else "")
     print(report["summary"])
     return 0
+
+
+def _own_noise(loaded: LoadedLog) -> str:
+    """The noise the log carries: its recorded profile(s), or 'its own' for a real log."""
+    profiles = sorted({p for _, p, _ in loaded.noise if p is not None})
+    return ", ".join(profiles) if profiles and loaded.kind == SIMULATED else "the log's own (real log)"
 
 
 if __name__ == "__main__":

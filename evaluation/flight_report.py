@@ -179,7 +179,9 @@ def figure(path: Path, data, rep: Report) -> None:
     plt.close(fig)
 
 
-def write_report(out: Path, seg: pl.DataFrame, info: dict, figure_data) -> dict:
+def write_report(out: Path, seg: pl.DataFrame, info: dict, figure_data, extra: dict | None = None,
+                 extra_md: str = "") -> dict:
+    """``extra``: more top-level sections of report.json; ``extra_md``: appended to report.md."""
     info = {**info, "pieces": seg.height}
     sc, floor = scores(seg)
     rep = Report(info=info, methods=methods_of(seg), scores=sc, floor_rmse_mps=floor)
@@ -188,9 +190,9 @@ def write_report(out: Path, seg: pl.DataFrame, info: dict, figure_data) -> dict:
     rep.summary = (f"{seg.height} pieces, methods {', '.join(rep.methods)}"
                    + (f"; wind triangle RMSE N/E/D {tri.rmse_mps['north']:.2f}/{tri.rmse_mps['east']:.2f}/"
                       f"{tri.rmse_mps['down']:.2f} m/s" if tri else "") + f" -> {out}")
-    doc = asdict(rep)
+    doc = {**asdict(rep), **(extra or {})}
     atomic_write_text(out / "report.json", json.dumps(doc, indent=2))
-    atomic_write_text(out / "report.md", markdown(rep))
+    atomic_write_text(out / "report.md", markdown(rep) + extra_md)
     if figure_data is not None:
         figure(out / "wind.png", figure_data, rep)
     return doc

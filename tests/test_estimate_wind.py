@@ -80,10 +80,13 @@ def test_bad_input_is_one_line_exit_2(logs, tmp_path, capsys):
 
 
 def test_a_real_ground_log_has_no_steady_segment(tmp_path, capsys):
-    """pyulog's sample log is a VTOL on the ground: nothing to estimate, said in one line."""
+    """pyulog's sample log is a VTOL on the ground for 6.5 s: shorter than a 30-s piece, and
+    with 5-s pieces nothing steady to estimate; each said in one line."""
     from pathlib import Path
     ulg = Path(__file__).parent / "data" / "pyulog" / "sample_log_small.ulg"
     assert estimate_main(["--log", str(ulg), "--out", str(tmp_path / "o")]) == 2
+    assert "shorter than one piece (30 s)" in capsys.readouterr().err
+    assert estimate_main(["--log", str(ulg), "--segment-s", "5", "--out", str(tmp_path / "o")]) == 2
     assert "no steady segment" in capsys.readouterr().err
 
 

@@ -10,7 +10,7 @@ A sample is *quasi-steady* when, over a centred window of ``window_s`` seconds:
   ``max_climb_accel_mps2`` (slopes: a steady climb is steady; a speed or altitude change
   is not);
 - the throttle command trends by less than ``max_throttle_rate_ps`` (control activity: the
-  autopilot still trimming out after a change);
+  autopilot still trimming out after a change), when the log has a throttle;
 
 and at least ``guard_s`` seconds have passed since the last sample that was banked or
 turning (the transients of the roll-out). Runs of quasi-steady samples lasting at least
@@ -102,7 +102,10 @@ def features(f: pl.DataFrame, cfg: DetectorConfig) -> dict[str, np.ndarray]:
         "track_rate_dps": np.degrees(np.abs(_rolling_slope(tc, track, n))),
         "airspeed_rate_mps2": np.abs(_rolling_slope(tc, f["airspeed_mps"].to_numpy(), n)),
         "climb_accel_mps2": np.abs(_rolling_slope(tc, -f["v_d_mps"].to_numpy(), n)),
-        "throttle_rate_ps": np.abs(_rolling_slope(tc, f["throttle"].to_numpy(), n)),
+        # the throttle trend only when the log has a throttle (a real log often has none)
+        "throttle_rate_ps": (np.abs(_rolling_slope(tc, f["throttle"].to_numpy(), n))
+                             if "throttle" in f.columns and np.isfinite(f["throttle"].to_numpy()).any()
+                             else np.zeros(len(t))),
     }
 
 
