@@ -133,6 +133,12 @@ def read_table(path: str | Path) -> pl.DataFrame:
 
 def _float(raw: pl.DataFrame, col: str, where: str) -> np.ndarray:
     s = raw.get_column(col)
+    if s.dtype in (pl.String, pl.Null):   # a CSV column with no number in it (empty, "nan") reads as text
+        txt = s.cast(pl.String).str.strip_chars()
+        x = txt.cast(pl.Float64, strict=False)
+        if (x.is_null() & txt.is_not_null() & (txt != "")).any():
+            raise GenericLogError(f"{where}: column {col!r} is not numeric ({s.dtype})")
+        return x.fill_null(float("nan")).to_numpy()
     if not (s.dtype.is_numeric() or s.dtype == pl.Boolean):
         raise GenericLogError(f"{where}: column {col!r} is not numeric ({s.dtype})")
     return s.cast(pl.Float64).fill_null(float("nan")).to_numpy()

@@ -1,7 +1,8 @@
 """One time grid for the signals of a log: linear interpolation (angles unwrapped first and
 wrapped back to [-pi, pi) after), or a zero-order hold for GNSS fixes, which are
 measurements at their own instants (interpolating between two fixes would invent velocities
-the receiver never reported). Outside a signal's own span it is NaN."""
+the receiver never reported). Outside a signal's own span it is NaN (a held fix stands for one
+median fix interval after the last one)."""
 
 from __future__ import annotations
 
@@ -45,7 +46,9 @@ def resample(grid: np.ndarray, t: np.ndarray, x: np.ndarray, mode: str = LINEAR)
     if not len(t):
         return out
     inside = (grid >= t[0] - _EPS_S) & (grid <= t[-1] + _EPS_S)
-    if mode == HOLD:
+    if mode == HOLD:   # a fix stands until the next one is due: up to one median fix interval past the last
+        if len(t) > 1:
+            inside = (grid >= t[0] - _EPS_S) & (grid < t[-1] + np.median(np.diff(t)) - _EPS_S)
         i = np.searchsorted(t, grid + _EPS_S, side="right") - 1
         out[inside] = x[np.clip(i, 0, len(x) - 1)][inside]
         return out
