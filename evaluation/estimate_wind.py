@@ -35,8 +35,11 @@ Every log is used as it is (its own noise, recorded in a simulated log's metadat
 real log it is refused (one line, exit 2), so a log's noise is never doubled.
 
 Writes ``segments.parquet``, ``report.json`` (RMSE / MAE per method and component against
-both truths, the turbulence floor, detection precision and recall), ``report.md`` and
-``wind.png`` (truth and estimates against time for one flight, segments shaded).
+both truths, the turbulence floor, detection precision and recall; ``flight_wind``: the
+flight's wind by each method, the mean of its pieces with their spread, and the airspeed
+scale where a method estimates one, `flight_wind`), ``report.md``, ``wind.png`` (truth and
+estimates against time for one flight, segments shaded) and ``pieces.png`` (wind per piece
+against time, coloured by the pieces' kind when they have one).
 Without ``--model`` the baselines alone.
 """
 from __future__ import annotations
@@ -61,6 +64,8 @@ from wind_factory.flight.logs.sources import SIMULATED, LoadedLog, load_any, wit
 from wind_factory.flight.segments import DetectorConfig, Segment, detect_flight, score, split_segments
 
 from .flight_report import write_report
+from .flight_wind import flight_winds, pieces_figure
+from .flight_wind import markdown as flight_wind_markdown
 from .flight_windows import log_rate_hz
 
 EKF_METHODS = {"ekf_px4": "px4_ekf2", "ekf_ardupilot": "ardupilot_ekf3", "ekf_px4_3d": "px4_ekf2_3d"}
@@ -278,10 +283,12 @@ def main(argv: list[str] | None = None) -> int:
             "segment_s": args.segment_s,
             "detector": DetectorConfig().to_dict(), "detection": detection, "wall_s": time.perf_counter() - t0,
             "flights": int(df["flight_id"].n_unique())}
-    extra = {"unavailable": [u.to_dict() for u in unavailable]}
+    winds = flight_winds(seg)
+    extra = {"flight_wind": [w.to_dict() for w in winds], "unavailable": [u.to_dict() for u in unavailable]}
     md = "".join(f"- {u.method}: not run, the log lacks {', '.join(u.missing)}\n" for u in unavailable)
-    report = write_report(out, seg, info, figure_data, extra=extra,
-                          extra_md=f"## Methods this log cannot feed\n\n{md}\n" if md else "")
+    report = write_report(out, seg, info, figure_data, extra=extra, extra_md=flight_wind_markdown(winds)
+                          + (f"## Methods this log cannot feed\n\n{md}\n" if md else ""))
+    pieces_figure(out / "pieces.png", seg, figure_data[0] if figure_data else int(seg["flight_id"][0]))
     print(report["summary"])
     return 0
 

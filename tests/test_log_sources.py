@@ -69,6 +69,14 @@ def test_a_user_csv_without_controls_runs_end_to_end(user_csv, tmp_path, capsys)
     for c, w, tol in zip("ned", WIND, (0.1, 0.1, 0.45), strict=True):
         assert np.abs(seg[f"wind_{c}_mps_wind_triangle"].to_numpy() - w).max() < tol
     assert rep["info"]["reader"] == "real/generic"
+    # one estimate for the whole flight (the mean of its pieces), per method
+    tri = next(w for w in rep["flight_wind"] if w["method"] == "wind_triangle")
+    assert tri["pieces"] == seg.height
+    assert tri["wind_mps"]["north"] == pytest.approx(seg["wind_n_mps_wind_triangle"].mean(), abs=1e-12)
+    assert abs(tri["wind_mps"]["north"] - WIND[0]) < 0.1 and abs(tri["wind_mps"]["east"] - WIND[1]) < 0.1
+    assert tri["from_deg"] == pytest.approx(math.degrees(math.atan2(3.0, -4.0)) % 360, abs=2.0)   # from SE
+    assert "## The flight's wind" in (out / "report.md").read_text()
+    assert (out / "pieces.png").stat().st_size > 10_000
 
 
 def test_unavailable_names_the_trim_cnn_when_controls_are_missing(user_csv, tmp_path, capsys):
