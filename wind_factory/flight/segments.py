@@ -10,7 +10,7 @@ A sample is *quasi-steady* when, over a centred window of ``window_s`` seconds:
   ``max_climb_accel_mps2`` (slopes: a steady climb is steady; a speed or altitude change
   is not);
 - the throttle command trends by less than ``max_throttle_rate_ps`` (control activity: the
-  autopilot still trimming out after a change);
+  autopilot still trimming out after a change), when the log has a throttle;
 
 and at least ``guard_s`` seconds have passed since the last sample that was banked or
 turning (the transients of the roll-out). Runs of quasi-steady samples lasting at least
@@ -122,7 +122,10 @@ def features(f: pl.DataFrame, cfg: DetectorConfig) -> dict[str, np.ndarray]:
         "track_rate_dps": np.degrees(np.abs(_rolling_slope(tc, track, n))),
         "airspeed_rate_mps2": np.abs(_rolling_slope(tc, f["airspeed_mps"].to_numpy(), n)),
         "climb_accel_mps2": np.abs(_rolling_slope(tc, -f["v_d_mps"].to_numpy(), n)),
-        "throttle_rate_ps": np.abs(_rolling_slope(tc, f["throttle"].to_numpy(), n)),
+        # the throttle trend only when the log has a throttle (a real log often has none)
+        "throttle_rate_ps": (np.abs(_rolling_slope(tc, f["throttle"].to_numpy(), n))
+                             if "throttle" in f.columns and np.isfinite(f["throttle"].to_numpy()).any()
+                             else np.zeros(len(t))),
         "bank_signed_deg": np.degrees(_rolling_mean(f["phi_rad"].to_numpy(), n)),
         "bank_rate_dps": np.degrees(_rolling_slope(tc, f["phi_rad"].to_numpy(), n)),
         "heading_rate_dps": np.degrees(_rolling_slope(tc, np.unwrap(f["psi_rad"].to_numpy()), n)),
@@ -189,13 +192,17 @@ def detect(df: pl.DataFrame, cfg: DetectorConfig = DetectorConfig()) -> tuple[li
 
 def detect_kinds(f: pl.DataFrame, cfg: DetectorConfig = DetectorConfig()) -> tuple[list[Segment], np.ndarray]:
     """Pieces of every kind of one flight (sorted by time): straight segments, turns and
-    orbits, in time order, and the per-sample kind ('manoeuvre' outside every piece)."""
+    orbits, in time order, and the per-sample kind ('manoeuvre' outside every piece). A log
+    without measured heading and bank (`_has` psi_rad and phi_rad) gets no turn or orbit:
+    they are told by heading rate and bank, never by the ground track."""
     t = f["time_s"].to_numpy()
     fid = int(f["flight_id"][0])
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
     straight, smask = detect_flight(f, cfg)
     labels = np.full(len(t), "manoeuvre", dtype=object)
     labels[smask] = "straight"
+    if not (_has(f, "psi_rad") and _has(f, "phi_rad")):
+        return sorted(straight, key=lambda s: s.i_start), labels.astype(str)
     heading = np.unwrap(f["psi_rad"].to_numpy())
     pieces = list(straight)
     for i0, i1 in _runs(steady_turn_mask(f, cfg) & ~smask):
@@ -205,6 +212,11 @@ def detect_kinds(f: pl.DataFrame, cfg: DetectorConfig = DetectorConfig()) -> tup
         pieces.append(Segment(fid, float(t[i0]), float(t[i1 - 1]) + dt, int(i0), int(i1), kind))
         labels[i0:i1] = kind
     return sorted(pieces, key=lambda s: s.i_start), labels.astype(str)
+
+
+def _has(f: pl.DataFrame, column: str) -> bool:
+    """The log has `column` with a finite value somewhere."""
+    return column in f.columns and bool(np.isfinite(f[column].to_numpy()).any())
 
 
 def split_orbits(f: pl.DataFrame, pieces: list[Segment]) -> list[Segment]:
