@@ -105,7 +105,8 @@ def bench(outputs: str, *, rows: int, epochs: int, threads: int, calls: int, rep
         runtimes = {
             "eager": (lambda: model(t1), lambda: model(tb)),
             "torchscript": (lambda: scripted(t1), lambda: scripted(tb)),
-            "onnxruntime": (lambda: sess.run([out_name], {in_name: x1}), lambda: sess.run([out_name], {in_name: xb})),
+            "onnxruntime": (lambda: sess.run([out_name], {in_name: x1}),
+                            lambda: sess.run([out_name], {in_name: xb})),
         }
         inference = {}
         for name, (one, big) in runtimes.items():
@@ -162,7 +163,8 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--epochs", type=int, default=5, help="epochs to time (extrapolated to 100)")
     p.add_argument("--rows", type=int, default=25_000)
-    p.add_argument("--outputs", nargs="+", default=["per-component", "joint"], choices=["per-component", "joint"])
+    p.add_argument("--outputs", nargs="+", default=["per-component", "joint"],
+                   choices=["per-component", "joint"])
     p.add_argument("--inputs", nargs="+", default=["paper", "autopilot"], choices=sorted(INPUT_SETS),
                    help="input sets (cnn.inputs); the autopilot set's model holds its heading frame")
     p.add_argument("--threads", type=int, default=1, help="torch threads for training and torch inference")
@@ -174,18 +176,18 @@ def main(argv=None) -> int:
     a = p.parse_args(argv)
     import onnxruntime
 
-    print(f"torch {torch.__version__}, onnxruntime {onnxruntime.__version__}, {torch.get_num_threads()} torch "
-          f"threads available, using {a.threads}")
+    print(f"torch {torch.__version__}, onnxruntime {onnxruntime.__version__}, "
+          f"{torch.get_num_threads()} torch threads available, using {a.threads}")
     results = []
     for inputs in a.inputs:
         for outputs in a.outputs:
-            r = bench(outputs, rows=a.rows, epochs=a.epochs, threads=a.threads, calls=a.calls, repeats=a.repeats,
-                      batch_size=a.batch_size, big_batch=a.big_batch, inputs=inputs)
+            r = bench(outputs, rows=a.rows, epochs=a.epochs, threads=a.threads, calls=a.calls,
+                      repeats=a.repeats, batch_size=a.batch_size, big_batch=a.big_batch, inputs=inputs)
             print(report(r, a.big_batch), flush=True)
             results.append(r)
     lat = interleaved_onnx_batch1(results, a.calls)
     print("== onnxruntime batch-1, interleaved blocks (median):")
-    for r, us in zip(results, lat):
+    for r, us in zip(results, lat, strict=True):
         r["onnxruntime_batch1_interleaved_us"] = us
         print(f"{r['inputs']:40s} {r['outputs']:14s} {us:8.1f} us  ({us / lat[0]:.2f}x the first)")
     if a.json:

@@ -301,7 +301,8 @@ def main(argv=None) -> int:
         pick = chunk_size_for(w, t, m)
         res["predictions"][w] = {"chunk_250": at_default, "recommended": pick}
         line = (f"  W = {w:5d}: chunks of 250 -> {at_default['trims_per_s']:9.0f} trims/s "
-                f"({at_default['bound']}-bound, workers {100 * at_default['worker_efficiency']:.0f} % busy); ")
+                f"({at_default['bound']}-bound, "
+                f"workers {100 * at_default['worker_efficiency']:.0f} % busy); ")
         if pick["chunk_size"] is None:
             line += (f"no chunk size keeps the client <= 80 % busy: it caps the build near "
                      f"{pick['client_cap_trims_per_s']:.0f} trims/s")

@@ -37,7 +37,8 @@ from wind_factory.trim import make_solver  # noqa: E402
 def trims(n: int) -> pl.DataFrame:
     rows = []
     for k, lateral in enumerate(("sideslip", "crab")):
-        specs = sample_specs(SamplingConfig(track_mode="uniform", lateral=lateral), 0, range(k * n, (k + 1) * n))
+        specs = sample_specs(SamplingConfig(track_mode="uniform", lateral=lateral), 0,
+                             range(k * n, (k + 1) * n))
         for i, r in enumerate(make_solver(backend="inhouse", method="batched").solve_many(specs)):
             row = r.as_row()
             row.update(sample_id=k * n + i, aircraft="maraal", backend="inhouse", fidelity="paper")
@@ -56,7 +57,8 @@ def best(fn, repeats: int) -> float:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--rows", type=int, default=20_000, help="trims per lateral mode (before dropping failures)")
+    p.add_argument("--rows", type=int, default=20_000,
+                   help="trims per lateral mode (before dropping failures)")
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--noise", default="typical")
     p.add_argument("--json", type=Path, default=None)

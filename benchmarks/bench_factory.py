@@ -132,7 +132,8 @@ def main(argv=None) -> int:
             inline = f"  inline {r['inline']['trims_per_s']:8.1f}/s" if "inline" in r else ""
             if "bare_trims_per_s" in r.get("inline", {}):
                 bare = r["inline"]["bare_trims_per_s"]
-                inline += (f"  bare do_simple_trim {bare:6.1f}/s (inline {r['inline']['trims_per_s'] / bare:.2f}x, "
+                inline += (f"  bare do_simple_trim {bare:6.1f}/s "
+                           f"(inline {r['inline']['trims_per_s'] / bare:.2f}x, "
                            f"workers {a.workers[0]} {w1['trims_per_s'] / bare:.2f}x)")
             print(f"{label:14s} workers {a.workers[0]}: {w1['trims_per_s']:8.1f} trims/s   "
                   f"workers {a.workers[1]}: {w2['trims_per_s']:8.1f} trims/s   "

@@ -25,11 +25,12 @@ def bare(sim: Simulator, cfg: FlightConfig, duration: float) -> float:
     trim = sim.initial_trim(cfg)
     n_sub, dt = step_layout(cfg.rate_hz)
     f = FlightFDM(model_name(cfg.aircraft, cfg.fidelity), dt_s=dt)
-    f.start(altitude_m=cfg.mission.start_altitude_m, latitude_deg=cfg.latitude_deg, longitude_deg=cfg.longitude_deg,
-            phi=trim.phi_rad, theta=trim.theta_rad, psi=trim.psi_rad, u_b=trim.u_b_mps, v_b=trim.v_b_mps,
-            w_b=trim.w_b_mps, elevator_cmd=trim.elevator_cmd, aileron_cmd=trim.aileron_cmd,
-            rudder_cmd=trim.rudder_cmd, throttle=trim.throttle, wind_ned_mps=cfg.wind_ned_mps,
-            turbulence=turb.setting(cfg.turbulence), turbulence_seed=1, sim_seed=1)
+    f.start(altitude_m=cfg.mission.start_altitude_m, latitude_deg=cfg.latitude_deg,
+            longitude_deg=cfg.longitude_deg, phi=trim.phi_rad, theta=trim.theta_rad, psi=trim.psi_rad,
+            u_b=trim.u_b_mps, v_b=trim.v_b_mps, w_b=trim.w_b_mps, elevator_cmd=trim.elevator_cmd,
+            aileron_cmd=trim.aileron_cmd, rudder_cmd=trim.rudder_cmd, throttle=trim.throttle,
+            wind_ned_mps=cfg.wind_ned_mps, turbulence=turb.setting(cfg.turbulence), turbulence_seed=1,
+            sim_seed=1)
     t0 = time.perf_counter()
     for _ in range(int(duration / dt)):
         f.run()
@@ -38,13 +39,15 @@ def bare(sim: Simulator, cfg: FlightConfig, duration: float) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--duration", type=float, default=None, help="seconds to fly (default: the default mission, 470 s)")
+    ap.add_argument("--duration", type=float, default=None,
+                    help="seconds to fly (default: the default mission, 470 s)")
     ap.add_argument("--turbulence", default="light")
     ap.add_argument("--noise", default="typical")
     ap.add_argument("--repeats", type=int, default=3)
     a = ap.parse_args()
     sim = Simulator()
-    cfg = FlightConfig(wind_ned_mps=(3.0, -4.0, 0.3), turbulence=a.turbulence, noise=a.noise, duration_s=a.duration)
+    cfg = FlightConfig(wind_ned_mps=(3.0, -4.0, 0.3), turbulence=a.turbulence, noise=a.noise,
+                       duration_s=a.duration)
     duration = cfg.flown_mission().duration_s
     fly_one(sim, cfg)                                # warm up (trim solver, imports)
     full, bare_x = [], []
@@ -54,7 +57,8 @@ def main() -> None:
         full.append(duration / (time.perf_counter() - t0))
         bare_x.append(bare(sim, cfg, duration))
     best_full, best_bare = max(full), max(bare_x)
-    print(f"flight: {duration:.0f} s of the default mission, turbulence {a.turbulence}, noise {a.noise}, 50 Hz log")
+    print(f"flight: {duration:.0f} s of the default mission, turbulence {a.turbulence}, "
+          f"noise {a.noise}, 50 Hz log")
     print(f"  with autopilot + log + sensors: {best_full:7.0f}x real time (best of {a.repeats}; all: "
           f"{', '.join(f'{x:.0f}' for x in full)})")
     print(f"  bare JSBSim steps, same flight: {best_bare:7.0f}x real time")

@@ -65,7 +65,8 @@ def main():
     args = ap.parse_args()
     specs = crosscheck_specs(args.n, seed=1)
     print(f"{'method':24s} {'trims/s':>10s} {'converged':>10s}")
-    r_batched = rate(make_solver(backend="inhouse", method="batched"), crosscheck_specs(args.n_batched, seed=1))
+    r_batched = rate(make_solver(backend="inhouse", method="batched"),
+                     crosscheck_specs(args.n_batched, seed=1))
     print(f"{'inhouse-batched':24s} {r_batched[0]:10.0f} {r_batched[1]:10.3f}   target >= 100000")
     r_root = rate(make_solver(backend="inhouse", method="root"), specs)
     print(f"{'inhouse-root':24s} {r_root[0]:10.0f} {r_root[1]:10.3f}   target >= 1000")
@@ -85,7 +86,8 @@ def main():
                 c = solver._counts
                 extra = (f"   target >= 5.0   ({c['evaluations'] / max(c['trims'], 1):.1f} evaluations and "
                          f"{c['fd_jacobians'] / max(c['trims'], 1):.2f} FD Jacobians a trim)")
-            print(f"{'jsbsim-' + method:24s} {r[0]:10.0f} {r[1]:10.3f}   ratio to bare loop {r[0] / bare:.2f}" + extra)
+            print(f"{'jsbsim-' + method:24s} {r[0]:10.0f} {r[1]:10.3f}   "
+                  f"ratio to bare loop {r[0] / bare:.2f}" + extra)
 
 
 if __name__ == "__main__":

@@ -77,8 +77,9 @@ def main(argv: list[str] | None = None) -> int:
         full = {m: float(np.sqrt(np.mean(e ** 2))) for m, e in err.items()}
         boot = {m: rmse_by_draw(e, flight, draws) for m, e in err.items()}
         turb = seg[f"true_wind_{c}_mps"].to_numpy() - seg[f"true_wind_steady_{c}_mps"].to_numpy()
-        gain = {m: float(np.dot(seg[f"wind_{c}_mps_{m}"].to_numpy() - seg[f"true_wind_steady_{c}_mps"].to_numpy(),
-                                turb) / np.dot(turb, turb)) for m in a.methods}
+        steady = seg[f"true_wind_steady_{c}_mps"].to_numpy()
+        gain = {m: float(np.dot(seg[f"wind_{c}_mps_{m}"].to_numpy() - steady, turb) / np.dot(turb, turb))
+                for m in a.methods}
         print(f"  {name}: RMSE " + ", ".join(f"{m} {v:.3f}" for m, v in full.items())
               + "; turbulence gain " + ", ".join(f"{m} {g:.2f}" for m, g in gain.items()))
         for x, y in itertools.combinations(a.methods, 2):
