@@ -22,7 +22,8 @@ def random_state(rng, i) -> FrozenState:
     v_b = v_air + frames.ned_to_body(wind, phi, theta, psi)
     p, q, r = rng.uniform(-0.3, 0.3, 3)
     de, da, dr = rng.uniform(-0.8, 0.8, 3)
-    return FrozenState(phi_rad=phi, theta_rad=theta, psi_rad=psi, u_b_mps=v_b[0], v_b_mps=v_b[1], w_b_mps=v_b[2],
-                           p_radps=p, q_radps=q, r_radps=r, altitude_m=h, wind_ned_mps=tuple(wind),
+    return FrozenState(phi_rad=phi, theta_rad=theta, psi_rad=psi, u_b_mps=v_b[0], v_b_mps=v_b[1],
+                           w_b_mps=v_b[2], p_radps=p, q_radps=q, r_radps=r, altitude_m=h,
+                           wind_ned_mps=tuple(wind),
                            elevator_cmd=de, aileron_cmd=da, rudder_cmd=dr,
                            throttle=rng.uniform(0.0, 1.0))

@@ -56,12 +56,14 @@ def test_the_states_are_what_was_asked(cases, airframe):
     spans what it claims) and the surfaces sit at command x limit."""
     states, c = cases
     for i, st in enumerate(states):
-        v_air = frames.air_relative_body([st.u_b_mps, st.v_b_mps, st.w_b_mps], st.wind_ned_mps, st.phi_rad, st.theta_rad, st.psi_rad)
+        v_air = frames.air_relative_body([st.u_b_mps, st.v_b_mps, st.w_b_mps], st.wind_ned_mps,
+                                         st.phi_rad, st.theta_rad, st.psi_rad)
         V, a, b = frames.airdata(v_air)
         assert c["airspeed_mps"][i] == pytest.approx(V, rel=1e-10)
         assert c["alpha_rad"][i] == pytest.approx(a, abs=1e-10)
         assert c["beta_rad"][i] == pytest.approx(b, abs=1e-10)
-        assert c["elevator_rad"][i] == pytest.approx(st.elevator_cmd * airframe.limits.elevator_max_rad, rel=1e-12)
+        assert c["elevator_rad"][i] == pytest.approx(st.elevator_cmd * airframe.limits.elevator_max_rad,
+                                                     rel=1e-12)
     assert c["airspeed_mps"].min() >= 20.0 - 1e-9 and c["airspeed_mps"].max() <= 35.0 + 1e-9
     assert np.ptp(c["alphadot_radps"]) > 0.5 and np.ptp(c["betadot_radps"]) > 0.1   # rate terms exercised
 
@@ -87,7 +89,8 @@ def test_forces_and_moments_match_jsbsim(cases, airframe):
 def test_comparison_detects_a_wrong_coefficient(cases, airframe):
     """The same comparison fails for an airframe whose Cnbeta is off by 1 %."""
     _, c = cases
-    bad = dataclasses.replace(airframe, aero=dataclasses.replace(airframe.aero, Cnbeta=airframe.aero.Cnbeta * 1.01))
+    bad = dataclasses.replace(airframe,
+                              aero=dataclasses.replace(airframe.aero, Cnbeta=airframe.aero.Cnbeta * 1.01))
     _, M = forces_moments(bad, **{k: c[k] for k in INPUTS})
     rel = np.abs(M[:, 2] - c["n"]) / np.maximum(np.abs(c["n"]), 1e-6)
     assert rel.max() > 1e-3

@@ -128,9 +128,9 @@ def _check_gammas(mp: MassProperties, rng, n=200):
         M = rng.uniform(-10.0, 10.0, 3)
         ref = np.linalg.solve(J, M - np.cross(w, J @ w))     # independent reference
         p, q, r = w
-        l, _, nn = M
-        pdot = G1 * p * q - G2 * q * r + G3 * l + G4 * nn    # Eq. 4
-        rdot = G5 * p * q - G1 * q * r + G4 * l + G6 * nn    # Eq. 6
+        l_roll, _, nn = M
+        pdot = G1 * p * q - G2 * q * r + G3 * l_roll + G4 * nn    # Eq. 4
+        rdot = G5 * p * q - G1 * q * r + G4 * l_roll + G6 * nn    # Eq. 6
         scale = np.abs(ref).max()
         err = max(abs(pdot - ref[0]), abs(rdot - ref[2])) / scale
         worst = max(worst, err)
@@ -179,13 +179,13 @@ def test_ixz_sign_in_jsbsim_response_to_an_aileron(paper, fdm_paper):
     st = _aileron_only_state()
     acc = evaluate(f, st)
     pdot, rdot = acc[3], acc[5]
-    l, n = get(f, P.l_aero), get(f, P.n_aero)
-    assert abs(l) > 10.0 and abs(n) < 0.1 * abs(l)         # an aileron moment, small yaw
+    l_roll, n = get(f, P.l_aero), get(f, P.n_aero)
+    assert abs(l_roll) > 10.0 and abs(n) < 0.1 * abs(l_roll)         # an aileron moment, small yaw
     mp = paper.mass
 
     def solve(ixz):
         J2 = np.array([[mp.Ixx_kgm2, -ixz], [-ixz, mp.Izz_kgm2]])
-        return np.linalg.solve(J2, [l, n])
+        return np.linalg.solve(J2, [l_roll, n])
 
     good, flipped = solve(mp.Ixz_kgm2), solve(-mp.Ixz_kgm2)
     # with Ixz as loaded JSBSim's response is reproduced (1e-10: both sides use JSBSim's l, n)
@@ -193,7 +193,7 @@ def test_ixz_sign_in_jsbsim_response_to_an_aileron(paper, fdm_paper):
     # the flipped sign is far off in rdot (Gamma_4 l is comparable to Gamma_6 n)
     assert abs(flipped[1] - rdot) > 0.2 * abs(rdot)
     # rdot/pdot = (Ixz l + Ixx n) / (Izz l + Ixz n)
-    ratio = (mp.Ixz_kgm2 * l + mp.Ixx_kgm2 * n) / (mp.Izz_kgm2 * l + mp.Ixz_kgm2 * n)
+    ratio = (mp.Ixz_kgm2 * l_roll + mp.Ixx_kgm2 * n) / (mp.Izz_kgm2 * l_roll + mp.Ixz_kgm2 * n)
     assert rdot / pdot == pytest.approx(ratio, rel=1e-9)
 
 
@@ -205,13 +205,16 @@ def test_ixz_sign_in_house_vs_jsbsim(paper, fdm_paper, monkeypatch):
     st = _aileron_only_state()
     acc = evaluate(f, st)
     rho = get(f, P.rho)
-    monkeypatch.setattr(dynamics.atmosphere, "density_kgpm3", lambda h: np.full_like(np.asarray(h, float), rho))
+    monkeypatch.setattr(dynamics.atmosphere, "density_kgpm3",
+                        lambda h: np.full_like(np.asarray(h, float), rho))
     lim = paper.limits
-    x = np.array([st.u_b_mps, st.v_b_mps, st.w_b_mps, 0, 0, 0, st.phi_rad, st.theta_rad, st.psi_rad, 0, 0, -st.altitude_m])
+    x = np.array([st.u_b_mps, st.v_b_mps, st.w_b_mps, 0, 0, 0, st.phi_rad, st.theta_rad, st.psi_rad,
+                  0, 0, -st.altitude_m])
     ctrl = np.array([st.elevator_cmd * lim.elevator_max_rad, st.aileron_cmd * lim.aileron_max_rad,
                      st.rudder_cmd * lim.rudder_max_rad, st.throttle])
     ours = dynamics.derivatives(x, ctrl, np.zeros(3), paper)[:6]
-    flipped_af = dataclasses.replace(paper, mass=dataclasses.replace(paper.mass, Ixz_kgm2=-paper.mass.Ixz_kgm2))
+    flipped_af = dataclasses.replace(paper,
+                                     mass=dataclasses.replace(paper.mass, Ixz_kgm2=-paper.mass.Ixz_kgm2))
     flipped = dynamics.derivatives(x, ctrl, np.zeros(3), flipped_af)[:6]
     # 1e-8 relative: everything but the inertia is identical input
     np.testing.assert_allclose(ours[[3, 5]], acc[[3, 5]], rtol=1e-8)
@@ -250,5 +253,6 @@ def test_planets(paper, full, fdm_paper):
     assert 0.0 < (g0 - g2000) / g0 < 1e-6            # 2h/R = 6.3e-7
     # the planet JSBSim flies: its gravity at the evaluated altitude equals the in-house law
     for h in (100.0, 1000.0, 2000.0):
-        evaluate(fdm_paper, FrozenState(phi_rad=0, theta_rad=0, psi_rad=0, u_b_mps=25.0, v_b_mps=0, w_b_mps=0, altitude_m=h))
+        evaluate(fdm_paper, FrozenState(phi_rad=0, theta_rad=0, psi_rad=0, u_b_mps=25.0, v_b_mps=0, w_b_mps=0,
+                                        altitude_m=h))
         assert get(fdm_paper, P.gravity) == pytest.approx(pl.gravity(get(fdm_paper, P.h)), rel=1e-12)

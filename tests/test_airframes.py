@@ -58,9 +58,10 @@ def test_dataset_at_the_default_envelope_converges_and_rechecks(built):
     worst = np.zeros(6)
     for row in conv.iter_rows(named=True):
         state = FrozenState(
-            phi_rad=row["phi_rad"], theta_rad=row["theta_rad"], psi_rad=row["psi_rad"], u_b_mps=row["u_b_mps"],
-            v_b_mps=row["v_b_mps"], w_b_mps=row["w_b_mps"], altitude_m=row["altitude_m"],
-            latitude_deg=row["latitude_deg"], longitude_deg=row["longitude_deg"],
+            phi_rad=row["phi_rad"], theta_rad=row["theta_rad"], psi_rad=row["psi_rad"],
+            u_b_mps=row["u_b_mps"], v_b_mps=row["v_b_mps"], w_b_mps=row["w_b_mps"],
+            altitude_m=row["altitude_m"], latitude_deg=row["latitude_deg"],
+            longitude_deg=row["longitude_deg"],
             wind_ned_mps=(row["wind_n_mps"], row["wind_e_mps"], row["wind_d_mps"]),
             elevator_cmd=row["elevator_cmd"], aileron_cmd=row["aileron_cmd"],
             rudder_cmd=row["rudder_cmd"], throttle=row["throttle"])
@@ -84,7 +85,7 @@ def test_the_root_finder_holds_the_engines_true_steady_state():
     for _ in range(120):
         fdm.run()
     rpm1 = [get(fdm, P.engine(i, "propeller-rpm")) for i in range(2)]
-    assert max(abs(a - b) for a, b in zip(rpm0, rpm1)) < 0.5, (rpm0, rpm1)
+    assert max(abs(a - b) for a, b in zip(rpm0, rpm1, strict=True)) < 0.5, (rpm0, rpm1)
     assert abs(get(fdm, P.vt) - 50.0) < 0.05
 
 

@@ -234,7 +234,7 @@ def test_hydrostatic_equilibrium():
 def test_layer_boundaries_are_continuous_with_the_standard_base_temperatures():
     base_h = [11000.0, 20000.0, 32000.0, 47000.0, 51000.0, 71000.0]
     base_t = [216.65, 216.65, 228.65, 270.65, 270.65, 214.65]
-    for h, t in zip(base_h, base_t):
+    for h, t in zip(base_h, base_t, strict=True):
         z = _geometric(h)
         eps = 1e-6
         assert atm.temperature_K(z) == pytest.approx(t, abs=1e-9)

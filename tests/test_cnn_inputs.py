@@ -33,9 +33,10 @@ AP = get_input_set("autopilot").columns
 def _scenarios(n=400, seed=0):
     rng = np.random.default_rng(seed)
     d = {c: rng.uniform(-0.1, 0.1, n) for c in AP}
-    d.update(airspeed_mps=rng.uniform(20, 35, n), v_n_mps=rng.uniform(-30, 30, n), v_e_mps=rng.uniform(-30, 30, n),
-             v_d_mps=rng.uniform(-3, 3, n), psi_rad=rng.uniform(-math.pi, math.pi, n),
-             altitude_m=rng.uniform(100, 2000, n), throttle=rng.uniform(0.2, 0.8, n))
+    d.update(airspeed_mps=rng.uniform(20, 35, n), v_n_mps=rng.uniform(-30, 30, n),
+             v_e_mps=rng.uniform(-30, 30, n), v_d_mps=rng.uniform(-3, 3, n),
+             psi_rad=rng.uniform(-math.pi, math.pi, n), altitude_m=rng.uniform(100, 2000, n),
+             throttle=rng.uniform(0.2, 0.8, n))
     return np.stack([d[c] for c in AP], 1)
 
 
@@ -67,7 +68,8 @@ def test_input_sets_are_dataset_columns_and_paper_is_unchanged():
         resolve_frame(s.columns, s.frame)
     assert "psi_rad" in AP and "airspeed_mps" in AP and "v_d_mps" in AP and len(AP) == 12
     assert "airspeed_mps" not in get_input_set("autopilot_no_airspeed").columns
-    assert feature_names(AP, "heading")[-2:] == ["v_fwd_mps", "v_right_mps"] and len(feature_names(AP, "heading")) == 11
+    assert (feature_names(AP, "heading")[-2:] == ["v_fwd_mps", "v_right_mps"]
+            and len(feature_names(AP, "heading")) == 11)
     with pytest.raises(InputSetError, match="unknown input set 'pilot'"):
         get_input_set("pilot")
     with pytest.raises(InputSetError, match="needs column"):
@@ -134,8 +136,9 @@ def test_train_autopilot_noise_then_predict_by_column_name(tmp_path, capsys):
     data = tmp_path / "trims.parquet"
     make_synthetic_trims(600, seed=4, failed_fraction=0.0).write_parquet(data)
     run = tmp_path / "run"
-    assert train_main(["--data", str(data), "--out", str(run), "--epochs", "2", "--no-progress", "--no-figures",
-                       "--inputs", "autopilot", "--noise", "typical", "--noise-seed", "3"]) == 0
+    assert train_main(["--data", str(data), "--out", str(run), "--epochs", "2", "--no-progress",
+                       "--no-figures", "--inputs", "autopilot", "--noise", "typical",
+                       "--noise-seed", "3"]) == 0
     metrics = json.loads((run / "metrics.json").read_text())
     assert metrics["inputs"]["name"] == "autopilot" and metrics["inputs"]["frame"] == "heading"
     assert metrics["noise"]["profile"] == "typical" and metrics["noise"]["seed"] == 3
@@ -148,7 +151,8 @@ def test_train_autopilot_noise_then_predict_by_column_name(tmp_path, capsys):
     src.select(list(reversed(src.columns))).write_csv(shuffled)
     for model_file in ("model.onnx", "model.pt"):
         out = tmp_path / f"pred_{model_file}.parquet"
-        assert predict_main(["--model", str(run / model_file), "--data", str(shuffled), "--out", str(out)]) == 0
+        assert predict_main(["--model", str(run / model_file), "--data", str(shuffled),
+                             "--out", str(out)]) == 0
         pred = pl.read_parquet(out).select([f"{c}_pred" for c in OUTPUT_COLUMNS]).to_numpy()
         x = src.select(list(AP)).to_numpy().astype(np.float32)
         ref = load_exported(run / "model.onnx").predict(x)
@@ -190,4 +194,5 @@ def test_noisy_split_fresh_training_draws_fixed_evaluation_draws():
     assert not e1["v_n_mps"].equals(e2["v_n_mps"])                       # augmentation: new each epoch
     assert parts.frame("test")["v_n_mps"].equals(parts.frame("test")["v_n_mps"])   # evaluation: fixed
     assert parts.frame("test", scale=0.0).equals(parts.parts["test"])
-    assert NoisySplit.from_frame(df, masks, "none", seed=4).frame("train", "train", 3).equals(parts.parts["train"])
+    assert NoisySplit.from_frame(df, masks, "none", seed=4).frame("train", "train", 3).equals(
+        parts.parts["train"])

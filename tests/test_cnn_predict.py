@@ -71,17 +71,20 @@ def test_csv_input_without_sample_id(run, tmp_path):
 
 def test_integer_columns_are_accepted(run, tmp_path):
     data, run_dir = run
-    df = pl.read_parquet(data).filter(pl.col("converged")).with_columns(pl.col("altitude_m").round(0).cast(pl.Int64))
+    df = pl.read_parquet(data).filter(pl.col("converged")).with_columns(
+        pl.col("altitude_m").round(0).cast(pl.Int64))
     p = tmp_path / "int.parquet"
     df.write_parquet(p)
-    assert main(["--model", str(run_dir / "model.onnx"), "--data", str(p), "--out", str(tmp_path / "o.parquet")]) == 0
+    assert main(["--model", str(run_dir / "model.onnx"), "--data", str(p),
+                 "--out", str(tmp_path / "o.parquet")]) == 0
 
 
 def test_missing_columns_named(run, tmp_path, capsys):
     data, run_dir = run
     bad = tmp_path / "bad.parquet"
     pl.read_parquet(data).drop("throttle", "gamma_rad").write_parquet(bad)
-    assert main(["--model", str(run_dir / "model.onnx"), "--data", str(bad), "--out", str(tmp_path / "o.parquet")]) == 2
+    assert main(["--model", str(run_dir / "model.onnx"), "--data", str(bad),
+                 "--out", str(tmp_path / "o.parquet")]) == 2
     line = _one_line_error(capsys)
     assert "missing columns" in line and "throttle" in line and "gamma_rad" in line
     assert not (tmp_path / "o.parquet").exists()
@@ -92,7 +95,8 @@ def test_wrong_dtypes_named(run, tmp_path, capsys):
     bad = tmp_path / "bad.parquet"
     pl.read_parquet(data).with_columns(pl.col("airspeed_mps").cast(pl.String),
                                        pl.col("rudder_rad").is_nan().alias("rudder_rad")).write_parquet(bad)
-    assert main(["--model", str(run_dir / "model.pt"), "--data", str(bad), "--out", str(tmp_path / "o.csv")]) == 2
+    assert main(["--model", str(run_dir / "model.pt"), "--data", str(bad),
+                 "--out", str(tmp_path / "o.csv")]) == 2
     line = _one_line_error(capsys)
     assert "wrong dtypes" in line and "airspeed_mps" in line and "rudder_rad" in line
 
@@ -106,7 +110,8 @@ def test_missing_data_file(run, tmp_path, capsys):
 
 def test_missing_or_unknown_model(run, tmp_path, capsys):
     data, _ = run
-    assert main(["--model", str(tmp_path / "none.onnx"), "--data", str(data), "--out", str(tmp_path / "o.parquet")]) == 2
+    assert main(["--model", str(tmp_path / "none.onnx"), "--data", str(data),
+                 "--out", str(tmp_path / "o.parquet")]) == 2
     assert "no such model" in _one_line_error(capsys)
     weird = tmp_path / "model.h5"
     weird.write_bytes(b"x")
@@ -120,7 +125,8 @@ def test_missing_or_unknown_model(run, tmp_path, capsys):
 
 def test_bad_output_suffix(run, tmp_path, capsys):
     data, run_dir = run
-    assert main(["--model", str(run_dir / "model.onnx"), "--data", str(data), "--out", str(tmp_path / "o.txt")]) == 2
+    assert main(["--model", str(run_dir / "model.onnx"), "--data", str(data),
+                 "--out", str(tmp_path / "o.txt")]) == 2
     _one_line_error(capsys)
 
 
@@ -129,7 +135,8 @@ def test_script_wrapper(run, tmp_path):
     bad = tmp_path / "bad.csv"
     pl.read_parquet(data).drop("u_b_mps").write_csv(bad)
     proc = subprocess.run([sys.executable, str(REPO / "scripts" / "predict_wind.py"), "--model",
-                           str(run_dir / "model.onnx"), "--data", str(bad), "--out", str(tmp_path / "o.parquet")],
+                           str(run_dir / "model.onnx"), "--data", str(bad),
+                           "--out", str(tmp_path / "o.parquet")],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and "u_b_mps" in proc.stderr

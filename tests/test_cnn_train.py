@@ -64,7 +64,8 @@ def test_split_fractions_disjoint_reproducible():
     assert not (parts[0] & parts[1]) and not (parts[0] & parts[2]) and not (parts[1] & parts[2])
     assert set().union(*parts) == set(ids.tolist())
     again = split_by_sample_id(np.random.default_rng(0).permutation(ids), seed=7)  # row order is irrelevant
-    for a, b in zip((s.train_ids, s.val_ids, s.test_ids), (again.train_ids, again.val_ids, again.test_ids)):
+    for a, b in zip((s.train_ids, s.val_ids, s.test_ids), (again.train_ids, again.val_ids, again.test_ids),
+                    strict=True):
         np.testing.assert_array_equal(a, b)
     other = split_by_sample_id(ids, seed=8)
     assert not np.array_equal(s.test_ids, other.test_ids)
@@ -124,7 +125,8 @@ def test_baselines():
 
 
 # ---- the training layout -----------------------------------------------------------
-@pytest.mark.parametrize("arch,outputs", [("cnn", "per-component"), ("cnn", "joint"), ("mlp", "per-component")])
+@pytest.mark.parametrize("arch,outputs",
+                         [("cnn", "per-component"), ("cnn", "joint"), ("mlp", "per-component")])
 def test_packed_training_layout_is_the_model(arch, outputs):
     from cnn.model import build_model
     from cnn.train import _PackedDense

@@ -9,7 +9,8 @@ from wind_factory.trim.crosscheck import TOLERANCE, main
 def test_crosscheck_writes_the_table(tmp_path, capsys):
     assert main(["--samples", "8", "--seed", "4", "--out", str(tmp_path)]) == 0
     rep = json.loads((tmp_path / "crosscheck.json").read_text())
-    assert set(rep["methods"]) == {"inhouse-root", "inhouse-batched", "inhouse-slsqp", "jsbsim-jsbsim", "jsbsim-root"}
+    assert set(rep["methods"]) == {"inhouse-root", "inhouse-batched", "inhouse-slsqp", "jsbsim-jsbsim",
+                                   "jsbsim-root"}
     for key, e in rep["methods"].items():
         assert 0.0 <= e["converged_fraction"] <= 1.0 and e["time_per_trim_ms"] > 0
         if key != "inhouse-root":

@@ -114,7 +114,8 @@ def test_ground_velocity_columns_match_the_spec_and_older_files_get_them(tmp_pat
         rows.append(row)
     df = ds.frame_from_rows(rows)
     G, _ = ground_velocity_ned(df["airspeed_mps"].to_numpy(), df["gamma_rad"].to_numpy(),
-                               df["track_rad"].to_numpy(), df.select("wind_n_mps", "wind_e_mps", "wind_d_mps").to_numpy())
+                               df["track_rad"].to_numpy(),
+                               df.select("wind_n_mps", "wind_e_mps", "wind_d_mps").to_numpy())
     assert np.max(np.abs(df.select("v_n_mps", "v_e_mps", "v_d_mps").to_numpy() - G)) < 1e-10
     p = tmp_path / "v2.parquet"
     df.drop("v_n_mps", "v_e_mps", "v_d_mps").write_parquet(p)

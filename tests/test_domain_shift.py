@@ -208,8 +208,9 @@ def test_script_wrapper_help():
 
 def test_cost_of_no_shift_and_unpaired_cost(data, tmp_path, capsys):
     # one dataset against itself: the two models are the same, the gap is 0, nothing to blame
-    rc, stdout, err = run_cli(capsys, "--a", data["s0"], "--b", data["s0"], "--epochs", "2", "--cv-folds", "2",
-                           "--no-figures", "--out", tmp_path / "same", "--fail-if-rmse-ratio-above", "1.0")
+    rc, stdout, err = run_cli(capsys, "--a", data["s0"], "--b", data["s0"], "--epochs", "2",
+                              "--cv-folds", "2", "--no-figures", "--out", tmp_path / "same",
+                              "--fail-if-rmse-ratio-above", "1.0")
     assert rc == 0, err
     rep = read_report(tmp_path / "same")
     assert rep["cost"]["gate_ratio"] == pytest.approx(1.0, abs=1e-12)

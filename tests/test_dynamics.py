@@ -43,7 +43,8 @@ NAMES = ("udot", "vdot", "wdot", "pdot", "qdot", "rdot")
 def state_arrays(states, airframe):
     """(x [n, 12], controls [n, 4] in rad, wind [n, 3]) for the in-house model."""
     lim = airframe.limits
-    x = np.array([[s.u_b_mps, s.v_b_mps, s.w_b_mps, s.p_radps, s.q_radps, s.r_radps, s.phi_rad, s.theta_rad, s.psi_rad, 0.0, 0.0, -s.altitude_m]
+    x = np.array([[s.u_b_mps, s.v_b_mps, s.w_b_mps, s.p_radps, s.q_radps, s.r_radps,
+                   s.phi_rad, s.theta_rad, s.psi_rad, 0.0, 0.0, -s.altitude_m]
                   for s in states])
     u = np.array([[s.elevator_cmd * lim.elevator_max_rad, s.aileron_cmd * lim.aileron_max_rad,
                    s.rudder_cmd * lim.rudder_max_rad, s.throttle] for s in states])
@@ -70,7 +71,8 @@ def metric(ours, ref):
 
 def _report(label, rel):
     worst = rel.max(0)
-    print(f"\n{label}: max relative error " + ", ".join(f"{n} {e:.2e}" for n, e in zip(NAMES, worst)))
+    print(f"\n{label}: max relative error "
+          + ", ".join(f"{n} {e:.2e}" for n, e in zip(NAMES, worst, strict=False)))
 
 
 # ----------------------------------------------------------------------------------------
@@ -234,7 +236,8 @@ def test_kinematic_rates(sweep, airframe):
     d = dynamics.derivatives(x, u, w, airframe)
     R_nb = Rotation.from_euler("ZYX", x[:, [8, 7, 6]]).as_matrix()
     np.testing.assert_allclose(d[:, 9:12], np.einsum("nij,nj->ni", R_nb, x[:, :3]), rtol=0, atol=1e-12)
-    np.testing.assert_allclose(d[:, 9:12], frames.body_to_ned(x[:, :3], x[:, 6], x[:, 7], x[:, 8]), atol=1e-13)
+    np.testing.assert_allclose(d[:, 9:12], frames.body_to_ned(x[:, :3], x[:, 6], x[:, 7], x[:, 8]),
+                               atol=1e-13)
     er = np.stack(frames.euler_rates(x[:, 3], x[:, 4], x[:, 5], x[:, 6], x[:, 7]), -1)
     np.testing.assert_array_equal(d[:, 6:9], er)
     # and they are JSBSim's: a full-state Euler-rate formula typed here

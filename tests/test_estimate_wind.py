@@ -104,8 +104,10 @@ def test_a_trim_model_is_fed_its_columns_by_name(logs, tmp_path):
     seg = pl.read_parquet(out / "segments.parquet").sort("flight_id", "t_start_s")
     row = seg.row(0, named=True)
     f = read_log(logs).filter(pl.col("flight_id") == row["flight_id"]).sort("time_s")
-    cols = json.loads(ort.InferenceSession(str(path)).get_modelmeta().custom_metadata_map["wind_factory"])["input_columns"]
-    piece = f.filter((pl.col("time_s") >= row["t_start_s"] - 1e-9) & (pl.col("time_s") < row["t_end_s"] - 1e-9))
+    meta = ort.InferenceSession(str(path)).get_modelmeta().custom_metadata_map
+    cols = json.loads(meta["wind_factory"])["input_columns"]
+    piece = f.filter((pl.col("time_s") >= row["t_start_s"] - 1e-9)
+                     & (pl.col("time_s") < row["t_end_s"] - 1e-9))
     sess = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
     pred = sess.run(None, {sess.get_inputs()[0].name: piece.select(cols).to_numpy().astype(np.float32)})[0]
     assert piece.height == 1000

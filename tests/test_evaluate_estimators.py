@@ -32,8 +32,9 @@ def run(tmp_path_factory):
     data = root / "trims.parquet"
     ds.frame_from_rows(rows).write_parquet(data)
     out = root / "run"
-    assert train_main(["--data", str(data), "--out", str(out), "--epochs", "2", "--no-progress", "--no-figures",
-                       "--inputs", "autopilot", "--noise", "typical", "--noise-seed", "5"]) == 0
+    assert train_main(["--data", str(data), "--out", str(out), "--epochs", "2", "--no-progress",
+                       "--no-figures", "--inputs", "autopilot", "--noise", "typical",
+                       "--noise-seed", "5"]) == 0
     rep = root / "report"
     assert main(["--data", str(data), "--model", str(out / "model.onnx"), "--noise", "typical",
                  "--noise-scale", "0", "1", "--noise-seed", "5", "--out", str(rep)]) == 0
@@ -68,7 +69,8 @@ def test_exact_methods_at_scale_zero_and_agreement_with_the_run(run):
     for m, key in (("cnn", None), ("wind_triangle", "wind_triangle"), ("model_inversion", "model_inversion")):
         ref = metrics["test"] if key is None else metrics["baselines"][key]["test"]
         for c in ("north", "east", "down"):
-            assert res[(m, 1.0)]["rmse_mps"][c] == pytest.approx(ref["rmse_mps"][c], rel=1e-6, abs=1e-6), (m, c)
+            assert res[(m, 1.0)]["rmse_mps"][c] == pytest.approx(ref["rmse_mps"][c], rel=1e-6,
+                                                                 abs=1e-6), (m, c)
     assert r["floor"][1]["rmse_mps"]["down"] == pytest.approx(metrics["floor"]["rmse_mps"]["down"], rel=1e-9)
 
 
@@ -111,7 +113,8 @@ def test_goal_table_classifies_and_can_say_missed(run, tmp_path):
     for x in r["results"]:                   # a CNN ten times worse than the triangle must miss
         if x["method"] == "cnn":
             x["rmse_mps"] = {k: 10 * v for k, v in next(
-                y for y in r["results"] if y["method"] == "wind_triangle" and y["noise_scale"] == x["noise_scale"]
+                y for y in r["results"]
+                if y["method"] == "wind_triangle" and y["noise_scale"] == x["noise_scale"]
             )["rmse_mps"].items()}
     p = tmp_path / "report.json"
     p.write_text(json.dumps(r))

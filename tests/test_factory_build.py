@@ -196,7 +196,8 @@ def test_workers_that_cannot_build_a_solver_fail_the_build(tmp_path):
 
 @pytest.mark.parametrize("kw, msg", [
     (dict(samples=0), "samples"), (dict(workers=0), "workers"), (dict(chunk_size=-1), "chunk_size"),
-    (dict(seed=-1), "seed"), (dict(solver_scope="process"), "solver_scope"), (dict(aircraft="nope_plane"), "unknown aircraft"),
+    (dict(seed=-1), "seed"), (dict(solver_scope="process"), "solver_scope"),
+    (dict(aircraft="nope_plane"), "unknown aircraft"),
     (dict(solver_factory=fakes.make_unloadable), "JSBSim could not load"),
     (dict(solver_factory=lambda **kw: fakes.FakeSolver()), "pickled"),
 ])

@@ -47,7 +47,8 @@ def test_help_documents_every_option_with_units_and_defaults(capsys):
         assert opt in text
     for bit in ("(default 25000)", "(default 2)", "[m/s] (default 20 35)", "[m] (default 100 2000)",
                 "(default -10 10)", "(default 10)", "(default 52.07", "(default jsbsim)",
-                "(default: full for jsbsim; paper for inhouse", "(default maraal)", "data/<aircraft>_<backend>"):
+                "(default: full for jsbsim; paper for inhouse", "(default maraal)",
+                "data/<aircraft>_<backend>"):
         assert bit in text, bit
 
 

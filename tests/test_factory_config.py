@@ -26,7 +26,8 @@ ENVELOPE = {"airspeed_range_mps": [30.0, 40.0], "altitude_range_m": [200.0, 900.
     (dict(seed=-1), "seed"), (dict(seed=2**63), "seed"), (dict(time_limit_s=0.0), "time_limit_s"),
     (dict(time_limit_s=float("nan")), "time_limit_s"), (dict(solver_scope="process"), "solver_scope"),
     (dict(mp_context="threads"), "mp_context"), (dict(fidelity="high"), "fidelity"),
-    (dict(backend="nope", solver_factory=None), "backend"), (dict(solver_factory="no-colon"), "solver_factory"),
+    (dict(backend="nope", solver_factory=None), "backend"),
+    (dict(solver_factory="no-colon"), "solver_factory"),
     (dict(sampling=[1, 2]), "sampling"),
 ])
 def test_bad_values_are_refused_on_construction_naming_the_field(kw, field, monkeypatch):
@@ -102,7 +103,8 @@ def test_the_cli_checks_the_aircraft_once_and_builds_what_the_config_says(tmp_pa
     assert checks == ["c172x"] and envs == ["c172x"]
     df, meta = ds.read_dataset(out), ds.read_metadata(out)
     assert df["airspeed_mps"].min() >= 30.0 and df["airspeed_mps"].max() <= 40.0
-    assert meta["sampling"]["wind_h_max_mps"] == 3.0 and meta["sampling_source"]["overridden"] == ["wind_h_max_mps"]
+    assert meta["sampling"]["wind_h_max_mps"] == 3.0
+    assert meta["sampling_source"]["overridden"] == ["wind_h_max_mps"]
 
 
 def test_config_and_its_plan_give_the_same_dataset(tmp_path):
@@ -113,7 +115,8 @@ def test_config_and_its_plan_give_the_same_dataset(tmp_path):
 
 
 def test_solver_factory_by_name_and_bad_names(tmp_path):
-    assert replace(FAKE, solver_factory=fakes.make_fake_solver).resolve().config_hash == FAKE.resolve().config_hash
+    assert (replace(FAKE, solver_factory=fakes.make_fake_solver).resolve().config_hash
+            == FAKE.resolve().config_hash)
     with pytest.raises(FactoryError, match="cannot import") as e:
         replace(FAKE, solver_factory="test_factory_fakes:no_such").resolve()
     assert e.value.field == "solver_factory"
@@ -122,7 +125,8 @@ def test_solver_factory_by_name_and_bad_names(tmp_path):
 
 
 @pytest.mark.parametrize("args, line", [
-    (["--time-limit", "-1"], "wf-build-dataset: error: --time-limit: must be a positive number of seconds, got -1.0"),
+    (["--time-limit", "-1"],
+     "wf-build-dataset: error: --time-limit: must be a positive number of seconds, got -1.0"),
     (["--chunk-size", "0"], "wf-build-dataset: error: --chunk-size: must be a positive integer, got 0"),
     (["--seed", "-2"], "wf-build-dataset: error: --seed: must be an integer in [0, 2^63), got -2"),
     (["--wind-bin", "0"], "wf-build-dataset: error: argument --wind-bin: must be > 0, got 0"),

@@ -55,7 +55,7 @@ def differing_values(a: pl.DataFrame, b: pl.DataFrame) -> dict[str, int]:
             xa, ya = x.to_numpy(), y.to_numpy()
             same = (xa == ya) | (np.isnan(xa) & np.isnan(ya))
         else:
-            same = np.array([p == q for p, q in zip(x.to_list(), y.to_list())])
+            same = np.array([p == q for p, q in zip(x.to_list(), y.to_list(), strict=True)])
         if (~same).any():
             out[c] = int((~same).sum())
     return out

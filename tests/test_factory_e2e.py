@@ -53,7 +53,8 @@ def test_inhouse_dataset_is_sane(two_workers):
     assert ((vb - conv["ground_speed_mps"]).abs() < 1e-6 * conv["ground_speed_mps"]).all()
     m = ds.read_metadata(two_workers)
     assert m["backend"] == "inhouse" and m["aircraft"]["name"] == "maraal"
-    assert m["method"] == "batched" and set(df["method"]) == {"inhouse-batched"} and not math.isnan(df["solve_time_s"].sum())
+    assert m["method"] == "batched" and set(df["method"]) == {"inhouse-batched"}
+    assert not math.isnan(df["solve_time_s"].sum())
 
 
 def test_inhouse_one_worker_equals_two_workers_and_the_solver_in_process(two_workers, inhouse_solver,
@@ -70,7 +71,7 @@ def test_inhouse_one_worker_equals_two_workers_and_the_solver_in_process(two_wor
         {**r.as_row(), "sample_id": row["sample_id"], "aircraft": "maraal", "backend": "inhouse",
          "fidelity": "paper"}
         for r, row in zip(inhouse_solver.solve_many([_spec(x) for x in rows.iter_rows(named=True)]),
-                          rows.iter_rows(named=True)))
+                          rows.iter_rows(named=True), strict=True))
     assert ds.comparable(direct).equals(ds.comparable(rows))
 
 

@@ -57,10 +57,10 @@ class FakeSolver:
         r = TrimResult(
             spec=spec, method=self.method, converged=wh <= self.fail_wind,
             fail_reason=None if wh <= self.fail_wind else "fake: horizontal wind too strong",
-            elevator_rad=-0.02 - 0.5 * alpha + self.leak * self.calls, aileron_rad=0.01 * we, rudder_rad=-0.2 * beta,
-            throttle=min(1.0, 0.3 + 2.0 * math.sin(g) + 0.002 * v), elevator_cmd=-0.1 - alpha,
-            aileron_cmd=0.04 * we, rudder_cmd=-0.6 * beta, alpha_rad=alpha, beta_rad=beta,
-            theta_rad=alpha + g, phi_rad=0.001 * we, psi_rad=spec.track_rad - beta,
+            elevator_rad=-0.02 - 0.5 * alpha + self.leak * self.calls, aileron_rad=0.01 * we,
+            rudder_rad=-0.2 * beta, throttle=min(1.0, 0.3 + 2.0 * math.sin(g) + 0.002 * v),
+            elevator_cmd=-0.1 - alpha, aileron_cmd=0.04 * we, rudder_cmd=-0.6 * beta, alpha_rad=alpha,
+            beta_rad=beta, theta_rad=alpha + g, phi_rad=0.001 * we, psi_rad=spec.track_rad - beta,
             u_b_mps=v * math.cos(alpha) * math.cos(beta), v_b_mps=v * math.sin(beta),
             w_b_mps=v * math.sin(alpha), ground_speed_mps=math.hypot(v + wn, we),
             residuals=(1e-9 * v, 0.0, -1e-9, 0.0, 1e-10, 0.0) if wh <= self.fail_wind

@@ -36,7 +36,8 @@ def test_samples_fill_the_ranges():
     chi = np.degrees(np.arctan2(w[:, 1], w[:, 0])) % 360
     assert 20 <= v.min() < 20.2 and 34.8 < v.max() <= 35
     assert 100 <= h.min() < 120 and 1980 < h.max() <= 2000
-    assert -math.radians(10) <= g.min() < -math.radians(9.8) and math.radians(9.8) < g.max() <= math.radians(10)
+    assert -math.radians(10) <= g.min() < -math.radians(9.8)
+    assert math.radians(9.8) < g.max() <= math.radians(10)
     assert wh.max() <= 10 and wh.max() > 9.9 and wh.min() < 0.1
     assert abs(wh.mean() - 5) < 0.3  # speed uniform, not the components
     assert -2 <= w[:, 2].min() < -1.95 and 1.95 < w[:, 2].max() <= 2
@@ -50,7 +51,7 @@ def test_track_mode_uniform_changes_only_track():
     a, b = sample_specs(fixed, 4, range(200)), sample_specs(uni, 4, range(200))
     psi = np.array([x.track_rad for x in b])
     assert 0 <= psi.min() < 0.3 and 2 * math.pi - 0.3 < psi.max() < 2 * math.pi
-    for x, y in zip(a, b):
+    for x, y in zip(a, b, strict=True):
         assert (x.airspeed_mps, x.altitude_m, x.gamma_rad, x.wind_ned_mps) == \
                (y.airspeed_mps, y.altitude_m, y.gamma_rad, y.wind_ned_mps)
     c = SamplingConfig(track_deg=90.0, lateral="crab")

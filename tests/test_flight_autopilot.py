@@ -17,6 +17,8 @@ from wind_factory.flight.autopilot import DesignTargets, Linearization
 from wind_factory.flight.mission import build_mission, default_mission
 from wind_factory.flight.simulate import FlightConfig, Simulator
 
+DEFAULT_TARGETS = DesignTargets()
+
 
 @pytest.fixture(scope="module")
 def sim():
@@ -74,7 +76,7 @@ def test_wrong_rudder_sign_loses_beta(sim):
         pass
     orig = fsim.design_gains
 
-    def flipped(lin: Linearization, t: DesignTargets = DesignTargets()):
+    def flipped(lin: Linearization, t: DesignTargets = DEFAULT_TARGETS):
         return orig(replace(lin, N_dr=-lin.N_dr, Y_dr=-lin.Y_dr), t)
     fsim.design_gains = flipped
     try:

@@ -21,8 +21,8 @@ def write_mission(path: Path, text: str = None) -> Path:
 def test_one_flight(tmp_path, capsys):
     m = write_mission(tmp_path / "m.toml")
     out = tmp_path / "f.parquet"
-    assert main(["--mission", str(m), "--wind", "2", "-1", "0.2", "--turbulence", "light", "--noise", "typical",
-                 "--out", str(out)]) == 0
+    assert main(["--mission", str(m), "--wind", "2", "-1", "0.2", "--turbulence", "light",
+                 "--noise", "typical", "--out", str(out)]) == 0
     assert "real time" in capsys.readouterr().out
     df = flog.read_log(out)
     assert df.height == 200 and flog.read_log_metadata(out)["noise"] == "typical"
@@ -46,7 +46,8 @@ def test_many_flights(tmp_path):
 ])
 def test_bad_input_one_line_exit_2(tmp_path, extra, needle):
     m = write_mission(tmp_path / "m.toml")
-    r = subprocess.run([sys.executable, str(SCRIPT), "--mission", str(m), "--out", str(tmp_path / "x.parquet"), *extra],
+    r = subprocess.run([sys.executable, str(SCRIPT), "--mission", str(m),
+                        "--out", str(tmp_path / "x.parquet"), *extra],
                        capture_output=True, text=True)
     assert r.returncode == 2
     assert needle in r.stderr and r.stderr.count("\n") == 1

@@ -50,7 +50,8 @@ def faulty_pair(request, tmp_path_factory):
     procs = Processes()
     request.addfinalizer(procs.stop)
     marker = d / "fired"
-    return start_pair(procs, d, WIND_FACTORY_FAULT_KILL_CHUNK=KILLED, WIND_FACTORY_FAULT_MARKER=marker), marker
+    return (start_pair(procs, d, WIND_FACTORY_FAULT_KILL_CHUNK=KILLED, WIND_FACTORY_FAULT_MARKER=marker),
+            marker)
 
 
 def _bytes(paths):
@@ -80,7 +81,8 @@ def test_the_command_line_on_a_scheduler_pair_with_a_killed_worker(reference, fa
     address, marker = faulty_pair
     ref_cli, out = tmp_path / "one", tmp_path / "pair"
     common = ["--mission", str(_mission_file(tmp_path)), "--turbulence", "light", "--noise", "typical",
-              "--seed", "3", "--wind-random", "6", "0.5", "--rotate-mission", "--flights", "3", "--no-progress"]
+              "--seed", "3", "--wind-random", "6", "0.5", "--rotate-mission", "--flights", "3",
+              "--no-progress"]
     assert cli.main(common + ["--out", str(ref_cli)]) == 0
     assert _bytes(sorted(ref_cli.glob("*.parquet"))) == reference  # the CLI flies CONFIGS (mission m.toml)
     capsys.readouterr()

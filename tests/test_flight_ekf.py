@@ -23,7 +23,8 @@ def kinematics(T=300.0, rate=50.0, wind=WIND, climb=0.0, seed=0, noise=True):
     theta = alpha + gamma_air
     phi = np.zeros_like(t)
     V = 25.0
-    v_air_b = np.stack([np.full_like(t, V * math.cos(alpha)), np.zeros_like(t), np.full_like(t, V * math.sin(alpha))], -1)
+    v_air_b = np.stack([np.full_like(t, V * math.cos(alpha)), np.zeros_like(t),
+                        np.full_like(t, V * math.sin(alpha))], -1)
     v = body_to_ned(v_air_b, phi, theta, heading) + wind
     V_meas = np.full_like(t, V)
     if noise:

@@ -16,7 +16,8 @@ def test_default_mission_covers_tracks_and_vertical_modes():
     assert any(leg.climb_rate_mps > 0 for leg in m.legs)
     assert any(leg.climb_rate_mps < 0 for leg in m.legs)
     # consecutive legs turn (the turns join them)
-    assert all(abs(a.track_rad - b.track_rad) > math.radians(30) for a, b in zip(m.legs, m.legs[1:]))
+    assert all(abs(a.track_rad - b.track_rad) > math.radians(30)
+               for a, b in zip(m.legs, m.legs[1:], strict=False))
 
 
 def test_planned_altitudes_chain():
@@ -43,7 +44,8 @@ def test_cycled_and_rotated():
 
 def test_mission_file(tmp_path):
     f = tmp_path / "box.toml"
-    f.write_text('name = "box"\n[[leg]]\ntrack_deg = 45\nairspeed_mps = 24\naltitude_m = 200\nduration_s = 40\n'
+    f.write_text('name = "box"\n[[leg]]\ntrack_deg = 45\nairspeed_mps = 24\naltitude_m = 200\n'
+                 'duration_s = 40\n'
                  '[[leg]]\ntrack_deg = 135\nairspeed_mps = 24\nclimb_rate_mps = -1\nduration_s = 30\n')
     m = load_mission(f)
     assert m.name == "box" and len(m.legs) == 2
@@ -53,9 +55,12 @@ def test_mission_file(tmp_path):
 
 @pytest.mark.parametrize("text, needle", [
     ("[[leg]]\ntrack_deg = 0\nairspeed_mps = 25\n", "missing duration_s"),
-    ("[[leg]]\ntrack_deg = 0\nairspeed_mps = 25\nduration_s = 10\naltitude_m = 100\nclimb_rate_mps = 1\n", "not both"),
-    ("[[leg]]\ntrack_deg = 0\nairspeed_mps = -5\nduration_s = 10\naltitude_m = 100\n", "airspeed_mps must be > 0"),
-    ("[[leg]]\ntrack_deg = 0\nairspeed_mps = 25\nduration_s = 10\naltitude_m = 100\nspeed = 3\n", "unknown key"),
+    ("[[leg]]\ntrack_deg = 0\nairspeed_mps = 25\nduration_s = 10\naltitude_m = 100\nclimb_rate_mps = 1\n",
+     "not both"),
+    ("[[leg]]\ntrack_deg = 0\nairspeed_mps = -5\nduration_s = 10\naltitude_m = 100\n",
+     "airspeed_mps must be > 0"),
+    ("[[leg]]\ntrack_deg = 0\nairspeed_mps = 25\nduration_s = 10\naltitude_m = 100\nspeed = 3\n",
+     "unknown key"),
     ("[[leg]]\ntrack_deg = 'north'\nairspeed_mps = 25\nduration_s = 10\naltitude_m = 100\n", "finite number"),
     ("[[leg]]\ntrack_deg = 0\nairspeed_mps = 25\nduration_s = 10\nclimb_rate_mps = 20\n", "steeper"),
     ("name = 'x'\n", "no legs"),

@@ -91,7 +91,8 @@ def test_thresholds_matter():
     t = df["time_s"].to_numpy()
     exp = truth_mask(t, truth, 10.0)
     tight = detect(df, DetectorConfig(max_bank_deg=0.01))[1]["detected_steady"].to_numpy()
-    loose = detect(df, DetectorConfig(max_bank_deg=40, max_track_rate_dps=40, guard_s=0))[1]["detected_steady"].to_numpy()
+    loose = detect(df, DetectorConfig(max_bank_deg=40, max_track_rate_dps=40, guard_s=0))[1][
+        "detected_steady"].to_numpy()
     assert score(tight, exp, 1 / RATE, 0).recall < 0.2
     assert score(loose, exp, 1 / RATE, 0).precision < 0.95
 

@@ -82,7 +82,8 @@ def test_calm_level_flight_specific_force_is_minus_gravity(sim):
     df, _ = sim.fly(FlightConfig(mission=mission, wind_ned_mps=(2.0, 1.0, 0.0)))
     g = 9.80665   # JSBSim's WGS84 J2 gravity at 52 deg N, 150 m: 9.81, within 0.05 of it
     th, ph = df["true_theta_rad"].to_numpy(), df["true_phi_rad"].to_numpy()
-    f = df.select("true_specific_force_x_mps2", "true_specific_force_y_mps2", "true_specific_force_z_mps2").to_numpy()
+    f = df.select("true_specific_force_x_mps2", "true_specific_force_y_mps2",
+                  "true_specific_force_z_mps2").to_numpy()
     expect = np.stack([g * np.sin(th), -g * np.sin(ph) * np.cos(th), -g * np.cos(ph) * np.cos(th)], -1)
     assert np.abs(f - expect).max() < 0.05   # gravity varies with latitude and height by < 0.3 %
 
@@ -100,8 +101,10 @@ def test_noise_free_measured_columns_copy_truth_and_derive(turbulent):
 
 def test_same_seed_same_log_different_seed_different(sim, turbulent):
     df, _ = turbulent
-    again, _ = sim.fly(FlightConfig(mission=SHORT, wind_ned_mps=(3.0, -4.0, 0.4), turbulence="moderate", seed=7))
-    other, _ = sim.fly(FlightConfig(mission=SHORT, wind_ned_mps=(3.0, -4.0, 0.4), turbulence="moderate", seed=8))
+    again, _ = sim.fly(FlightConfig(mission=SHORT, wind_ned_mps=(3.0, -4.0, 0.4), turbulence="moderate",
+                                    seed=7))
+    other, _ = sim.fly(FlightConfig(mission=SHORT, wind_ned_mps=(3.0, -4.0, 0.4), turbulence="moderate",
+                                    seed=8))
     assert df.equals(again)
     assert not np.allclose(df["true_wind_n_mps"].to_numpy(), other["true_wind_n_mps"].to_numpy())
 

@@ -32,7 +32,8 @@ def default_log():
 def at(raw, topic, field, t_s, instance=0):
     u, d = raw
     x = d[(topic, instance)]
-    return np.interp(t_s, (x["timestamp"].astype(np.int64) - u.start_timestamp) * 1e-6, x[field].astype(float))
+    return np.interp(t_s, (x["timestamp"].astype(np.int64) - u.start_timestamp) * 1e-6,
+                     x[field].astype(float))
 
 
 def test_schema_and_grid(default_log):
@@ -108,7 +109,8 @@ def test_written_log_reads_back_without_truth(tmp_path, default_log):
 
 @pytest.mark.parametrize("text, needle", [
     ("[columns.nonsense]\nsource = [{topic = 'a', field = 'b'}]\n", "not a measured log column"),
-    ("[columns.phi_rad]\nsource = [{topic = 'vehicle_attitude', transform = 'euler'}]\n", "transform must be"),
+    ("[columns.phi_rad]\nsource = [{topic = 'vehicle_attitude', transform = 'euler'}]\n",
+     "transform must be"),
     ("[columns.phi_rad]\nsource = [{field = 'x'}]\n", "needs a topic"),
     ("[columns.phi_rad]\nsource = [{topic = 't', field = 'x', gain = 2}]\n", "unknown source key"),
     ("name = 'x'\n", "no [columns.NAME] tables"),

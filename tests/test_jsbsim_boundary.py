@@ -24,12 +24,14 @@ from wind_factory.jsbsim.state import FrozenState, evaluate, set_ic, snapshot
 from wind_factory.jsbsim.units import FT_TO_M
 
 STATE_A = FrozenState(phi_rad=0.2, theta_rad=0.05, psi_rad=1.0, u_b_mps=26.0, v_b_mps=1.0, w_b_mps=2.0,
-                          p_radps=0.05, q_radps=-0.02, r_radps=0.1, altitude_m=700.0, wind_ned_mps=(5.0, -3.0, 1.0),
-                          elevator_cmd=-0.1, aileron_cmd=0.05, rudder_cmd=0.02, throttle=0.6)
+                          p_radps=0.05, q_radps=-0.02, r_radps=0.1, altitude_m=700.0,
+                          wind_ned_mps=(5.0, -3.0, 1.0), elevator_cmd=-0.1, aileron_cmd=0.05, rudder_cmd=0.02,
+                          throttle=0.6)
 # everything different: attitude, speed, rates, altitude, wind (incl. vertical), commands
 STATE_B = FrozenState(phi_rad=-0.4, theta_rad=-0.2, psi_rad=4.0, u_b_mps=33.0, v_b_mps=-4.0, w_b_mps=-3.0,
-                          p_radps=-0.3, q_radps=0.25, r_radps=-0.2, altitude_m=1900.0, wind_ned_mps=(-12.0, 8.0, -3.0),
-                          elevator_cmd=0.8, aileron_cmd=-0.8, rudder_cmd=0.7, throttle=0.0)
+                          p_radps=-0.3, q_radps=0.25, r_radps=-0.2, altitude_m=1900.0,
+                          wind_ned_mps=(-12.0, 8.0, -3.0), elevator_cmd=0.8, aileron_cmd=-0.8, rudder_cmd=0.7,
+                          throttle=0.0)
 
 
 def _run_python(code: str, cwd: Path) -> subprocess.CompletedProcess:
@@ -69,7 +71,8 @@ def test_quiet_in_a_fresh_process(tmp_path):
         from wind_factory.jsbsim.fdmexec import open_fdm, simple_trim
         from wind_factory.jsbsim.state import FrozenState, evaluate
         fdm = open_fdm('maraal')
-        evaluate(fdm, FrozenState(phi_rad=0, theta_rad=0.05, psi_rad=0, u_b_mps=28.0, v_b_mps=0, w_b_mps=1.0, throttle=0.5))
+        evaluate(fdm, FrozenState(phi_rad=0, theta_rad=0.05, psi_rad=0, u_b_mps=28.0, v_b_mps=0, w_b_mps=1.0,
+                                  throttle=0.5))
         for _ in range(60):
             fdm.run()
         try:
@@ -178,9 +181,9 @@ def test_evaluate_repeats_over_random_pairs():
     def rand():
         return FrozenState(phi_rad=rng.uniform(-0.5, 0.5), theta_rad=rng.uniform(-0.3, 0.3),
                                psi_rad=rng.uniform(0, 2 * np.pi), u_b_mps=rng.uniform(20, 35),
-                               v_b_mps=rng.uniform(-5, 5), w_b_mps=rng.uniform(-3, 5), p_radps=rng.uniform(-0.3, 0.3),
-                               q_radps=rng.uniform(-0.3, 0.3), r_radps=rng.uniform(-0.3, 0.3),
-                               altitude_m=rng.uniform(100, 2000),
+                               v_b_mps=rng.uniform(-5, 5), w_b_mps=rng.uniform(-3, 5),
+                               p_radps=rng.uniform(-0.3, 0.3), q_radps=rng.uniform(-0.3, 0.3),
+                               r_radps=rng.uniform(-0.3, 0.3), altitude_m=rng.uniform(100, 2000),
                                wind_ned_mps=tuple(rng.uniform(-10, 10, 2)) + (rng.uniform(-3, 3),),
                                elevator_cmd=rng.uniform(-0.8, 0.8), aileron_cmd=rng.uniform(-0.8, 0.8),
                                rudder_cmd=rng.uniform(-0.8, 0.8), throttle=rng.uniform(0, 1))
@@ -248,7 +251,8 @@ def _write_aircraft(root: Path, name: str, text: str) -> Path:
 def test_malformed_xml_names_the_file_and_jsbsims_reason(tmp_path, monkeypatch, capfd):
     monkeypatch.chdir(tmp_path)
     root = tmp_path / "tmp"
-    xml = _write_aircraft(root, "broken", '<?xml version="1.0"?>\n<fdm_config name="broken">\n<metrics>\n</fdm_config\n')
+    xml = _write_aircraft(root, "broken",
+                          '<?xml version="1.0"?>\n<fdm_config name="broken">\n<metrics>\n</fdm_config\n')
     capfd.readouterr()
     for call in (lambda: open_fdm(str(root / "aircraft" / "broken")),
                  lambda: open_fdm("broken", root=root),
@@ -307,7 +311,8 @@ def test_invalid_models_do_not_crash_the_interpreter(tmp_path):
             else:
                 print('LOADED', fdm)
         fdm = open_fdm('maraal_paper')
-        print('ACC', evaluate(fdm, FrozenState(phi_rad=0, theta_rad=0, psi_rad=0, u_b_mps=25.0, v_b_mps=0, w_b_mps=0))[0])
+        print('ACC', evaluate(fdm, FrozenState(phi_rad=0, theta_rad=0, psi_rad=0, u_b_mps=25.0, v_b_mps=0,
+                                               w_b_mps=0))[0])
     """, tmp_path)
     assert r.returncode == 0, (r.returncode, r.stderr)
     lines = r.stdout.splitlines()

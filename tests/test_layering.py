@@ -213,7 +213,8 @@ def test_the_cycle_check_finds_cycles_deferred_or_not():
                 "p.b": ("from .a import x\ny = 2\n", False)}
     assert cycles(import_graph(deferred)) == [["p.a", "p.b"]]
     assert cycles(import_graph({**base, "p.a": ("from ..p import z\nx = 1\n", False)})) == [["p", "p.a"]]
-    tc = {**base, "p.a": ("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from .b import y\n", False),
+    tc = {**base,
+          "p.a": ("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from .b import y\n", False),
           "p.b": ("from .a import x\n", False)}
     assert cycles(import_graph(tc)) == []
     sib = {**base, "p.a": ("from . import b\nx = 1\n", False), "p.b": ("y = 2\n", False)}

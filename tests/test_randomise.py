@@ -141,12 +141,17 @@ def test_nominal_rows_equal_a_build_without_randomise(tmp_path, backend):
 
 
 BAD = {
-    "unknown property": ('[randomise."maraal/aero/CDX"]\ndist = "uniform"\nscale = [0.9, 1.1]\n', "unknown property"),
-    "bad distribution": ('[randomise."maraal/aero/CD0"]\ndist = "beta"\nscale = [0.9, 1.1]\n', "dist must be one of"),
+    "unknown property": ('[randomise."maraal/aero/CDX"]\ndist = "uniform"\nscale = [0.9, 1.1]\n',
+                         "unknown property"),
+    "bad distribution": ('[randomise."maraal/aero/CD0"]\ndist = "beta"\nscale = [0.9, 1.1]\n',
+                         "dist must be one of"),
     "reversed pair": ('[randomise."maraal/aero/CD0"]\ndist = "uniform"\nscale = [1.1, 0.9]\n', "lo <= hi"),
-    "two modes": ('[randomise."maraal/aero/CD0"]\ndist = "uniform"\nscale = [0.9, 1.1]\noffset = [0, 0]\n', "exactly one of"),
-    "unphysical": ('[randomise."maraal/aero/CD0"]\ndist = "normal"\noffset = [0.0, 0.02]\n', "physical range"),
-    "unphysical fraction": ('[randomise."maraal/thrust/propeller-fraction"]\ndist = "uniform"\nvalue = [0.0, 1.2]\n', "physical range"),
+    "two modes": ('[randomise."maraal/aero/CD0"]\ndist = "uniform"\nscale = [0.9, 1.1]\noffset = [0, 0]\n',
+                  "exactly one of"),
+    "unphysical": ('[randomise."maraal/aero/CD0"]\ndist = "normal"\noffset = [0.0, 0.02]\n',
+                   "physical range"),
+    "unphysical fraction": ('[randomise."maraal/thrust/propeller-fraction"]\ndist = "uniform"\n'
+                            'value = [0.0, 1.2]\n', "physical range"),
     "not toml": ("[randomise\n", "invalid TOML"),
 }
 
@@ -161,7 +166,8 @@ def test_bad_input_is_one_line_exit_2_nothing_written(tmp_path, capsys, case):
                    "--no-progress"])
     err = capsys.readouterr().err
     assert rc == 2
-    assert len(err.strip().splitlines()) == 1 and msg in err and err.startswith("wf-build-dataset: error: --randomise:"), err
+    assert len(err.strip().splitlines()) == 1 and msg in err, err
+    assert err.startswith("wf-build-dataset: error: --randomise:"), err
     assert not (tmp_path / "out").exists()
 
 

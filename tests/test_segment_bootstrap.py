@@ -37,7 +37,8 @@ def pieces(n_flights=12, per=5, seed=0):
 
 def test_known_errors_gains_and_intervals(sb, tmp_path, capsys):
     seg, turb = pieces()
-    seg.sample(fraction=1.0, shuffle=True, seed=1).write_parquet(tmp_path / "s.parquet")  # order must not matter
+    # order must not matter
+    seg.sample(fraction=1.0, shuffle=True, seed=1).write_parquet(tmp_path / "s.parquet")
     assert sb.main([str(tmp_path / "s.parquet"), "--methods", "follows", "knows", "--reps", "500"]) == 0
     out = capsys.readouterr().out
     rms = np.sqrt(np.mean(turb[:, 2] ** 2))

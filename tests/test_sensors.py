@@ -36,7 +36,8 @@ def _frame(n=N, seed=0):
     rng = np.random.default_rng(seed)
     d = {"sample_id": np.arange(n, dtype=np.int64),
          "airspeed_mps": rng.uniform(20, 35, n), "altitude_m": rng.uniform(100, 2000, n),
-         "v_n_mps": rng.uniform(-30, 30, n), "v_e_mps": rng.uniform(-30, 30, n), "v_d_mps": rng.uniform(-3, 3, n),
+         "v_n_mps": rng.uniform(-30, 30, n), "v_e_mps": rng.uniform(-30, 30, n),
+         "v_d_mps": rng.uniform(-3, 3, n),
          "phi_rad": rng.uniform(-0.3, 0.3, n), "theta_rad": rng.uniform(-0.2, 0.2, n),
          "psi_rad": rng.uniform(-3.0, 3.0, n),
          "elevator_rad": rng.uniform(-0.2, 0.1, n), "aileron_rad": rng.uniform(-0.1, 0.1, n),
@@ -79,7 +80,8 @@ def test_flight_biases_are_constant_within_a_flight_and_white_noise_is_not():
     assert within == pytest.approx(prof.sigma("psi_rad", "white"), rel=0.03)
     assert e.mean(1).std() == pytest.approx(prof.sigma("psi_rad", "offset"), rel=0.10)
     de = g["elevator_rad"].to_numpy().reshape(n_f, n_s)  # offset only: one value per flight
-    assert np.all(de == de[:, :1]) and de[:, 0].std() == pytest.approx(prof.sigma("elevator_rad", "offset"), rel=0.10)
+    assert np.all(de == de[:, :1])
+    assert de[:, 0].std() == pytest.approx(prof.sigma("elevator_rad", "offset"), rel=0.10)
 
 
 def test_draws_are_normal_and_independent():
@@ -110,8 +112,9 @@ def test_derived_columns_follow_the_noisy_measurements_and_commands_stay_exact()
     g = apply_noise(f, "conservative", seed=2)
     vn, ve, vd = (g[c].to_numpy() for c in ("v_n_mps", "v_e_mps", "v_d_mps"))
     assert np.allclose(g["gamma_rad"].to_numpy(), np.arctan2(-vd, np.hypot(vn, ve)), atol=1e-15)
-    u, v, w = ned_to_body_components(vn, ve, vd, *(g[c].to_numpy() for c in ("phi_rad", "theta_rad", "psi_rad")))
-    for c, ref in zip(("u_b_mps", "v_b_mps", "w_b_mps"), (u, v, w)):
+    u, v, w = ned_to_body_components(vn, ve, vd,
+                                     *(g[c].to_numpy() for c in ("phi_rad", "theta_rad", "psi_rad")))
+    for c, ref in zip(("u_b_mps", "v_b_mps", "w_b_mps"), (u, v, w), strict=True):
         assert np.allclose(g[c].to_numpy(), ref, atol=1e-12)
     assert not np.allclose(g["gamma_rad"].to_numpy(), f["gamma_rad"].to_numpy())
     assert g["elevator_cmd"].equals(f["elevator_cmd"])           # the command is known exactly

@@ -94,14 +94,14 @@ def _ratio_flag(model, a_path, b_path, gain=1.0):
 
 
 def test_same_distribution_pairs_are_flagged_at_most_once_in_twenty(seeds, null_run, tmp_path):
-    """20 disjoint pairs of seeds (404, 405), (406, 407), ...: the statistics through the whole pipeline (KS, classifier, the
-    verdict without training, so at alpha / 2 where a trained run would use alpha / 3), and
-    the cost criterion with the CNN the reported pair trained on 404's train split (every
-    other dataset is new to it, 404's test split too); a
-    pair counts as flagged when either says shift (measured: none; today's verdict flags
-    3). The same pairs with B's throttle 5 % high: the cost criterion is the only one that
-    can see that error without pairs, and with ~195 test rows a side and a 50-epoch CNN its
-    power is well below 1 (measured: 15 of 20); at least half must be flagged."""
+    """20 disjoint pairs of seeds (404, 405), (406, 407), ...: the statistics through the whole
+    pipeline (KS, classifier, the verdict without training, so at alpha / 2 where a trained run
+    would use alpha / 3), and the cost criterion with the CNN the reported pair trained on 404's
+    train split (every other dataset is new to it, 404's test split too); a pair counts as
+    flagged when either says shift (measured: none; today's verdict flags 3). The same pairs
+    with B's throttle 5 % high: the cost criterion is the only one that can see that error
+    without pairs, and with ~195 test rows a side and a 50-epoch CNN its power is well below 1
+    (measured: 15 of 20); at least half must be flagged."""
     from cnn.export import load_exported
 
     model = load_exported(null_run[3] / "model_a.onnx")
@@ -174,7 +174,8 @@ def _dist(ks_d=0.0, ks_p=1.0, auc=0.5, auc_p=1.0, alpha=0.05):
 def test_distribution_needs_significance_and_effect(stats, shift):
     fl = flags(_dist(**stats), None, None)
     assert fl.shift_detected is shift and fl.distribution_shift is shift
-    assert bool(fl.below_minimum_effect) is (not shift and min(stats.get("ks_p", 1), stats.get("auc_p", 1)) < 0.05)
+    assert bool(fl.below_minimum_effect) is (not shift
+                                             and min(stats.get("ks_p", 1), stats.get("auc_p", 1)) < 0.05)
 
 
 @pytest.mark.parametrize("ratio, p, shift", [(1.05, 1e-4, False), (1.30, 0.2, False), (1.12, 0.01, True)])

@@ -31,9 +31,10 @@ SPECS = crosscheck_specs(12, 11)
 
 
 def _worst(a, b):
-    both = [(x, y) for x, y in zip(a, b) if x.converged and y.converged]
+    both = [(x, y) for x, y in zip(a, b, strict=True) if x.converged and y.converged]
     assert len(both) >= 8
-    return {q: max(float(abs_difference(q, getattr(x, q), getattr(y, q))) for x, y in both) for q in TOLERANCE}
+    return {q: max(float(abs_difference(q, getattr(x, q), getattr(y, q))) for x, y in both)
+            for q in TOLERANCE}
 
 
 def _agree(params):
@@ -79,7 +80,8 @@ def test_payload_moves_mass_cg_inertia_like_jsbsim():
     want = [m.m_kg, m.Ixx_kgm2, m.Iyy_kgm2, m.Izz_kgm2, m.Ixz_kgm2]
     assert np.allclose(got, want, rtol=1e-9, atol=1e-12), (got, want)
     cg = inh.balance.cg_m
-    assert math.isclose(get(fdm, P.cg_x), cg[0], rel_tol=1e-9) and math.isclose(get(fdm, P.cg_z), cg[2], abs_tol=1e-9)
+    assert math.isclose(get(fdm, P.cg_x), cg[0], rel_tol=1e-9)
+    assert math.isclose(get(fdm, P.cg_z), cg[2], abs_tol=1e-9)
     worst = _agree(params + ((CD0, 0.036),))
     assert all(worst[q] <= TOLERANCE[q] for q in TOLERANCE), worst
 

@@ -45,7 +45,8 @@ def solver(request):
 
 def test_wind_stronger_than_airspeed_is_a_failed_result(solver):
     # a 30 m/s headwind against 25 m/s of airspeed: no ground velocity along the track
-    r = solver.solve(TrimSpec(airspeed_mps=25.0, altitude_m=500.0, track_rad=0.0, wind_ned_mps=(-30.0, 0.0, 0.0)))
+    r = solver.solve(TrimSpec(airspeed_mps=25.0, altitude_m=500.0, track_rad=0.0,
+                              wind_ned_mps=(-30.0, 0.0, 0.0)))
     assert not r.converged
     assert "wind stronger than airspeed" in r.fail_reason
     assert r.as_row()["fail_reason"] == r.fail_reason

@@ -43,7 +43,8 @@ def test_trimmed_state_is_a_trim_of_the_full_equations(root):
     for spec in random_specs(12, seed=5):
         r = root.solve(spec)
         assert r.converged, r.fail_reason
-        x = np.array([r.u_b_mps, r.v_b_mps, r.w_b_mps, 0, 0, 0, r.phi_rad, r.theta_rad, r.psi_rad, 0, 0, -spec.altitude_m])
+        x = np.array([r.u_b_mps, r.v_b_mps, r.w_b_mps, 0, 0, 0, r.phi_rad, r.theta_rad, r.psi_rad,
+                      0, 0, -spec.altitude_m])
         u = np.array([r.elevator_rad, r.aileron_rad, r.rudder_rad, r.throttle])
         d = derivatives(x, u, spec.wind, af)   # with the alpha-dot / beta-dot iteration
         assert np.max(np.abs(d[:6])) < 1e-9
@@ -52,7 +53,8 @@ def test_trimmed_state_is_a_trim_of_the_full_equations(root):
         G = body_to_ned(x[:3], r.phi_rad, r.theta_rad, r.psi_rad)
         assert np.linalg.norm(G - spec.wind) == pytest.approx(spec.airspeed_mps, rel=1e-12)
         assert math.atan2(-G[2], math.hypot(G[0], G[1])) == pytest.approx(spec.gamma_rad, abs=1e-12)
-        assert math.remainder(math.atan2(G[1], G[0]) - spec.track_rad, 2 * math.pi) == pytest.approx(0, abs=1e-12)
+        assert math.remainder(math.atan2(G[1], G[0]) - spec.track_rad, 2 * math.pi) == pytest.approx(
+            0, abs=1e-12)
         assert r.ground_speed_mps == pytest.approx(np.linalg.norm(G), rel=1e-12)
         if spec.lateral == "sideslip":
             assert math.remainder(r.psi_rad - spec.track_rad, 2 * math.pi) == pytest.approx(0, abs=1e-12)
@@ -86,7 +88,8 @@ def test_crab_controls_do_not_depend_on_the_crosswind(root):
     for we in (3.0, -7.0):
         cross = root.solve(TrimSpec(**base, wind_ned_mps=(0.0, we, 0.0)))
         assert cross.converged
-        for k in ("elevator_rad", "aileron_rad", "rudder_rad", "throttle", "alpha_rad", "beta_rad", "phi_rad", "theta_rad"):
+        for k in ("elevator_rad", "aileron_rad", "rudder_rad", "throttle", "alpha_rad", "beta_rad", "phi_rad",
+                  "theta_rad"):
             assert getattr(cross, k) == pytest.approx(getattr(calm, k), abs=1e-9), k
         assert abs(cross.beta_rad) < 1e-9 and cross.phi_rad == 0.0
         # the nose points into the wind: heading = track - asin(W_e / V)

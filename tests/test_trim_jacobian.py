@@ -96,9 +96,11 @@ def test_lagged_jacobian_is_jsbsims_at_trims_and_the_unlagged_one_is_not(paper_t
             Jn[:, j] = (solver._accelerations(spec, sa, zp) - solver._accelerations(spec, sa, zm)) / (
                 2 * h * eq.RESIDUAL_SCALE)
         scale = np.abs(Jn).max()
-        worst_lagged = max(worst_lagged, np.abs(_row_jacobian(af, sa, 0, z.tolist(), lagged=True, rho=rho) - Jn).max()
+        worst_lagged = max(worst_lagged,
+                           np.abs(_row_jacobian(af, sa, 0, z.tolist(), lagged=True, rho=rho) - Jn).max()
                            / scale)
-        worst_plain = max(worst_plain, np.abs(_row_jacobian(af, sa, 0, z.tolist(), rho=rho) - Jn).max() / scale)
+        worst_plain = max(worst_plain,
+                          np.abs(_row_jacobian(af, sa, 0, z.tolist(), rho=rho) - Jn).max() / scale)
     assert worst_lagged < 1e-5
     assert worst_plain > 1e-3
 
@@ -129,10 +131,11 @@ def test_single_spec_root_agrees_with_the_batched_root():
     many = InhouseSolver(method="batched").solve_many(specs)
     assert [a.converged for a in one] == [b.converged for b in many]
     assert sum(a.converged for a in one) > 150
-    for a, b in zip(one, many):
+    for a, b in zip(one, many, strict=True):
         if a.converged:
             assert a.fail_reason is None and a.residual_max < 1e-9
-            for k in ("theta_rad", "phi_rad", "psi_rad", "elevator_rad", "aileron_rad", "rudder_rad", "throttle"):
+            for k in ("theta_rad", "phi_rad", "psi_rad", "elevator_rad", "aileron_rad", "rudder_rad",
+                      "throttle"):
                 assert abs(getattr(a, k) - getattr(b, k)) < 1e-9, k
 
 
@@ -169,7 +172,8 @@ def test_analytic_jacobian_of_a_randomised_airframe():
     specs = crosscheck_specs(120, seed=5)
     sa = eq.SpecArrays.from_specs(specs, atmosphere.density_kgpm3)
     idx = np.nonzero(np.isfinite(sa.ground_speed_mps))[0]
-    z = eq.initial_guess(af, sa, sa.rho_kgpm3)[idx] + np.random.default_rng(1).normal(0.0, 0.03, (len(idx), 6))
+    z = (eq.initial_guess(af, sa, sa.rho_kgpm3)[idx]
+         + np.random.default_rng(1).normal(0.0, 0.03, (len(idx), 6)))
     Ja = jac.jacobian_batch(af, sa, z, idx)
     Jn = _central_jacobian(solver, sa, z, idx)
     assert np.max(np.abs(Ja - Jn) / np.abs(Jn).max(axis=(1, 2))[:, None, None]) < 1e-7

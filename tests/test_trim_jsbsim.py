@@ -28,7 +28,7 @@ def test_jsbsim_agrees_with_inhouse(jsb, inhouse):
     specs = random_specs(16, seed=21)
     a, b = jsb.solve_many(specs), inhouse.solve_many(specs)
     assert sum(r.converged for r in b) >= 14
-    for s, ra, rb in zip(specs, a, b):
+    for s, ra, rb in zip(specs, a, b, strict=True):
         assert ra.converged == rb.converged, (s, ra.fail_reason, rb.fail_reason)
         if rb.converged:
             assert_same_trim(ra, rb, label=f"{ra.method} vs {rb.method} at {s}")

@@ -12,7 +12,8 @@ from wind_factory.trim import TrimSpec, make_solver
 from wind_factory.trim.crosscheck import TOLERANCE, abs_difference
 
 DATA = json.loads((Path(__file__).parent / "data" / "trim_reference_cases.json").read_text())
-METHODS = [("inhouse", "root"), ("inhouse", "batched"), ("inhouse", "slsqp"), ("jsbsim", "jsbsim"), ("jsbsim", "root")]
+METHODS = [("inhouse", "root"), ("inhouse", "batched"), ("inhouse", "slsqp"), ("jsbsim", "jsbsim"),
+           ("jsbsim", "root")]
 
 
 def _spec(d):
@@ -44,7 +45,7 @@ def test_the_cases_were_checked_with_todays_tolerances():
 
 
 def test_every_backend_reproduces_the_reference(results):
-    for case, r in zip(DATA["cases"], results):
+    for case, r in zip(DATA["cases"], results, strict=True):
         assert r.converged == case["converged"], (case["name"], r.fail_reason)
         if not case["converged"]:
             assert r.fail_reason
@@ -53,7 +54,8 @@ def test_every_backend_reproduces_the_reference(results):
             continue
         exp = case["expected"]
         for k, t in TOLERANCE.items():
-            assert abs_difference(k, getattr(r, k), exp[k]) <= t, (case["name"], r.method, k, getattr(r, k), exp[k])
+            assert abs_difference(k, getattr(r, k), exp[k]) <= t, (case["name"], r.method, k, getattr(r, k),
+                                                                   exp[k])
         assert r.ground_speed_mps == pytest.approx(exp["ground_speed_mps"], rel=1e-6)
         assert r.throttle == pytest.approx(exp["throttle"], abs=1e-5)
         assert not math.isnan(r.residual_max)

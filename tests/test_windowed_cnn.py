@@ -10,7 +10,8 @@ import torch
 from cnn.windowed import WINDOW_COLUMNS, WindowedCNN, WindowedCNNConfig
 from wind_factory.estimation import wind_triangle
 
-I = {c: i for i, c in enumerate(WINDOW_COLUMNS)}
+COL = {c: i for i, c in enumerate(WINDOW_COLUMNS)}
+DEFAULT_CONFIG = WindowedCNNConfig()
 
 
 def random_windows(n=6, T=100, seed=0):
@@ -21,20 +22,20 @@ def random_windows(n=6, T=100, seed=0):
     V = 25 + 0.5 * g.standard_normal((n, T))
     theta = 0.03 + 0.01 * g.standard_normal((n, T))
     wind = g.uniform(-6, 6, (n, 1, 3)) * np.array([1, 1, 0.2])
-    x[:, I["airspeed_mps"]] = V
-    x[:, I["psi_rad"]] = psi
-    x[:, I["theta_rad"]] = theta
-    x[:, I["phi_rad"]] = 0.02 * g.standard_normal((n, T))
-    x[:, I["v_n_mps"]] = V * np.cos(theta) * np.cos(psi) + wind[..., 0]
-    x[:, I["v_e_mps"]] = V * np.cos(theta) * np.sin(psi) + wind[..., 1]
-    x[:, I["v_d_mps"]] = -V * np.sin(theta) + wind[..., 2]
-    x[:, I["altitude_m"]] = 150 + g.standard_normal((n, T))
-    x[:, I["throttle"]] = 0.6
-    x[:, I["elevator_rad"]] = -0.05
+    x[:, COL["airspeed_mps"]] = V
+    x[:, COL["psi_rad"]] = psi
+    x[:, COL["theta_rad"]] = theta
+    x[:, COL["phi_rad"]] = 0.02 * g.standard_normal((n, T))
+    x[:, COL["v_n_mps"]] = V * np.cos(theta) * np.cos(psi) + wind[..., 0]
+    x[:, COL["v_e_mps"]] = V * np.cos(theta) * np.sin(psi) + wind[..., 1]
+    x[:, COL["v_d_mps"]] = -V * np.sin(theta) + wind[..., 2]
+    x[:, COL["altitude_m"]] = 150 + g.standard_normal((n, T))
+    x[:, COL["throttle"]] = 0.6
+    x[:, COL["elevator_rad"]] = -0.05
     return x
 
 
-def trained_like(cfg=WindowedCNNConfig()):
+def trained_like(cfg=DEFAULT_CONFIG):
     torch.manual_seed(0)
     m = WindowedCNN(cfg)
     with torch.no_grad():
@@ -60,7 +61,7 @@ def test_prior_is_the_wind_triangle():
         m.dense[-1].weight.zero_()
         m.dense[-1].bias.zero_()
         out = m(torch.from_numpy(x)).numpy()
-    c = {k: x[:, i].astype(float) for k, i in I.items()}
+    c = {k: x[:, i].astype(float) for k, i in COL.items()}
     ref = wind_triangle(c["airspeed_mps"], c["v_n_mps"], c["v_e_mps"], c["v_d_mps"], c["phi_rad"],
                         c["theta_rad"], c["psi_rad"]).mean(1)
     assert np.abs(out - ref).max() < 2e-4
@@ -81,14 +82,14 @@ def test_heading_equivariance():
     m = trained_like(WindowedCNNConfig(corrected=("forward", "right", "down")))
     d = math.radians(70)
     y = x.copy()
-    y[:, I["psi_rad"]] = x[:, I["psi_rad"]] + d
-    vn, ve = x[:, I["v_n_mps"]], x[:, I["v_e_mps"]]
-    y[:, I["v_n_mps"]] = math.cos(d) * vn - math.sin(d) * ve
-    y[:, I["v_e_mps"]] = math.sin(d) * vn + math.cos(d) * ve
+    y[:, COL["psi_rad"]] = x[:, COL["psi_rad"]] + d
+    vn, ve = x[:, COL["v_n_mps"]], x[:, COL["v_e_mps"]]
+    y[:, COL["v_n_mps"]] = math.cos(d) * vn - math.sin(d) * ve
+    y[:, COL["v_e_mps"]] = math.sin(d) * vn + math.cos(d) * ve
     with torch.no_grad():
         a, b = m(torch.from_numpy(x)).numpy(), m(torch.from_numpy(y)).numpy()
-    rot = np.stack([math.cos(d) * a[:, 0] - math.sin(d) * a[:, 1], math.sin(d) * a[:, 0] + math.cos(d) * a[:, 1],
-                    a[:, 2]], 1)
+    rot = np.stack([math.cos(d) * a[:, 0] - math.sin(d) * a[:, 1],
+                    math.sin(d) * a[:, 0] + math.cos(d) * a[:, 1], a[:, 2]], 1)
     assert np.abs(b - rot).max() < 1e-4
     # and it is not trivially so: a plain rotation of the input without the output differs
     assert np.abs(b - a).max() > 0.5

@@ -27,7 +27,8 @@ def random_specs(n, seed, lateral=None):
     for i in range(n):
         wh, wd = rng.uniform(0, 8), rng.uniform(0, 2 * math.pi)
         out.append(TrimSpec(airspeed_mps=rng.uniform(22, 35), altitude_m=rng.uniform(100, 2000),
-                            gamma_rad=math.radians(rng.uniform(-4, 10)), track_rad=rng.uniform(0, 2 * math.pi),
+                            gamma_rad=math.radians(rng.uniform(-4, 10)),
+                            track_rad=rng.uniform(0, 2 * math.pi),
                             wind_ned_mps=(wh * math.cos(wd), wh * math.sin(wd), rng.uniform(-2, 2)),
                             lateral=lateral or ("crab" if i % 2 else "sideslip")))
     return out
