@@ -82,8 +82,8 @@ def inversion_columns(input_columns) -> tuple[list[str], str | None]:
     when they are not the set's own."""
     if all(c in input_columns for c in _WIND_STEP):
         return [c for c in MEASURABLE if c in input_columns], None
-    return list(MEASURABLE), ("the input set lacks the GNSS velocity or heading the classical estimators need: "
-                              "they use the autopilot's measurements")
+    return list(MEASURABLE), ("the input set lacks the GNSS velocity or heading the classical estimators "
+                              "need: they use the autopilot's measurements")
 
 
 def classical_predictions(frame, profile=None, *, input_columns=None) -> dict:
@@ -124,7 +124,8 @@ def floor_metrics(truth_frame, profile, *, input_columns=None, scale: float = 1.
     except Exception as exc:
         return {"unavailable": " ".join(str(exc).split())[:200] or type(exc).__name__}
     trusted, why = trusted_columns(truth_frame, use)
-    out = {"rmse_mps": floor_rmse(cov), "noise_scale": float(scale), "measurements": trusted + list(_WIND_STEP)}
+    out = {"rmse_mps": floor_rmse(cov), "noise_scale": float(scale),
+           "measurements": trusted + list(_WIND_STEP)}
     notes = [n for n in (note, why) if n]
     if notes:
         out["note"] = "; ".join(notes)

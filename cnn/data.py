@@ -76,7 +76,8 @@ def _scan(path: Path) -> pl.LazyFrame:
     raise DataError(f"{path}: unsupported file type {path.suffix!r} (expected .parquet or .csv)")
 
 
-def read_table(path: str | Path, *, required: Mapping[str, str], optional: Sequence[str] = ()) -> pl.DataFrame:
+def read_table(path: str | Path, *, required: Mapping[str, str],
+               optional: Sequence[str] = ()) -> pl.DataFrame:
     """Read the ``required`` (and present ``optional``) columns of a Parquet or CSV file.
 
     ``required`` maps column name to kind: ``"numeric"``, ``"integer"``, ``"boolean"`` or
@@ -97,7 +98,8 @@ def read_table(path: str | Path, *, required: Mapping[str, str], optional: Seque
         raise DataError(f"{path}: cannot read table ({_one_line(exc)})") from None
     wanted = set(required) | set(optional)
     derivable = [c for c in GROUND_VELOCITY_COLUMNS if c in wanted and c not in schema]
-    if derivable and all(c in schema for c in ("u_b_mps", "v_b_mps", "w_b_mps", "phi_rad", "theta_rad", "psi_rad")):
+    if derivable and all(c in schema
+                         for c in ("u_b_mps", "v_b_mps", "w_b_mps", "phi_rad", "theta_rad", "psi_rad")):
         # a dataset older than schema version 3: its ground velocity from body velocity and attitude
         lazy = lazy.with_columns([e for e in ground_velocity_exprs() if e.meta.output_name() in derivable])
         schema = lazy.collect_schema()
@@ -109,7 +111,8 @@ def read_table(path: str | Path, *, required: Mapping[str, str], optional: Seque
         raise DataError(f"{path}: cannot read table ({_one_line(exc)})") from None
 
 
-def check_columns(schema: Mapping[str, pl.DataType], *, required: Mapping[str, str], source: str = "table") -> None:
+def check_columns(schema: Mapping[str, pl.DataType], *, required: Mapping[str, str],
+                  source: str = "table") -> None:
     """Raise :class:`DataError` listing missing columns and columns of the wrong kind."""
     missing = [c for c in required if c not in schema]
     wrong = [f"{c} ({schema[c]}, expected {kind})" for c, kind in required.items()
@@ -176,7 +179,8 @@ def load_trim_frame(
         df = df.filter(pl.col(column).cast(pl.String) == value)
     n_filtered = n_before - df.height
     if df.height == 0:
-        raise DataError(f"{path}: no converged rows match " + ", ".join(f"{k}={v}" for k, v in filters.items()))
+        raise DataError(f"{path}: no converged rows match "
+                        + ", ".join(f"{k}={v}" for k, v in filters.items()))
     notes = []
     for column in FILTER_COLUMNS:
         if column in df.columns and column not in filters:
@@ -209,7 +213,8 @@ def load_trim_table(
 ) -> TrimTable:
     """Load converged trims for training as arrays (`load_trim_frame`, then the input and
     output columns as float64)."""
-    df, info = load_trim_frame(path, input_columns=input_columns, output_columns=output_columns, filters=filters)
+    df, info = load_trim_frame(path, input_columns=input_columns, output_columns=output_columns,
+                               filters=filters)
     return TrimTable(
         sample_id=df.get_column(ID_COLUMN).to_numpy(),
         inputs=df.select(list(input_columns)).to_numpy().astype(np.float64, copy=False),

@@ -63,7 +63,8 @@ def model_metadata(model: Any, extra: dict[str, Any] | None = None) -> dict[str,
     meta = {
         "input_columns": columns,
         "output_columns": list(OUTPUT_COLUMNS),
-        "input": f"float32 [N, {len(columns)}], raw SI units (rad, throttle 0-1, m/s, m), columns input_columns",
+        "input": f"float32 [N, {len(columns)}], raw SI units (rad, throttle 0-1, m/s, m), "
+                 "columns input_columns",
         "output": "float32 [N, 3], wind north, east, down in m/s (NED)",
         "frame": getattr(model, "frame_name", "ned"),
         "feature_columns": list(getattr(model, "feature_columns", columns)),

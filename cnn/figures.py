@@ -58,7 +58,7 @@ def save_figures(out_dir: str | Path, history: list[dict[str, Any]], y_true: np.
     idx = np.arange(n)
     fig = Figure(figsize=(10, 7))
     axes = fig.subplots(3, 1, sharex=True)
-    for i, (ax, c) in enumerate(zip(axes, COMPONENTS)):
+    for i, (ax, c) in enumerate(zip(axes, COMPONENTS, strict=True)):
         ax.plot(idx, y_true[:n, i], "-", color="k", lw=1.0, label="actual")
         ax.plot(idx, y_pred[:n, i], ".", color="tab:red", ms=3, label="estimated")
         ax.set_ylabel(f"wind {c} (m/s)")
@@ -69,7 +69,7 @@ def save_figures(out_dir: str | Path, history: list[dict[str, Any]], y_true: np.
 
     fig = Figure(figsize=(12, 4))
     axes = fig.subplots(1, 3)
-    for i, (ax, c) in enumerate(zip(axes, COMPONENTS)):
+    for i, (ax, c) in enumerate(zip(axes, COMPONENTS, strict=True)):
         ax.plot(y_true[:, i], y_pred[:, i], ".", ms=2, alpha=0.5)
         lo = float(min(y_true[:, i].min(), y_pred[:, i].min()))
         hi = float(max(y_true[:, i].max(), y_pred[:, i].max()))

@@ -38,7 +38,8 @@ class FramedEstimator(nn.Module):
         self.frame = _FRAME_CODE[self.frame_name]
         self.columns = columns
         self.feature_columns = feature_names(columns, self.frame_name)
-        replaced = {0: ("psi_rad",), 1: ("v_n_mps", "v_e_mps", "psi_rad"), 2: ("v_n_mps", "v_e_mps", "psi_rad")}
+        replaced = {0: ("psi_rad",), 1: ("v_n_mps", "v_e_mps", "psi_rad"),
+                    2: ("v_n_mps", "v_e_mps", "psi_rad")}
         keep = [i for i, c in enumerate(columns) if c not in replaced[self.frame]]
         self.register_buffer("keep", torch.tensor(keep, dtype=torch.long), persistent=False)
         self.i_vn = columns.index("v_n_mps") if "v_n_mps" in columns else -1
@@ -124,7 +125,8 @@ def _np(model: nn.Module, method: str, *arrays):
     if not isinstance(model, FramedEstimator):
         return arrays[-1]
     with torch.no_grad():
-        out = getattr(model, method)(*(torch.from_numpy(np.ascontiguousarray(a, dtype=np.float64)) for a in arrays))
+        out = getattr(model, method)(*(torch.from_numpy(np.ascontiguousarray(a, dtype=np.float64))
+                                       for a in arrays))
     return out.numpy()
 
 

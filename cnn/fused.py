@@ -56,7 +56,8 @@ class _FusedHeading(nn.Module):
             g = torch.zeros(k, 5, dtype=torch.float64)             # (vn, ve, vn, ve, 0)
             g[framed.i_vn, 0] = g[framed.i_vn, 2] = 1.0
             g[framed.i_ve, 1] = g[framed.i_ve, 3] = 1.0
-            pair = torch.tensor([[1.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.0, 1.0], [0.0, 0.0]], dtype=torch.float64)
+            pair = torch.tensor([[1.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.0, 1.0], [0.0, 0.0]],
+                                dtype=torch.float64)
             w1r = pair @ w1r                                       # (c vn, s ve, -s vn, c ve, 0) -> layer 1
         else:
             g = torch.zeros(k, 2, dtype=torch.float64)
@@ -76,7 +77,8 @@ class _FusedHeading(nn.Module):
             pick = torch.tensor([0, 0, 1, 1, 2])                   # (f, f, r, r, d) x (c, s, -s, c, 1)
             self.register_buffer("wo", wo_d[pick].T.contiguous().float())
             self.register_buffer("bo", bo_d[pick].float())
-            self.register_buffer("t", torch.tensor([[1.0, 0, 0], [0, 1.0, 0], [1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0]]))
+            self.register_buffer("t", torch.tensor([[1.0, 0, 0], [0, 1.0, 0], [1.0, 0, 0], [0, 1.0, 0],
+                                                    [0, 0, 1.0]]))
         else:
             self.register_buffer("wo", wo_d.T.contiguous().float())
             self.register_buffer("bo", bo_d.float())
@@ -86,7 +88,7 @@ class _FusedHeading(nn.Module):
         cs = torch.sin(torch.matmul(x, self.e) + self.phase)
         rot = cs * torch.matmul(x, self.g) if self.heading else cs
         h = torch.relu(torch.addmm(self.b1, torch.cat([x, rot], 1), self.w1))
-        for w, b in zip(self.hidden_w, self.hidden_b):
+        for w, b in zip(self.hidden_w, self.hidden_b, strict=True):
             h = torch.relu(torch.addmm(b, h, w))
         out = torch.addmm(self.bo, h, self.wo)
         if self.heading:

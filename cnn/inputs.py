@@ -68,9 +68,11 @@ class InputSet:
 
 INPUT_SETS: dict[str, InputSet] = {s.name: s for s in (
     InputSet("paper", tuple(INPUT_COLUMNS), "ned",
-             "the paper's 8 inputs (controls, airspeed, altitude, ground flight-path angle, u_b); no heading"),
+             "the paper's 8 inputs (controls, airspeed, altitude, ground flight-path angle, u_b); "
+             "no heading"),
     InputSet("autopilot", _AUTOPILOT, "heading",
-             "what a fixed-wing autopilot logs: TAS, GNSS velocity NED, roll, pitch, heading, altitude, controls"),
+             "what a fixed-wing autopilot logs: TAS, GNSS velocity NED, roll, pitch, heading, altitude, "
+             "controls"),
     InputSet("autopilot_no_airspeed", tuple(c for c in _AUTOPILOT if c != "airspeed_mps"), "heading",
              "autopilot without an airspeed sensor"),
     InputSet("autopilot_no_heading", tuple(c for c in _AUTOPILOT if c != "psi_rad"), "track",
@@ -107,5 +109,6 @@ def feature_names(columns, frame: str) -> list[str]:
     has_psi = "psi_rad" in columns
     extra = {"ned": ["sin_psi", "cos_psi"] if has_psi else [],
              "heading": ["v_fwd_mps", "v_right_mps"],
-             "track": ["v_h_mps"] + (["sin_psi_minus_track", "cos_psi_minus_track"] if has_psi else [])}[frame]
+             "track": ["v_h_mps"]
+             + (["sin_psi_minus_track", "cos_psi_minus_track"] if has_psi else [])}[frame]
     return kept + extra

@@ -245,7 +245,8 @@ class WindCNN1D(_Standardized):
         convs = [nn.Conv1d(g, g * config.conv1_filters, config.conv1_kernel, stride=1, groups=g)]
         c_in = config.conv1_filters
         for c_out in config.conv_filters:
-            convs.append(nn.Conv1d(g * c_in, g * c_out, config.conv_kernel, stride=config.conv_stride, groups=g))
+            convs.append(nn.Conv1d(g * c_in, g * c_out, config.conv_kernel, stride=config.conv_stride,
+                                   groups=g))
             c_in = c_out
         self.convs = nn.ModuleList(convs)
         lengths = config.lengths()
@@ -324,7 +325,8 @@ class WindMLP(_Standardized):
         self.groups = g
         self.outputs_per_network = config.outputs_per_network
         sizes = [config.n_inputs, *config.hidden]
-        self.hidden = nn.ModuleList([GroupedLinear(a, b, g) for a, b in zip(sizes[:-1], sizes[1:])])
+        self.hidden = nn.ModuleList([GroupedLinear(a, b, g)
+                                     for a, b in zip(sizes[:-1], sizes[1:], strict=False)])
         self.out = GroupedLinear(sizes[-1], config.outputs_per_network, g)
 
     @torch.jit.ignore
@@ -370,7 +372,8 @@ def stack_networks(networks: list[WindCNN1D]) -> WindCNN1D:
             raise ValueError("stack_networks takes single-output networks")
         if net.config.to_dict() != base.to_dict():
             raise ValueError("networks differ in architecture")
-        if not (torch.equal(net.input_mean, networks[0].input_mean) and torch.equal(net.input_std, networks[0].input_std)):
+        if not (torch.equal(net.input_mean, networks[0].input_mean)
+                and torch.equal(net.input_std, networks[0].input_std)):
             raise ValueError("networks differ in input standardisation")
     g = len(networks)
     model = WindCNN1D(CNNConfig(**{**base.to_dict(), "outputs": "per-component", "n_outputs": g,

@@ -21,7 +21,8 @@ __all__ = ["NoisySplit", "EXTRA_COLUMNS", "unperturbed_inputs"]
 EXTRA_COLUMNS: tuple[str, ...] = (
     "airspeed_mps", "v_n_mps", "v_e_mps", "v_d_mps", "phi_rad", "theta_rad", "psi_rad", "altitude_m",
     "elevator_rad", "aileron_rad", "rudder_rad", "throttle", "gamma_rad", "track_rad", "ground_speed_mps",
-    "u_b_mps", "v_b_mps", "w_b_mps", "alpha_rad", "beta_rad", "lateral_mode", "aircraft", "backend", "fidelity")
+    "u_b_mps", "v_b_mps", "w_b_mps", "alpha_rad", "beta_rad", "lateral_mode", "aircraft", "backend",
+    "fidelity")
 
 _DERIVED_FROM = {"gamma_rad": ("v_n_mps", "v_e_mps", "v_d_mps"), "track_rad": ("v_n_mps", "v_e_mps"),
                  "ground_speed_mps": ("v_n_mps", "v_e_mps", "v_d_mps"),
@@ -48,9 +49,10 @@ class NoisySplit:
     _cache: dict = field(default_factory=dict, repr=False)
 
     @classmethod
-    def from_frame(cls, frame: pl.DataFrame, masks: dict, profile, seed: int, scale: float = 1.0) -> "NoisySplit":
-        return cls({k: frame.filter(pl.Series(m)) for k, m in masks.items()}, load_profile(profile), int(seed),
-                   float(scale))
+    def from_frame(cls, frame: pl.DataFrame, masks: dict, profile, seed: int,
+                   scale: float = 1.0) -> "NoisySplit":
+        return cls({k: frame.filter(pl.Series(m)) for k, m in masks.items()}, load_profile(profile),
+                   int(seed), float(scale))
 
     def frame(self, part: str, *labels, scale: float | None = None) -> pl.DataFrame:
         """Part ``part`` with the noise of draw ``labels`` (default: the part's name) at
@@ -68,7 +70,8 @@ class NoisySplit:
         return self._cache[key]
 
     def describe(self) -> dict:
-        return {"profile": self.profile.name, "path": self.profile.path, "seed": self.seed, "scale": self.scale,
+        return {"profile": self.profile.name, "path": self.profile.path, "seed": self.seed,
+                "scale": self.scale,
                 "train": "fresh draw each epoch, seed derive_seed(seed, 'train', epoch)",
                 "eval": "fixed draws, seeds derive_seed(seed, 'val') and derive_seed(seed, 'test')",
                 "terms": self.profile.to_dict()["terms"]}

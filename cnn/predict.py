@@ -50,7 +50,8 @@ def predict_table(model_path: str | Path, data_path: str | Path, *, batch_size: 
     try:
         model = load_exported(model_path, threads=threads)
     except Exception as exc:
-        raise DataError(f"{model_path}: cannot load model ({str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__})") from None
+        why = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise DataError(f"{model_path}: cannot load model ({why})") from None
     inputs = model.input_columns or list(INPUT_COLUMNS)
     df = read_table(data_path, required={c: "numeric" for c in inputs}, optional=(ID_COLUMN,))
     x = df.select([pl.col(c).cast(pl.Float64) for c in inputs]).to_numpy()
@@ -95,7 +96,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
     if n_bad:
-        print(f"{PROG}: note: {n_bad} rows with missing or non-finite inputs predicted as NaN", file=sys.stderr)
+        print(f"{PROG}: note: {n_bad} rows with missing or non-finite inputs predicted as NaN",
+              file=sys.stderr)
     print(f"{PROG}: wrote {df.height} predictions to {out}")
     return 0
 

@@ -83,7 +83,8 @@ def make_synthetic_trims(n_rows: int, *, seed: int = 0, failed_fraction: float =
         **cols,
     }
     data["v_n_mps"], data["v_e_mps"], data["v_d_mps"] = body_to_ned_components(
-        data["u_b_mps"], data["v_b_mps"], data["w_b_mps"], data["phi_rad"], data["theta_rad"], data["psi_rad"])
+        data["u_b_mps"], data["v_b_mps"], data["w_b_mps"], data["phi_rad"], data["theta_rad"],
+        data["psi_rad"])
     for c in ("elevator_rad", "aileron_rad", "rudder_rad", "throttle", "alpha_rad"):
         data[c] = np.where(converged, data[c], np.nan)
     missing = [c for c in TRIM_SCHEMA if c not in data]

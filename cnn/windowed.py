@@ -43,7 +43,8 @@ __all__ = ["WINDOW_COLUMNS", "OUTPUT_COLUMNS", "WindowedCNNConfig", "WindowedCNN
 
 #: raw input channels, in order (the issue-11 'autopilot' input set's columns)
 WINDOW_COLUMNS: tuple[str, ...] = ("airspeed_mps", "v_n_mps", "v_e_mps", "v_d_mps", "phi_rad", "theta_rad",
-                                   "psi_rad", "altitude_m", "elevator_rad", "aileron_rad", "rudder_rad", "throttle")
+                                   "psi_rad", "altitude_m", "elevator_rad", "aileron_rad", "rudder_rad",
+                                   "throttle")
 OUTPUT_COLUMNS: tuple[str, ...] = ("wind_n_mps", "wind_e_mps", "wind_d_mps")
 #: features after the heading frame: V, v_fwd, v_right, v_d, phi, theta, sin dpsi, cos dpsi,
 #: altitude, 3 deflections, throttle, and the per-sample triangle (fwd, right, down)
@@ -64,7 +65,8 @@ class WindowedCNNConfig:
     def __post_init__(self) -> None:
         object.__setattr__(self, "corrected", tuple(self.corrected))
         if not self.corrected or any(c not in ("forward", "right", "down") for c in self.corrected):
-            raise ValueError(f"corrected must name components among forward, right, down, got {self.corrected}")
+            raise ValueError(f"corrected must name components among forward, right, down, "
+                             f"got {self.corrected}")
         object.__setattr__(self, "conv_filters", tuple(int(f) for f in self.conv_filters))
         object.__setattr__(self, "conv_strides", tuple(int(s) for s in self.conv_strides))
         if self.n_channels != len(WINDOW_COLUMNS):
@@ -102,11 +104,12 @@ class WindowedCNN(nn.Module):
         self.register_buffer("correction_mask", torch.tensor(mask))
         layers: list[nn.Module] = []
         c_in = N_FEATURES
-        for f, s in zip(config.conv_filters, config.conv_strides):
+        for f, s in zip(config.conv_filters, config.conv_strides, strict=True):
             layers += [nn.Conv1d(c_in, f, config.conv_kernel, stride=s), nn.ReLU()]
             c_in = f
         self.convs = nn.Sequential(*layers)
-        self.dense = nn.Sequential(nn.Linear(c_in, config.dense_units), nn.ReLU(), nn.Linear(config.dense_units, 3))
+        self.dense = nn.Sequential(nn.Linear(c_in, config.dense_units), nn.ReLU(),
+                                   nn.Linear(config.dense_units, 3))
 
     # ----------------------------------------------------------------------------------
     @staticmethod
@@ -127,7 +130,8 @@ class WindowedCNN(nn.Module):
         t_fwd = v_fwd - V * ct * cd
         t_right = v_right - V * ct * sd
         t_down = vd + V * torch.sin(theta)
-        feats = torch.stack([V, v_fwd, v_right, vd, phi, theta, sd, cd, h, de, da, dr, thr, t_fwd, t_right, t_down], 1)
+        feats = torch.stack([V, v_fwd, v_right, vd, phi, theta, sd, cd, h, de, da, dr, thr,
+                             t_fwd, t_right, t_down], 1)
         prior = torch.stack([t_fwd.mean(-1), t_right.mean(-1), t_down.mean(-1)], 1)
         return feats, prior, c, s
 
