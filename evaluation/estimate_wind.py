@@ -101,11 +101,12 @@ def ekf_columns(frames: list[pl.DataFrame]) -> list[dict[str, np.ndarray]]:
         a[:f.height] = f.select(cols).to_numpy()
         return a
     t = np.stack([pad(f, ["time_s"])[:, 0] for f in frames])
-    for row, f in zip(t, frames):      # a clock that goes on over the padding (skipped samples)
+    for row, f in zip(t, frames, strict=True):      # a clock that goes on over the padding (skipped samples)
         dt = np.median(np.diff(row[:f.height])) if f.height > 1 else 1.0
         row[f.height:] = row[f.height - 1] + dt * np.arange(1, T - f.height + 1)
     v = np.stack([pad(f, ["v_n_mps", "v_e_mps", "v_d_mps"]) for f in frames])
-    other = [np.stack([pad(f, [c])[:, 0] for f in frames]) for c in ("airspeed_mps", "phi_rad", "theta_rad", "psi_rad")]
+    other = [np.stack([pad(f, [c])[:, 0] for f in frames])
+             for c in ("airspeed_mps", "phi_rad", "theta_rad", "psi_rad")]
     res = {m: run_wind_ekf(t, v, *other, PRESETS[p]) for m, p in EKF_METHODS.items()}
     return [{m: w[i, :f.height] for m, w in res.items()} for i, f in enumerate(frames)]
 
@@ -152,13 +153,13 @@ def estimate_flight(f: pl.DataFrame, pieces: list[Segment], models: list[Model],
         row = {"flight_id": s.flight_id, "t_start_s": s.t_start_s, "t_end_s": s.t_end_s}
         for method, w in per_sample.items():
             mean = np.nanmean(w[sl], axis=0) if np.isfinite(w[sl]).any() else np.full(3, np.nan)
-            for c, v in zip(COMPONENTS, mean):
+            for c, v in zip(COMPONENTS, mean, strict=False):
                 row[f"wind_{c}_mps_{method}"] = float(v)
         for method, w in win.items():
-            for c, v in zip(COMPONENTS, w[j]):
+            for c, v in zip(COMPONENTS, w[j], strict=False):
                 row[f"wind_{c}_mps_{method}"] = float(v)
         for k, w in truth.items():
-            for c, v in zip(COMPONENTS, w[sl].mean(0)):
+            for c, v in zip(COMPONENTS, w[sl].mean(0), strict=True):
                 row[f"{k}_{c}_mps"] = float(v)
         rows.append(row)
     return rows
@@ -182,7 +183,8 @@ def build_parser() -> Parser:
     p.add_argument("--noise-seed", type=int, default=0, help="noise seed (default 0)")
     p.add_argument("--segment-s", type=positive_float, default=30.0, help="piece length [s] (default 30)")
     p.add_argument("--mapping", default=None, help="ULog mapping file (default: the bundled fixed-wing one)")
-    p.add_argument("--figure-flight", type=int, default=None, help="flight shown in the figure (default: the first)")
+    p.add_argument("--figure-flight", type=int, default=None,
+                   help="flight shown in the figure (default: the first)")
     return p
 
 
@@ -200,7 +202,7 @@ def main(argv: list[str] | None = None) -> int:
         figure_data = None
         all_flights = list(flights(df))
         ekfs = ekf_columns([f for _, f in all_flights])
-        for (fid, f), ekf in zip(all_flights, ekfs):
+        for (fid, f), ekf in zip(all_flights, ekfs, strict=True):
             rate = log_rate_hz(f)
             dt = 1.0 / rate
             segs, mask = detect_flight(f, DetectorConfig())
@@ -217,7 +219,8 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write(f"estimate_wind: error: {' '.join(str(exc).split())}\n")
         return 2
     if not rows:
-        sys.stderr.write(f"estimate_wind: error: no steady segment of {args.segment_s:g} s found in {args.log}\n")
+        sys.stderr.write(f"estimate_wind: error: no steady segment of {args.segment_s:g} s found in "
+                         f"{args.log}\n")
         return 2
     seg = pl.DataFrame(rows)
     detection = (score(np.concatenate(detected), np.concatenate(settled), dt, n_segments).to_dict()
@@ -225,10 +228,11 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     with atomic_path(out / "segments.parquet") as tmp:
         seg.write_parquet(tmp)
-    info = {"log": str(args.log), "models": [str(m) for m in args.model], "noise": args.noise if simulated else None,
+    info = {"log": str(args.log), "models": [str(m) for m in args.model],
+            "noise": args.noise if simulated else None,
             "noise_seed": args.noise_seed if simulated else None, "segment_s": args.segment_s,
-            "detector": DetectorConfig().to_dict(), "detection": detection, "wall_s": time.perf_counter() - t0,
-            "flights": int(df["flight_id"].n_unique())}
+            "detector": DetectorConfig().to_dict(), "detection": detection,
+            "wall_s": time.perf_counter() - t0, "flights": int(df["flight_id"].n_unique())}
     report = write_report(out, seg, info, figure_data)
     print(report["summary"])
     return 0

@@ -36,13 +36,13 @@ def save_figures(out: Path, report, arrays: dict, *, dpi: int = 110) -> list[Pat
     methods = list(dict.fromkeys(r.method for r in report.results))
     fig = Figure(figsize=(13, 4))
     axes = fig.subplots(1, 3)
-    for ax, c in zip(axes, COMPONENTS):
+    for ax, c in zip(axes, COMPONENTS, strict=True):
         for m in methods:
             pts = [(r.noise_scale, r.rmse_mps[c]) for r in report.results if r.method == m]
-            ax.plot(*zip(*pts), "o-", label=m, ms=3)
+            ax.plot(*zip(*pts, strict=True), "o-", label=m, ms=3)
         fl = [(f.noise_scale, f.rmse_mps[c]) for f in report.floor if f.rmse_mps]
         if fl:
-            ax.plot(*zip(*fl), "k--", label="floor")
+            ax.plot(*zip(*fl, strict=True), "k--", label="floor")
         ax.set(xlabel=f"noise scale ({report.noise})", ylabel=f"RMSE {c} (m/s)",
                title=f"wind {c}")
         ax.set_yscale("symlog", linthresh=0.05)
@@ -58,13 +58,14 @@ def save_figures(out: Path, report, arrays: dict, *, dpi: int = 110) -> list[Pat
         mid = 0.5 * (edges[1:] + edges[:-1])
         fig = Figure(figsize=(13, 4))
         axes = fig.subplots(1, 3)
-        for i, (ax, c) in enumerate(zip(axes, COMPONENTS)):
+        for i, (ax, c) in enumerate(zip(axes, COMPONENTS, strict=True)):
             for m, e in errs.items():
-                vals = [np.sqrt(np.mean(e[(h >= lo) & (h < hi), i] ** 2)) if np.any((h >= lo) & (h < hi)) else np.nan
-                        for lo, hi in zip(edges[:-1], edges[1:])]
+                vals = [np.sqrt(np.mean(e[(h >= lo) & (h < hi), i] ** 2))
+                        if np.any((h >= lo) & (h < hi)) else np.nan
+                        for lo, hi in zip(edges[:-1], edges[1:], strict=False)]
                 ax.plot(mid, vals, "o-", ms=3, label=m)
-            ax.set(xlabel="true heading (deg)", ylabel=f"RMSE {c} (m/s)", title=f"wind {c}, noise scale {s:g}",
-                   xticks=np.arange(0, 361, 60))
+            ax.set(xlabel="true heading (deg)", ylabel=f"RMSE {c} (m/s)",
+                   title=f"wind {c}, noise scale {s:g}", xticks=np.arange(0, 361, 60))
             ax.set_yscale("symlog", linthresh=0.05)
         axes[0].legend(fontsize=7)
         save(fig, "error_vs_heading.png")

@@ -105,8 +105,10 @@ def goals(rep: Report) -> list[Goal]:
 
     def le(name, k):
         return Goal(name, c[k], t[k], c[k] <= t[k] + 1e-3, abs(c[k] - t[k]) <= 1e-3)
-    return [le("windowed CNN <= wind triangle, north", "north"), le("windowed CNN <= wind triangle, east", "east"),
-            Goal("windowed CNN <= 1/3 wind triangle, down", c["down"], t["down"] / 3, c["down"] <= t["down"] / 3),
+    return [le("windowed CNN <= wind triangle, north", "north"),
+            le("windowed CNN <= wind triangle, east", "east"),
+            Goal("windowed CNN <= 1/3 wind triangle, down", c["down"], t["down"] / 3,
+                 c["down"] <= t["down"] / 3),
             Goal("windowed CNN horizontal RMSE <= 0.5 m/s", c["horizontal"], 0.5, c["horizontal"] <= 0.5),
             Goal("windowed CNN vertical RMSE <= 0.3 m/s", c["down"], 0.3, c["down"] <= 0.3)]
 
@@ -115,12 +117,13 @@ def markdown(rep: Report) -> str:
     i = rep.info
     lines = [f"# Wind per steady segment: {i['log']}", "",
              f"{i['flights']} flight(s), {i['pieces']} pieces of "
-             f"{i['segment_s']:g} s; noise: {i['noise']} (seed {i['noise_seed']}); models: {i['models'] or 'none'}.", ""]
+             f"{i['segment_s']:g} s; noise: {i['noise']} (seed {i['noise_seed']}); "
+             f"models: {i['models'] or 'none'}.", ""]
     if i.get("detection"):
         d = i["detection"]
-        lines += [f"Segment detection against the mission's settled straight legs: precision {d['precision']:.3f}, "
-                  f"recall {d['recall']:.3f} ({d['segments']} segments, {d['detected_s']:.0f} s detected, "
-                  f"{d['settled_s']:.0f} s settled).", ""]
+        lines += [f"Segment detection against the mission's settled straight legs: "
+                  f"precision {d['precision']:.3f}, recall {d['recall']:.3f} ({d['segments']} segments, "
+                  f"{d['detected_s']:.0f} s detected, {d['settled_s']:.0f} s settled).", ""]
     for truth, title in (("true_wind_steady", "against the steady wind"),
                          ("true_wind", "against the piece's mean total wind (steady + turbulence)")):
         sc = [s for s in rep.scores if s.truth == truth]
@@ -132,18 +135,18 @@ def markdown(rep: Report) -> str:
                   f"{s.rmse_mps['down']:.3f} | {s.rmse_mps['horizontal']:.3f} |" for s in sc]
         if truth == "true_wind_steady" and rep.floor_rmse_mps:
             f = rep.floor_rmse_mps
-            lines.append(f"| *turbulence floor* (mean turbulence over a piece) | | {f['north']:.3f} | {f['east']:.3f} | "
-                         f"{f['down']:.3f} | {f['horizontal']:.3f} |")
+            lines.append(f"| *turbulence floor* (mean turbulence over a piece) | | {f['north']:.3f} | "
+                         f"{f['east']:.3f} | {f['down']:.3f} | {f['horizontal']:.3f} |")
         lines.append("")
-    lines += ["Horizontal-only estimators (the 2-D EKFs, EKF2's logged wind) are scored on down as an estimate "
-              "of 0 m/s.", ""]
+    lines += ["Horizontal-only estimators (the 2-D EKFs, EKF2's logged wind) are scored on down as an "
+              "estimate of 0 m/s.", ""]
     if rep.goals:
-        lines += ["## Goals (issue 12, windowed CNN against the steady wind)", "", "| goal | value | target | met |",
-                  "|---|---|---|---|"]
+        lines += ["## Goals (issue 12, windowed CNN against the steady wind)", "",
+                  "| goal | value | target | met |", "|---|---|---|---|"]
         lines += [f"| {g.name} | {g.value:.3f} | {g.target:.3f} | {g.verdict} |" for g in rep.goals]
         if any(g.tie for g in rep.goals):
-            lines += ["", "tie: equal within 1 mm/s - the windowed CNN corrects the vertical only, so its horizontal "
-                      "estimate is the wind triangle's on the same samples."]
+            lines += ["", "tie: equal within 1 mm/s - the windowed CNN corrects the vertical only, so its "
+                      "horizontal estimate is the wind triangle's on the same samples."]
         lines.append("")
     return "\n".join(lines)
 
@@ -156,7 +159,7 @@ def figure(path: Path, data, rep: Report) -> None:
     t = f["time_s"].to_numpy()
     fig, axes = plt.subplots(3, 1, figsize=(11, 8), sharex=True)
     methods = methods_of(pl.DataFrame(rows)) if rows else []
-    for ax, c in zip(axes, COMPONENTS):
+    for ax, c in zip(axes, COMPONENTS, strict=True):
         for s in segs:
             ax.axvspan(s.t_start_s, s.t_end_s, color="0.9", lw=0)
         if f"true_wind_{c}_mps" in f.columns:
@@ -171,7 +174,8 @@ def figure(path: Path, data, rep: Report) -> None:
             ax.plot(xs, ys, lw=2, color=f"C{k}", label=m)
         ax.set_ylabel(f"wind {NAMES[c]} [m/s]")
     axes[0].legend(loc="upper right", fontsize=7, ncol=3)
-    axes[0].set_title(f"flight {fid}: estimates per {rep.info['segment_s']:g}-s piece of the detected segments (shaded)")
+    axes[0].set_title(f"flight {fid}: estimates per {rep.info['segment_s']:g}-s piece of the detected "
+                      "segments (shaded)")
     axes[-1].set_xlabel("time [s]")
     fig.tight_layout()
     with atomic_path(path) as tmp:

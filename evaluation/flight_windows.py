@@ -24,6 +24,7 @@ TOTAL_WIND = ("true_wind_n_mps", "true_wind_e_mps", "true_wind_d_mps")
 #: what a window's target is: the mean of the total wind it flew through (steady plus
 #: turbulence: what its signals carry), or of the steady wind alone
 TARGETS = {"total": TOTAL_WIND, "steady": STEADY_WIND}
+DEFAULT_DETECTOR = DetectorConfig()
 
 
 def log_rate_hz(f: pl.DataFrame) -> float:
@@ -34,7 +35,8 @@ def log_rate_hz(f: pl.DataFrame) -> float:
 def block_factor(log_rate: float, model_rate: float) -> int:
     k = log_rate / model_rate
     if abs(k - round(k)) > 1e-6 or round(k) < 1:
-        raise ValueError(f"the log rate ({log_rate:g} Hz) must be an integer multiple of the model's ({model_rate:g} Hz)")
+        raise ValueError(f"the log rate ({log_rate:g} Hz) must be an integer multiple of the model's "
+                         f"({model_rate:g} Hz)")
     return int(round(k))
 
 
@@ -60,7 +62,7 @@ class FlightWindows:
 
 
 def prepare_flight(f: pl.DataFrame, model_rate_hz: float, segments: list[Segment] | None = None,
-                   detector: DetectorConfig = DetectorConfig(), target: str = "total") -> FlightWindows:
+                   detector: DetectorConfig = DEFAULT_DETECTOR, target: str = "total") -> FlightWindows:
     """One flight (sorted by time) at the model rate, with its detected segments."""
     k = block_factor(log_rate_hz(f), model_rate_hz)
     x = np.stack([f[c].to_numpy().astype(float) for c in WINDOW_COLUMNS])
@@ -90,11 +92,13 @@ def windows(fw: FlightWindows, n: int, stride: int, spans: list[tuple[int, int]]
     C = fw.x.shape[0]
     X = np.stack(xs) if xs else np.zeros((0, C, n))
     y = (np.stack(ys) if ys else np.zeros((0, 3))) if fw.target_wind is not None else None
-    return X.astype(np.float32), (None if y is None else y.astype(np.float32)), np.asarray(idx, dtype=np.int64)
+    return (X.astype(np.float32), (None if y is None else y.astype(np.float32)),
+            np.asarray(idx, dtype=np.int64))
 
 
 def dataset(df: pl.DataFrame, model_rate_hz: float, n: int, stride: int,
-            detector: DetectorConfig = DetectorConfig(), target: str = "total") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            detector: DetectorConfig = DEFAULT_DETECTOR,
+            target: str = "total") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Training windows of every flight of ``df``: (X, y, flight id per window)."""
     X, Y, F = [], [], []
     for fid, f in flights(df):

@@ -29,8 +29,8 @@ def _floor(report: dict, scale: float) -> dict | None:
 
 def _name(path: Path, report: dict) -> str:
     d = report["data"]
-    return (f"{path.parent.name}: {report['model'].get('inputs')} / {report['model']['frame']} frame, trained "
-            f"{report['model'].get('trained_noise')}, data {','.join(d.get('backend') or ['?'])} "
+    return (f"{path.parent.name}: {report['model'].get('inputs')} / {report['model']['frame']} frame, "
+            f"trained {report['model'].get('trained_noise')}, data {','.join(d.get('backend') or ['?'])} "
             f"{','.join(d.get('lateral_mode') or ['?'])}")
 
 
@@ -52,9 +52,11 @@ def check(path: Path) -> list[str]:
         checks = [("CNN <= 1.25 x floor per component", all(x <= 1.25 for x in ratio),
                    " / ".join(f"{x:.2f}" for x in ratio)),
                   ("down <= 0.3 m/s", c["down"] <= 0.3, f"{c['down']:.3f}"),
-                  ("north, east no worse than wind_triangle", c["north"] <= t["north"] and c["east"] <= t["east"],
+                  ("north, east no worse than wind_triangle",
+                   c["north"] <= t["north"] and c["east"] <= t["east"],
                    f"{c['north']:.3f} / {c['east']:.3f} vs {t['north']:.3f} / {t['east']:.3f}"),
-                  ("down <= 1/3 of wind_triangle", c["down"] <= t["down"] / 3, f"{c['down']:.3f} vs {t['down']:.3f}")]
+                  ("down <= 1/3 of wind_triangle", c["down"] <= t["down"] / 3,
+                   f"{c['down']:.3f} vs {t['down']:.3f}")]
         for label, ok, val in checks:
             lines.append(f"- goal 2 {'MET' if ok else 'MISSED'} ({name}): {label}: {val}")
     if not lines:

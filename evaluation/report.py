@@ -44,7 +44,8 @@ from wind_factory.sensors import apply_noise, derive_seed, load_profile
 __all__ = ["MethodResult", "FloorResult", "SectorResult", "Report", "evaluate", "main", "METHODS"]
 
 PROG = "wf-evaluate-estimators"
-METHODS: tuple[str, ...] = ("cnn", "wind_triangle", "wind_triangle_ideal", "model_inversion", "ols", "train_mean")
+METHODS: tuple[str, ...] = ("cnn", "wind_triangle", "wind_triangle_ideal", "model_inversion", "ols",
+                            "train_mean")
 
 
 @dataclass
@@ -183,7 +184,8 @@ def evaluate(data: str | Path, model_path: str | Path, *, noise: str = "typical"
             if m not in preds:
                 continue
             em_ = error_metrics(y_te, preds[m])
-            results.append(MethodResult(m, s, em_["rmse_mps"], em_["mae_mps"], em_["bias_mps"], em_["n_samples"]))
+            results.append(MethodResult(m, s, em_["rmse_mps"], em_["mae_mps"], em_["bias_mps"],
+                                        em_["n_samples"]))
             errors_by_scale[s][m] = preds[m] - y_te
             if heading is not None:
                 sec = sector_rmse(heading, preds[m] - y_te, width_deg=sector_deg)
@@ -198,10 +200,13 @@ def evaluate(data: str | Path, model_path: str | Path, *, noise: str = "typical"
         uses=uses,
         data={"path": str(data), "rows_used": int(df.height), "n_test": int(test.height),
               "n_train": int(train.height), "split": str(split_path),
-              "lateral_mode": sorted(set(test.get_column("lateral_mode").to_list())) if "lateral_mode" in test.columns else None,
-              "backend": sorted(set(test.get_column("backend").to_list())) if "backend" in test.columns else None},
+              "lateral_mode": (sorted(set(test.get_column("lateral_mode").to_list()))
+                               if "lateral_mode" in test.columns else None),
+              "backend": (sorted(set(test.get_column("backend").to_list()))
+                          if "backend" in test.columns else None)},
         model={"path": str(model_path), "input_columns": columns, "frame": meta.get("frame", "ned"),
-               "inputs": meta.get("inputs"), "trained_noise": meta.get("noise"), "trained_on": meta.get("trained_on")},
+               "inputs": meta.get("inputs"), "trained_noise": meta.get("noise"),
+               "trained_on": meta.get("trained_on")},
         noise_profile={**profile.to_dict(), "seed": int(noise_seed), "scales": [float(s) for s in scales]},
         timing=timing, notes=notes)
     return report, {"errors": errors_by_scale, "heading": heading}
@@ -216,10 +221,10 @@ def markdown(report: Report) -> str:
     to the floor and to the wind triangle; the heading-sector spread."""
     scales = report.noise_profile["scales"]
     lines = [f"# Wind estimators on {report.data['path']}", "",
-             f"Model `{report.model['path']}` ({report.model['inputs'] or '?'} inputs, {report.model['frame']} "
-             f"frame, trained with noise `{report.model['trained_noise']}`); test rows {report.data['n_test']} "
-             f"(split {report.data['split']}); lateral mode {report.data['lateral_mode']}, backend "
-             f"{report.data['backend']}.", "",
+             f"Model `{report.model['path']}` ({report.model['inputs'] or '?'} inputs, "
+             f"{report.model['frame']} frame, trained with noise `{report.model['trained_noise']}`); "
+             f"test rows {report.data['n_test']} (split {report.data['split']}); "
+             f"lateral mode {report.data['lateral_mode']}, backend {report.data['backend']}.", "",
              f"Noise profile `{report.noise}` (seed {report.noise_profile['seed']}), scales {scales}. "
              f"RMSE in m/s per component (north / east / down / all).", "",
              "| method | " + " | ".join(f"scale {s:g}" for s in scales) + " |",
@@ -244,7 +249,8 @@ def markdown(report: Report) -> str:
         if cnn and f and f.rmse_mps and all(f.rmse_mps[c] > 0 for c in COMPONENTS):
             parts.append("floor " + " / ".join(f"{cnn.rmse_mps[c] / f.rmse_mps[c]:.2f}" for c in COMPONENTS))
         if cnn and tri:
-            parts.append("triangle " + " / ".join(f"{cnn.rmse_mps[c] / tri.rmse_mps[c]:.2f}" for c in COMPONENTS))
+            parts.append("triangle "
+                         + " / ".join(f"{cnn.rmse_mps[c] / tri.rmse_mps[c]:.2f}" for c in COMPONENTS))
         if parts:
             lines.append(f"- scale {s:g}: " + "; ".join(parts))
     lines += ["", "Heading sectors: largest |sector RMSE / all-heading RMSE - 1| (horizontal = north and "
@@ -300,8 +306,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{PROG}: error: --noise-scale: every scale must be a finite number >= 0", file=sys.stderr)
         return 2
     try:
-        report, arrays = evaluate(a.data, a.model, noise=a.noise, scales=a.noise_scale, noise_seed=a.noise_seed,
-                                  split_path=a.split, sector_deg=a.sector_deg)
+        report, arrays = evaluate(a.data, a.model, noise=a.noise, scales=a.noise_scale,
+                                  noise_seed=a.noise_seed, split_path=a.split, sector_deg=a.sector_deg)
         files = write(report, arrays, a.out)
     except (InputError, OSError) as exc:
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)

@@ -166,7 +166,8 @@ def _info(role: str, path: str) -> DataInfo:
         meta = read_metadata(p)
         df = pl.read_parquet(p, columns=["converged", "backend", "fidelity"])
     except Exception as e:  # noqa: BLE001 - one line for any unreadable file
-        raise RobustnessError(f"--{role.replace('_', '-')}: cannot read {p}: {str(e).splitlines()[0]}") from None
+        raise RobustnessError(f"--{role.replace('_', '-')}: cannot read {p}: "
+                              f"{str(e).splitlines()[0]}") from None
     rnd = meta.get("randomise") or {}
     return DataInfo(role=role, path=str(p), rows=df.height, converged=int(df["converged"].sum()),
                     backend=",".join(sorted(set(df["backend"].to_list()))),
@@ -301,10 +302,11 @@ def _f(x: float) -> str:
 
 def to_markdown(rep: RobustnessReport) -> str:
     lines = ["# Robustness to the airframe: randomised vs nominal training", ""]
-    lines += ["| role | file | rows | converged | backend | fidelity | seed | randomisation |", "|---" * 8 + "|"]
+    lines += ["| role | file | rows | converged | backend | fidelity | seed | randomisation |",
+              "|---" * 8 + "|"]
     for d in rep.datasets:
-        lines.append(f"| {d.role} | `{Path(d.path).name}` | {d.rows} | {d.converged} | {d.backend} | {d.fidelity} | "
-                     f"{d.seed} | {d.randomise_description or '-'} |")
+        lines.append(f"| {d.role} | `{Path(d.path).name}` | {d.rows} | {d.converged} | {d.backend} | "
+                     f"{d.fidelity} | {d.seed} | {d.randomise_description or '-'} |")
     lines += ["", "## RMSE per component [m/s]", "",
               "| inputs | trained on | tested on | n | north | east | down | all |", "|---" * 8 + "|"]
     for s in rep.scores:
@@ -313,14 +315,16 @@ def to_markdown(rep: RobustnessReport) -> str:
                      " | ".join(_f(r[c]) for c in (*COMPONENTS, "all")) + " |")
     lines += ["", "## Goals", "", "| inputs | goal | value | target | |", "|---" * 5 + "|"]
     for g in rep.goals:
-        lines.append(f"| {g.inputs} | {g.goal} | {_f(g.value)} | <= {g.target:g} | {'met' if g.met else 'MISSED'} |")
+        lines.append(f"| {g.inputs} | {g.goal} | {_f(g.value)} | <= {g.target:g} | "
+                     f"{'met' if g.met else 'MISSED'} |")
     lines += ["", "## Per-parameter sensitivity (held-out randomised draws)", "",
               "RMSE(all) of the rows whose parameter lies in its lowest / highest third, and the "
               "Spearman correlation of the per-row squared error with the value; sorted by the "
               "nominal-trained model's |log ratio| per input set.", ""]
     for iset in dict.fromkeys(s.inputs for s in rep.sensitivity):
         lines += [f"### {iset} inputs", "",
-                  "| parameter | nominal-trained low / high third | ratio | rho | randomised-trained low / high | ratio | rho |",
+                  "| parameter | nominal-trained low / high third | ratio | rho "
+                  "| randomised-trained low / high | ratio | rho |",
                   "|---" * 7 + "|"]
         nom = {s.parameter: s for s in rep.sensitivity if s.inputs == iset and s.model == "nominal"}
         rnd = {s.parameter: s for s in rep.sensitivity if s.inputs == iset and s.model == "randomised"}
@@ -328,8 +332,8 @@ def to_markdown(rep: RobustnessReport) -> str:
             a, b = nom[p], rnd.get(p)
             cell_b = (f"{_f(b.rmse_low_mps)} / {_f(b.rmse_high_mps)} | {b.ratio_high_to_low:.2f} | "
                       f"{b.spearman_sq_error:+.2f}") if b else "- | - | -"
-            lines.append(f"| `{p}` | {_f(a.rmse_low_mps)} / {_f(a.rmse_high_mps)} | {a.ratio_high_to_low:.2f} | "
-                         f"{a.spearman_sq_error:+.2f} | {cell_b} |")
+            lines.append(f"| `{p}` | {_f(a.rmse_low_mps)} / {_f(a.rmse_high_mps)} | "
+                         f"{a.ratio_high_to_low:.2f} | {a.spearman_sq_error:+.2f} | {cell_b} |")
         lines.append("")
     lines += ["## Model inversion on the JSBSim full rows (noise-free)", "",
               "| thrust law | throttle used | converged | north | east | down | all |", "|---" * 7 + "|"]

@@ -50,7 +50,8 @@ def split_flights(ids: np.ndarray, val_fraction: float, seed: int) -> tuple[np.n
     return np.sort(perm[n_val:]), np.sort(perm[:n_val])
 
 
-def heading_targets(model: WindowedCNN, X: torch.Tensor, y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+def heading_targets(model: WindowedCNN, X: torch.Tensor,
+                    y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """(features, target correction in the heading frame) of windows X with NED targets y."""
     feats, prior, c, s = model.frame(X)
     c, s = c[:, 0], s[:, 0]
@@ -86,7 +87,8 @@ def fit(train_set: Callable[[int], tuple[np.ndarray, np.ndarray]], val: tuple[np
         total = 0.0
         for i in range(0, len(perm), batch_size):
             b = perm[i:i + batch_size]
-            loss = torch.sum(mask * torch.mean((model.correction(feats[b]) - corr[b] / model.output_std) ** 2, 0)) / mask.sum()
+            loss = torch.sum(mask * torch.mean((model.correction(feats[b]) - corr[b] / model.output_std) ** 2,
+                                               0)) / mask.sum()
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -94,7 +96,8 @@ def fit(train_set: Callable[[int], tuple[np.ndarray, np.ndarray]], val: tuple[np
         sched.step()
         model.eval()
         with torch.no_grad():
-            vloss = float(torch.sum(mask * torch.mean((model.correction(vf) - vc / model.output_std) ** 2, 0)) / mask.sum())
+            vloss = float(torch.sum(mask * torch.mean((model.correction(vf) - vc / model.output_std) ** 2, 0))
+                          / mask.sum())
         history.append({"epoch": epoch, "train_loss": total / len(perm), "val_loss": vloss})
         log(f"epoch {epoch:3d}  train {total / len(perm):.4f}  val {vloss:.4f}")
         if vloss < best:
@@ -142,7 +145,8 @@ def build_parser() -> Parser:
     p = Parser(prog="train_flight_cnn", description="Train the windowed 1-D CNN on simulated flight logs.")
     p.add_argument("--flights", required=True, help="training flight logs (a folder of .parquet or one file)")
     p.add_argument("--out", required=True, help="run folder")
-    p.add_argument("--noise", default="typical", help="noise profile for the training windows (default typical)")
+    p.add_argument("--noise", default="typical",
+                   help="noise profile for the training windows (default typical)")
     p.add_argument("--noise-seed", type=int, default=1000, help="first noise seed (default 1000)")
     p.add_argument("--correct", choices=("down", "all"), default="down",
                    help="components the network corrects (default: down; 'all': forward, right and down)")
@@ -157,7 +161,8 @@ def build_parser() -> Parser:
     p.add_argument("--lr", type=positive_float, default=1e-3)
     p.add_argument("--weight-decay", type=float, default=1e-4)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--threads", type=positive_int, default=1, help="torch threads (default 1: a shared machine)")
+    p.add_argument("--threads", type=positive_int, default=1,
+                   help="torch threads (default 1: a shared machine)")
     return p
 
 
@@ -169,7 +174,8 @@ def main(argv: list[str] | None = None) -> int:
         check_profile(args.noise)
         df = read_log(args.flights)
         cfg = WindowedCNNConfig(window=int(round(args.window_s * args.rate_hz)), rate_hz=args.rate_hz,
-                                corrected=("down",) if args.correct == "down" else ("forward", "right", "down"))
+                                corrected=("down",) if args.correct == "down"
+                                else ("forward", "right", "down"))
         train_ids, val_ids = split_flights(df["flight_id"].to_numpy(), args.val_fraction, args.seed)
     except (InputError, ValueError) as exc:
         sys.stderr.write(f"train_flight_cnn: error: {' '.join(str(exc).split())}\n")
@@ -189,7 +195,8 @@ def main(argv: list[str] | None = None) -> int:
     model, hist = fit(train_set, (Xv, yv), config=cfg, epochs=args.epochs, batch_size=args.batch_size,
                       lr=args.lr, weight_decay=args.weight_decay, seed=args.seed)
     out.mkdir(parents=True, exist_ok=True)
-    meta = model_metadata(model, noise=args.noise, target=args.target, train_flights=train_ids.tolist(), val_flights=val_ids.tolist())
+    meta = model_metadata(model, noise=args.noise, target=args.target, train_flights=train_ids.tolist(),
+                          val_flights=val_ids.tolist())
     with atomic_path(out / "model.onnx") as tmp:
         export_onnx(model, tmp, meta)
     with atomic_path(out / "checkpoint.pt") as tmp:
