@@ -184,7 +184,7 @@ def _domain_classifier(xa: np.ndarray, xb: np.ndarray, *, seed: int, folds: int,
             auc_mean=float(np.mean(aucs)), auc_std=float(np.std(aucs)), auc_folds=aucs,
             auc_out_of_fold=float(roc_auc_score(y, oof)),
             mannwhitney_pvalue=float(mannwhitneyu(oof[y == 1], oof[y == 0], alternative="greater").pvalue),
-            permutation_importance_auc={c: float(v) for c, v in zip(FEATURES, imp)},
+            permutation_importance_auc={c: float(v) for c, v in zip(FEATURES, imp, strict=False)},
             blamed=FEATURES[int(np.argmax(imp))])
     best = max(out.classifiers, key=lambda n: out.classifiers[n].auc_mean)
     head = out.classifiers[best]

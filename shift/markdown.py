@@ -104,7 +104,8 @@ def _cost_lines(cost: Cost) -> list[str]:
         if wo:
             lines.append(f"  without the {wo.n_test_outlier_specs} outlier test specs: gap "
                          f"{wo.gap_mps['all']:+.3f} m/s, {f} closes {wo.closed_by_blamed_mps['all']:.3f}; "
-                         f"on the outlier specs A-model RMSE on B {wo.rmse_a_model_on_b_outlier_specs['all']:.2f} m/s")
+                         f"on the outlier specs A-model RMSE on B "
+                         f"{wo.rmse_a_model_on_b_outlier_specs['all']:.2f} m/s")
     return lines
 
 
@@ -124,8 +125,8 @@ def _verdict_line(rep: Report) -> str:
     if fl.cost_shift:
         why.append(f"CNN cost (RMSE ratio {rep.cost.gate_ratio:.2f} >= {th.cost_ratio}, "
                    f"p = {rep.cost.gate_ratio_test.pvalue:.2g})")
-    blamed = fl.blamed or ("not identified (no paired attribution" + (")" if rep.paired_differences is not None
-                                                                       else "; unpaired data)"))
+    blamed = fl.blamed or ("not identified (no paired attribution"
+                           + (")" if rep.paired_differences is not None else "; unpaired data)"))
     return f"verdict: SHIFT DETECTED ({'; '.join(why)}); most to blame: {blamed}"
 
 
@@ -230,7 +231,8 @@ def _distribution_md(dist: DistributionShift) -> list[str]:
                  f"{'yes' if r.significant else 'no'} | {imp[f]:+.4f} |")
     L += ["", "Domain classifier (B vs A), stratified "
           f"{clf.folds}-fold cross-validated ROC AUC (0.5 = indistinguishable):", "",
-          "| classifier | AUC mean +- std | out-of-fold AUC | Mann-Whitney p | blames |", "|---|---|---|---|---|"]
+          "| classifier | AUC mean +- std | out-of-fold AUC | Mann-Whitney p | blames |",
+          "|---|---|---|---|---|"]
     for n, c in clf.classifiers.items():
         L.append(f"| {n}{' (headline)' if n == clf.headline else ''} | {c.auc_mean:.4f} +- "
                  f"{c.auc_std:.4f} | {c.auc_out_of_fold:.4f} | {c.mannwhitney_pvalue:.3g} | {c.blamed} |")
@@ -312,7 +314,8 @@ def markdown_report(rep: Report) -> str:
     L: list[str] = ["# Domain shift report", "",
                     f"- A: **{a.name}** `{a.path}` ({a.rows} rows, {a.usable} usable)",
                     f"- B: **{b.name}** `{b.path}` ({b.rows} rows, {b.usable} usable)",
-                    f"- mode: {'paired (same specs, compared row by row on sample_id)' if rep.paired else 'unpaired'}",
+                    "- mode: " + ("paired (same specs, compared row by row on sample_id)" if rep.paired
+                                  else "unpaired"),
                     f"- seed {rep.seed}; created {rep.created_utc}", ""]
     L += _verdict_md(rep)
     L += [f"> note: {n}" for n in rep.notes] + ([""] if rep.notes else [])

@@ -139,8 +139,8 @@ def _drivers(d: np.ndarray, spec: np.ndarray, names: Sequence[str]) -> Drivers:
     beta, *_ = np.linalg.lstsq(x, d, rcond=None)
     resid = d - x @ beta
     r2 = 1.0 - float(resid @ resid) / float(((d - d.mean()) ** 2).sum())
-    kept = [n for n, k in zip(names, keep) if k]
-    coef = {n: float(c) for n, c in zip(kept, beta[1:])}
+    kept = [n for n, k in zip(names, keep, strict=False) if k]
+    coef = {n: float(c) for n, c in zip(kept, beta[1:], strict=True)}
     top = sorted(coef, key=lambda n: -abs(coef[n]))
     return Drivers(r2=r2, intercept=float(beta[0]), coef_per_sigma=coef, top=top[:3], n=int(d.size))
 

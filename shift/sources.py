@@ -184,7 +184,7 @@ def check_same_specs(a: Source, b: Source) -> list[str]:
                                   f"{va.size} rows (max |B - A| = {d:.3g})" + hint)
     la, lb = a.df["lateral_mode"].to_list(), b.df["lateral_mode"].to_list()
     if la != lb:
-        n = sum(x != y for x, y in zip(la, lb))
+        n = sum(x != y for x, y in zip(la, lb, strict=False))
         raise ShiftInputError(f"specs differ: lateral_mode differs on {n} rows" + hint)
     aa, ab = set(a.df["aircraft"].unique().to_list()), set(b.df["aircraft"].unique().to_list())
     if aa != ab:

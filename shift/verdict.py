@@ -120,7 +120,8 @@ def _paired(paired: PairedDifferences, th: Thresholds, alpha: float, out: "Flags
                                  f"sigma_A < {th.paired_sigma}" for c in sig if c not in shifted]
     out.paired_shift = bool(shifted)
     out.paired_shifted_inputs = shifted
-    out.paired_blamed = max(shifted, key=lambda c: paired.features[c].bulk_rms_over_std_a) if shifted else None
+    out.paired_blamed = (max(shifted, key=lambda c: paired.features[c].bulk_rms_over_std_a) if shifted
+                         else None)
 
 
 def flags(dist: DistributionShift, paired: PairedDifferences | None, cost: Cost | None,
@@ -145,9 +146,10 @@ def flags(dist: DistributionShift, paired: PairedDifferences | None, cost: Cost 
         d_blamed = max(ks_shift, key=lambda c: ks.per_feature[c].statistic)
     else:
         d_blamed = None
-    out = Flags(thresholds=th, criteria=k, alpha_per_criterion=a, distribution_shift=bool(clf_shift or ks_shift),
-                distribution_blamed=d_blamed, auc=clf.auc, auc_label=auc_label(clf.auc),
-                classifier_shift=clf_shift, ks_shifted_inputs=ks_shift, below_minimum_effect=small)
+    out = Flags(thresholds=th, criteria=k, alpha_per_criterion=a,
+                distribution_shift=bool(clf_shift or ks_shift), distribution_blamed=d_blamed, auc=clf.auc,
+                auc_label=auc_label(clf.auc), classifier_shift=clf_shift, ks_shifted_inputs=ks_shift,
+                below_minimum_effect=small)
     if paired is not None:
         _paired(paired, th, a, out)
     if cost is not None:
