@@ -67,8 +67,9 @@ def error_line(e: InputError, options: Mapping[str, str] | None = None) -> str:
 
 
 def add_runner_arguments(p: Any, *, work: str, verb: str) -> None:
-    """``--runner`` (also spelt ``--engine``), ``--dask-address``, ``--dask-timeout`` (dest ``dask_timeout_s``) on the
-    parser or group `p`, for a tool whose `work` (chunks, flights) the runners `verb`."""
+    """``--runner`` (also spelt ``--engine``), ``--dask-address``, ``--dask-timeout`` (dest
+    ``dask_timeout_s``) on the parser or group `p`, for a tool whose `work` (chunks, flights)
+    the runners `verb`."""
     p.add_argument("--runner", "--engine", dest="runner", choices=RUNNERS, default=DEFAULT_RUNNER,
                    help="multiprocessing: --workers local processes; dask: a Dask cluster, the "
                         "one at --dask-address or else a LocalCluster of --workers "

@@ -45,7 +45,8 @@ _COLUMNS: dict[str, tuple[Any, str]] = {
     "airspeed_mps": (pl.Float64, "true airspeed V [m/s]"),
     "altitude_m": (pl.Float64, "geometric altitude above sea level h [m]"),
     "gamma_rad": (pl.Float64, "ground-referenced flight-path angle [rad]"),
-    "track_rad": (pl.Float64, "ground track chi, clockwise from north [rad] (= psi_rad in sideslip mode; in crab mode psi_rad differs). Named heading_rad in schema version 1"),
+    "track_rad": (pl.Float64, "ground track chi, clockwise from north [rad] (= psi_rad in sideslip mode; "
+                              "in crab mode psi_rad differs). Named heading_rad in schema version 1"),
     "wind_n_mps": (pl.Float64, "wind north component, direction the air moves [m/s]"),
     "wind_e_mps": (pl.Float64, "wind east component, direction the air moves [m/s]"),
     "wind_d_mps": (pl.Float64, "wind down component (positive = sinking air) [m/s]"),
@@ -66,7 +67,8 @@ _COLUMNS: dict[str, tuple[Any, str]] = {
     "v_b_mps": (pl.Float64, "body-axis velocity relative to the ground (JSBSim u/v/w), y [m/s]"),
     "w_b_mps": (pl.Float64, "body-axis velocity relative to the ground (JSBSim u/v/w), z [m/s]"),
     "ground_speed_mps": (pl.Float64, "ground speed |V_ground|, 3-D magnitude [m/s]"),
-    "v_n_mps": (pl.Float64, "ground velocity north (GNSS velocity; C_nb (u_b, v_b, w_b)) [m/s]. Since schema version 3"),
+    "v_n_mps": (pl.Float64, "ground velocity north (GNSS velocity; C_nb (u_b, v_b, w_b)) [m/s]. "
+                            "Since schema version 3"),
     "v_e_mps": (pl.Float64, "ground velocity east [m/s]. Since schema version 3"),
     "v_d_mps": (pl.Float64, "ground velocity down (positive = descending) [m/s]. Since schema version 3"),
     "latitude_deg": (pl.Float64, "geodetic latitude of the trim [deg]"),

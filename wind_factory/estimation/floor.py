@@ -49,7 +49,8 @@ def _wind_jacobians(s: np.ndarray, psi: np.ndarray) -> tuple[np.ndarray, np.ndar
         d = (np.stack(air_velocity_ned(*up, psi), -1) - np.stack(air_velocity_ned(*dn, psi), -1)) / (2 * h)
         Js[:, :, j] = -d
     h = 1e-6
-    Jpsi = -(np.stack(air_velocity_ned(*base, psi + h), -1) - np.stack(air_velocity_ned(*base, psi - h), -1)) / (2 * h)
+    Jpsi = -(np.stack(air_velocity_ned(*base, psi + h), -1)
+             - np.stack(air_velocity_ned(*base, psi - h), -1)) / (2 * h)
     return Js, Jpsi
 
 
@@ -70,7 +71,8 @@ def error_covariance(frame, profile, *, airframe: Airframe | str | None = None, 
     psi = frame.get_column("psi_rad").cast(float).to_numpy()
     use, _ = trusted_columns(frame, columns)
     sig = measurement_sigmas(profile, {c: s[:, UNKNOWNS.index(c)] for c in MEASURABLE}, use)
-    w = np.where(np.isfinite(sig) & (sig > 0), 1.0 / np.where(np.isfinite(sig) & (sig > 0), sig, 1.0) ** 2, 0.0)
+    w = np.where(np.isfinite(sig) & (sig > 0),
+                 1.0 / np.where(np.isfinite(sig) & (sig > 0), sig, 1.0) ** 2, 0.0)
     N = feasible_directions(constraint_jacobian(airframe, s))
     info = np.einsum("nik,ni,nil->nkl", N, w, N)
     cov_s = N @ np.linalg.pinv(info) @ np.swapaxes(N, 1, 2)

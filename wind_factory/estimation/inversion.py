@@ -159,7 +159,8 @@ def invert(airframe: Airframe, z: np.ndarray, sigma: np.ndarray, *, prior: np.nd
         try:
             sol = -np.linalg.solve(F[:, :, dep], rhs)
         except np.linalg.LinAlgError:
-            sol = -np.stack([np.linalg.lstsq(a, b, rcond=None)[0] for a, b in zip(F[:, :, dep], rhs)])
+            sol = -np.stack([np.linalg.lstsq(a, b, rcond=None)[0]
+                             for a, b in zip(F[:, :, dep], rhs, strict=True)])
         A, b = sol[:, :, :4], sol[:, :, 4]                                         # ds_dep = A di + b
         r = s[act] - zz[act]
         wd, wf = w[act][:, dep], w[act][:, free]
@@ -169,7 +170,7 @@ def invert(airframe: Airframe, z: np.ndarray, sigma: np.ndarray, *, prior: np.nd
         try:
             di = -np.linalg.solve(M, g[..., None])[..., 0]
         except np.linalg.LinAlgError:
-            di = -np.stack([np.linalg.lstsq(a, c, rcond=None)[0] for a, c in zip(M, g)])
+            di = -np.stack([np.linalg.lstsq(a, c, rcond=None)[0] for a, c in zip(M, g, strict=True)])
         step = np.zeros((act.size, k))
         step[:, free] = di
         step[:, dep] = np.einsum("mij,mj->mi", A, di) + b
@@ -227,8 +228,8 @@ def trusted_columns(frame, columns=None, airframe: Airframe | None = None) -> tu
         levels = set(frame.get_column("fidelity").unique().to_list())
         if levels != {"paper"}:
             use.remove("throttle")
-            note = (f"throttle not used: the rows' fidelity {sorted(levels)} has another thrust model than the "
-                    f"in-house one")
+            note = (f"throttle not used: the rows' fidelity {sorted(levels)} has another thrust model "
+                    f"than the in-house one")
     return use, note
 
 

@@ -138,7 +138,8 @@ def check_jsbsim_loads(ac: ResolvedAircraft, *, timeout_s: float = 120.0) -> Non
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s,
                               stdin=subprocess.DEVNULL)
     except subprocess.TimeoutExpired:
-        raise ValueError(f"aircraft: JSBSim did not load {ac.xml_path.name} within {timeout_s:.0f} s")
+        raise ValueError(f"aircraft: JSBSim did not load {ac.xml_path.name} within "
+                         f"{timeout_s:.0f} s") from None
     out = proc.stdout + "\n" + proc.stderr
     if proc.returncode == 0 and loadcheck.OK in proc.stdout:
         return

@@ -9,8 +9,9 @@ load-checked once, sampling settled, the solver built once); the output is check
 (nothing is written until all input is known to be good); the parts folder
 ``<out>.parts/`` gets the manifest (`parts`); a runner (`runner`: `pool.PoolRunner`, N local
 worker processes, or `dask_runner.DaskRunner`, a Dask cluster) solves the chunks not on disk
-yet (`work`), and this process writes each finished chunk as a part, atomically; the parts are assembled in sample order into `out`
-(atomically, with the metadata of `provenance`); the parts folder is removed.
+yet (`work`), and this process writes each finished chunk as a part, atomically; the parts
+are assembled in sample order into `out` (atomically, with the metadata of `provenance`); the
+parts folder is removed.
 
 Faults: a worker that dies costs only its unfinished chunks (the runner redoes them). An
 interrupted build (Ctrl-C, SIGTERM) leaves its finished parts; ``resume=True`` finishes the

@@ -234,7 +234,8 @@ class BuildConfig:
         from ..model.airframe import load_airframe
         from ..randomise import RandomiseError, load_randomise
         try:
-            airframe = load_airframe(ac.solver_arg, fidelity="paper" if self.backend == "inhouse" else fidelity)
+            airframe = load_airframe(ac.solver_arg,
+                                     fidelity="paper" if self.backend == "inhouse" else fidelity)
         except ValueError as e:
             raise FactoryError(f"aircraft {ac.name} cannot be randomised: {e}", field="randomise") from None
         try:

@@ -121,7 +121,7 @@ def solve_batch(solver: Any, specs: Sequence[TrimSpec]) -> list[TrimResult]:
                 results.append(solver.solve(s))
             except Exception as e:  # noqa: BLE001 - a failed trim is data
                 results.append(_failed_result(s, method, e))
-    for s, r in zip(specs, results):
+    for s, r in zip(specs, results, strict=True):
         if r.spec != s:
             raise RuntimeError(f"solver returned a result for {r.spec} where {s} was asked "
                                f"(solve_many must keep the order and the spec)")
@@ -137,8 +137,9 @@ def solve_rows(solver: Any, job: ChunkJob, ids: Sequence[int],
         bid = ids[b0:b0 + job.batch_size]
         specs = sample_specs(job.sampling, job.seed, bid)
         if job.randomise is not None:   # sample i's airframe: its own draws (seed, i)
-            specs = [replace(s, params=job.randomise.draw(job.seed, i)) for s, i in zip(specs, bid)]
-        for i, s, r in zip(bid, specs, solve_batch(solver, specs)):
+            specs = [replace(s, params=job.randomise.draw(job.seed, i))
+                     for s, i in zip(specs, bid, strict=True)]
+        for i, s, r in zip(bid, specs, solve_batch(solver, specs), strict=True):
             row = r.as_row()
             row.update(sample_id=int(i), aircraft=job.aircraft, backend=job.backend,
                        fidelity=job.fidelity)

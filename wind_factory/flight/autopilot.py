@@ -45,10 +45,11 @@ LONGITUDINAL_MODES = ("classic", "tecs")
 class DesignTargets:
     """Closed-loop targets the gains are designed for (B&M ch. 6 names in brackets).
 
-    roll: closed-loop bandwidth 6 rad/s [omega_n_phi], damping 0.9; course bandwidth 1/8 of roll's [W_chi], damping 0.9; pitch: half the elevator
-    authority at a 10 deg pitch error, damping 0.7; climb-rate loop bandwidth 1/12 of pitch's
-    [W_h]; airspeed loop 0.4 rad/s, damping 0.9; TECS integrators with a 3 s time constant, airspeed
-    errors removed with a 3 s time constant (at most 1.5 m/s^2);
+    roll: closed-loop bandwidth 6 rad/s [omega_n_phi], damping 0.9; course bandwidth 1/8 of
+    roll's [W_chi], damping 0.9; pitch: half the elevator authority at a 10 deg pitch error,
+    damping 0.7; climb-rate loop bandwidth 1/12 of pitch's [W_h]; airspeed loop 0.4 rad/s,
+    damping 0.9; TECS integrators with a 3 s time constant, airspeed errors removed with a 3 s
+    time constant (at most 1.5 m/s^2);
     yaw damper adds 2 /s of yaw damping;
     the ball is centred with a 1.5 s time constant. Limits: bank 25 deg, pitch -15..+20 deg,
     climb 3 m/s on altitude capture.
@@ -300,7 +301,8 @@ class Autopilot:
             theta_c = _clip(theta_raw, g.min_pitch_rad, g.max_pitch_rad)
             if theta_c == theta_raw:
                 self.i_hdot += (hdot_c - hdot) * dt
-            thr_raw = g.throttle_trim + g.climb_throttle * hdot_c * (g.v_ref_mps / V) + g.kp_v * e_v + g.ki_v * self.i_v
+            thr_raw = (g.throttle_trim + g.climb_throttle * hdot_c * (g.v_ref_mps / V) + g.kp_v * e_v
+                       + g.ki_v * self.i_v)
             thr = _clip(thr_raw, 0.0, 1.0)
             if thr == thr_raw:
                 self.i_v += e_v * dt

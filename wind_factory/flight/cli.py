@@ -35,27 +35,34 @@ from .simulate import FIDELITIES, FlightConfig, FlightFailed
 
 
 def build_parser() -> Parser:
-    p = Parser(prog="simulate_flight", description="Fly missions on JSBSim with an autopilot, a steady 3-D wind "
+    p = Parser(prog="simulate_flight",
+               description="Fly missions on JSBSim with an autopilot, a steady 3-D wind "
                "and Dryden turbulence; write flight logs (Parquet).")
     p.add_argument("--aircraft", default="maraal", help="aircraft name or path (default maraal)")
-    p.add_argument("--fidelity", choices=FIDELITIES, default="full", help="full (default) or the paper-equivalent level")
+    p.add_argument("--fidelity", choices=FIDELITIES, default="full",
+                   help="full (default) or the paper-equivalent level")
     p.add_argument("--mission", default="default", help="'default' or a mission TOML file")
     p.add_argument("--wind", nargs=3, type=float, default=(0.0, 0.0, 0.0), metavar=("N", "E", "D"),
                    help="steady wind NED, direction the air moves [m/s] (default 0 0 0)")
     p.add_argument("--wind-random", nargs=2, type=float, metavar=("H_MAX", "V_MAX"), default=None,
-                   help="per flight: horizontal wind ~ U[0, H_MAX] from a uniform direction, vertical ~ U[-V_MAX, V_MAX] [m/s]"
-                        " (replaces --wind)")
-    p.add_argument("--rotate-mission", action="store_true", help="per flight: turn every track by a uniform angle")
-    p.add_argument("--turbulence", choices=turb.LEVELS, default="none", help="MIL-F-8785C level (default none)")
+                   help="per flight: horizontal wind ~ U[0, H_MAX] from a uniform direction, "
+                        "vertical ~ U[-V_MAX, V_MAX] [m/s] (replaces --wind)")
+    p.add_argument("--rotate-mission", action="store_true",
+                   help="per flight: turn every track by a uniform angle")
+    p.add_argument("--turbulence", choices=turb.LEVELS, default="none",
+                   help="MIL-F-8785C level (default none)")
     p.add_argument("--turbulence-model", choices=turb.MODELS, default="milspec", help="JSBSim Dryden model")
-    p.add_argument("--duration", type=positive_float, default=None, help="seconds to fly (default: the mission's; legs repeat)")
+    p.add_argument("--duration", type=positive_float, default=None,
+                   help="seconds to fly (default: the mission's; legs repeat)")
     p.add_argument("--rate-hz", type=positive_float, default=50.0, help="log rate [Hz] (default 50)")
     p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
     p.add_argument("--noise", default="none", help="sensor noise profile (default none)")
-    p.add_argument("--longitudinal", choices=LONGITUDINAL_MODES, default="tecs", help="TECS (default) or classic loops")
+    p.add_argument("--longitudinal", choices=LONGITUDINAL_MODES, default="tecs",
+                   help="TECS (default) or classic loops")
     p.add_argument("--flights", type=positive_int, default=1, help="number of flights (default 1)")
     p.add_argument("--first-flight", type=int, default=0,
-                   help="index of the first flight (default 0): flights K..K+N-1, each depending only on --seed and its index")
+                   help="index of the first flight (default 0): flights K..K+N-1, each depending only on "
+                        "--seed and its index")
     p.add_argument("--workers", type=positive_int, default=1,
                    help="worker processes, one simulator each (default 1: this process); with --dask-address "
                         "the cluster's workers are used instead")
@@ -88,14 +95,16 @@ def main(argv: list[str] | None = None) -> int:
         base = FlightConfig(aircraft=args.aircraft, fidelity=args.fidelity, mission=mission,
                             wind_ned_mps=tuple(args.wind), turbulence=args.turbulence,
                             turbulence_model=args.turbulence_model, duration_s=args.duration,
-                            rate_hz=args.rate_hz, noise=args.noise, seed=args.seed, longitudinal=args.longitudinal)
+                            rate_hz=args.rate_hz, noise=args.noise, seed=args.seed,
+                            longitudinal=args.longitudinal)
         rnd = Randomize(wind_h_max_mps=args.wind_random[0] if args.wind_random else None,
                         wind_v_max_mps=args.wind_random[1] if args.wind_random else 0.0,
                         rotate_mission=args.rotate_mission)
         check_randomize(base, rnd)
         if args.first_flight < 0:
             parser.error("--first-flight must be >= 0")
-        configs = [flight_config(base, k, rnd) for k in range(args.first_flight, args.first_flight + args.flights)]
+        configs = [flight_config(base, k, rnd)
+                   for k in range(args.first_flight, args.first_flight + args.flights)]
         if args.flights == 1:
             if out.suffix != ".parquet":
                 parser.error(f"--out {out}: one flight is written to a .parquet file")
@@ -106,7 +115,8 @@ def main(argv: list[str] | None = None) -> int:
                 parser.error(f"--out {out}: several flights need a folder")
             clash = [flight_path(out, c.flight_id) for c in configs if flight_path(out, c.flight_id).exists()]
             if clash and not (args.overwrite or args.resume):
-                parser.error(f"--out {out} already holds {len(clash)} of these flights (use --resume or --overwrite)")
+                parser.error(f"--out {out} already holds {len(clash)} of these flights "
+                             "(use --resume or --overwrite)")
         if args.dask_address is not None:
             if args.runner != "dask":
                 parser.error("--dask-address: needs --runner dask")

@@ -113,7 +113,8 @@ def run_wind_ekf(time_s, v_ned, airspeed, phi, theta, psi, params: EKFParams = P
         if not (tas_due[k] or beta_due[k]):
             out[:, k] = last
             continue
-        ok = np.isfinite(V[:, k]) & np.all(np.isfinite(vel[:, k]), -1) & np.all(np.isfinite(C[:, k]), (-1, -2))
+        ok = (np.isfinite(V[:, k]) & np.all(np.isfinite(vel[:, k]), -1)
+              & np.all(np.isfinite(C[:, k]), (-1, -2)))
         ok &= V[:, k] > params.min_airspeed_mps
         # initialise from the airspeed assuming zero sideslip (nose along the air velocity)
         new = ok & ~started
@@ -136,7 +137,8 @@ def run_wind_ekf(time_s, v_ned, airspeed, phi, theta, psi, params: EKFParams = P
             if tas_due[k]:
                 _fuse_tas(x, P, run, vel[:, k], V[:, k], r_tas, params.tas_gate_sigma, n)
             if params.fuse_beta and beta_due[k]:
-                _fuse_beta(x, P, run, vel[:, k], C[:, k], params.beta_noise ** 2, sv2, params.beta_gate_sigma, n)
+                _fuse_beta(x, P, run, vel[:, k], C[:, k], params.beta_noise ** 2, sv2, params.beta_gate_sigma,
+                           n)
         t_last = np.where(ok & started, t[:, k], t_last)
         last[started, :n] = x[started]
         last[started, n:] = 0.0
@@ -177,7 +179,8 @@ def _fuse_beta(x, P, sel, vel, C, r_beta, sv2, gate, n) -> None:
     vb = np.einsum("bij,bj->bi", C, rel)
     vx = np.where(np.abs(vb[:, 0]) > 1e-3, vb[:, 0], 1e-3)
     beta = vb[:, 1] / vx
-    dbeta_dv = (C[:, 1, :] * vx[:, None] - C[:, 0, :] * vb[:, 1, None]) / (vx * vx)[:, None]   # d beta / d v_rel
+    # d beta / d v_rel
+    dbeta_dv = (C[:, 1, :] * vx[:, None] - C[:, 0, :] * vb[:, 1, None]) / (vx * vx)[:, None]
     H = -dbeta_dv[:, :n]
     R = r_beta + sv2 * np.einsum("bi,bi->b", dbeta_dv, dbeta_dv)
     _update(x, P, sel & (vb[:, 0] > 5.0), -beta, H, R, gate, n)

@@ -72,7 +72,8 @@ def flight_config(base: FlightConfig, k: int, randomize: Randomize = Randomize()
     return cfg
 
 
-def still_to_fly(configs: Iterable[FlightConfig], paths: Mapping[int, str | os.PathLike]) -> list[FlightConfig]:
+def still_to_fly(configs: Iterable[FlightConfig],
+                 paths: Mapping[int, str | os.PathLike]) -> list[FlightConfig]:
     """The configs whose file is not there yet (`--resume`). A file that is there must be that
     very flight (its metadata's ``config_sha256`` equals the config's), else `FlightError`
     naming it: a resume never replaces a file, and never skips one of another run. Files are
@@ -86,10 +87,12 @@ def still_to_fly(configs: Iterable[FlightConfig], paths: Mapping[int, str | os.P
         try:
             written = flog.read_log_metadata(path).get("config_sha256")
         except Exception as exc:  # not a Parquet file, or no flight metadata in it
-            raise FlightError(f"--resume: {path} is not a flight log ({' '.join(str(exc).split())[:120]})") from None
+            raise FlightError(f"--resume: {path} is not a flight log "
+                              f"({' '.join(str(exc).split())[:120]})") from None
         if written != config_sha256(cfg):
-            raise FlightError(f"--resume: {path} holds another flight than flight {cfg.flight_id} of this run "
-                              f"(different config{'' if written else ', or written before --resume existed'}; "
+            raise FlightError(f"--resume: {path} holds another flight than flight {cfg.flight_id} of this "
+                              f"run (different config"
+                              f"{'' if written else ', or written before --resume existed'}; "
                               f"use --overwrite to replace it)")
     return todo
 

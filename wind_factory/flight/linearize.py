@@ -26,7 +26,8 @@ STEP_SPEED = 0.2
 STEP_CMD = 0.01
 
 
-def linearize(fdm, trim: TrimResult, *, latitude_deg: float = 0.0, longitude_deg: float = 0.0) -> Linearization:
+def linearize(fdm, trim: TrimResult, *, latitude_deg: float = 0.0,
+              longitude_deg: float = 0.0) -> Linearization:
     """Derivatives at ``trim`` (a converged `TrimResult`) on the open FDM ``fdm``."""
     if not trim.converged:
         raise ValueError(f"linearize: the trim did not converge ({trim.fail_reason})")
@@ -37,8 +38,9 @@ def linearize(fdm, trim: TrimResult, *, latitude_deg: float = 0.0, longitude_deg
     C = C_bn(trim.phi_rad, trim.theta_rad, trim.psi_rad)
     w_b = C @ wind
     base = dict(phi_rad=trim.phi_rad, theta_rad=trim.theta_rad, psi_rad=trim.psi_rad, u_b_mps=trim.u_b_mps,
-                v_b_mps=trim.v_b_mps, w_b_mps=trim.w_b_mps, p_radps=0.0, q_radps=0.0, r_radps=0.0, altitude_m=s.altitude_m,
-                latitude_deg=latitude_deg, longitude_deg=longitude_deg, wind_ned_mps=tuple(wind),
+                v_b_mps=trim.v_b_mps, w_b_mps=trim.w_b_mps, p_radps=0.0, q_radps=0.0, r_radps=0.0,
+                altitude_m=s.altitude_m, latitude_deg=latitude_deg, longitude_deg=longitude_deg,
+                wind_ned_mps=tuple(wind),
                 elevator_cmd=trim.elevator_cmd, aileron_cmd=trim.aileron_cmd,
                 rudder_cmd=trim.rudder_cmd, throttle=trim.throttle)
 
@@ -66,8 +68,10 @@ def linearize(fdm, trim: TrimResult, *, latitude_deg: float = 0.0, longitude_deg
     u, v, w, p, q, r = range(6)
     return Linearization(
         L_p=d("p_radps", STEP_RATE, p), L_da=d("aileron_cmd", STEP_CMD, p),
-        M_q=d("q_radps", STEP_RATE, q), M_alpha=d_air("alpha", STEP_ANGLE, q), M_de=d("elevator_cmd", STEP_CMD, q),
-        N_r=d("r_radps", STEP_RATE, r), N_beta=d_air("beta", STEP_ANGLE, r), N_dr=d("rudder_cmd", STEP_CMD, r),
+        M_q=d("q_radps", STEP_RATE, q), M_alpha=d_air("alpha", STEP_ANGLE, q),
+        M_de=d("elevator_cmd", STEP_CMD, q),
+        N_r=d("r_radps", STEP_RATE, r), N_beta=d_air("beta", STEP_ANGLE, r),
+        N_dr=d("rudder_cmd", STEP_CMD, r),
         Y_beta=d_air("beta", STEP_ANGLE, v), Y_dr=d("rudder_cmd", STEP_CMD, v),
         X_u=d_air("V", STEP_SPEED, u), X_dt=d("throttle", STEP_CMD, u),
         airspeed_mps=V, qbar_pa=0.5 * get(fdm, P.rho) * V * V, alpha_rad=a0, theta_rad=trim.theta_rad,

@@ -110,7 +110,8 @@ MEASURED_COLUMNS: tuple[str, ...] = (
     "airspeed_mps", "v_n_mps", "v_e_mps", "v_d_mps", "phi_rad", "theta_rad", "psi_rad", "altitude_m",
     "p_radps", "q_radps", "r_radps", "elevator_cmd", "aileron_cmd", "rudder_cmd", "throttle",
     "elevator_rad", "aileron_rad", "rudder_rad")
-DERIVED_COLUMNS: tuple[str, ...] = ("track_rad", "gamma_rad", "ground_speed_mps", "u_b_mps", "v_b_mps", "w_b_mps")
+DERIVED_COLUMNS: tuple[str, ...] = ("track_rad", "gamma_rad", "ground_speed_mps", "u_b_mps", "v_b_mps",
+                                    "w_b_mps")
 TRUTH_COLUMNS: tuple[str, ...] = tuple(c for c in SCHEMA if c.startswith("true_"))
 MISSION_COLUMNS: tuple[str, ...] = tuple(c for c in SCHEMA if c.startswith("mission_"))
 #: measured column -> the truth it measures (what a noise-free log copies)
@@ -171,7 +172,8 @@ def log_files(path: str | os.PathLike) -> list[Path]:
     """A log file, or the ``*.parquet`` logs of a folder (sorted)."""
     path = Path(path)
     if path.is_dir():
-        files = sorted(p for p in path.glob("*.parquet") if not is_temp_name(p.name) and not p.name.startswith("."))
+        files = sorted(p for p in path.glob("*.parquet")
+                       if not is_temp_name(p.name) and not p.name.startswith("."))
         if not files:
             raise LogError(f"{path}: no .parquet flight logs in this folder")
         return files

@@ -159,8 +159,9 @@ def build_mission(raw_legs: Sequence[Mapping[str, Any]], *, name: str = "mission
             if not ALTITUDE_RANGE_M[0] <= value <= ALTITUDE_RANGE_M[1]:
                 raise MissionError(f"{where}: leg {i}: planned altitude {value:.0f} m is outside "
                                    f"{ALTITUDE_RANGE_M[0]:g}-{ALTITUDE_RANGE_M[1]:g} m")
-        legs.append(Leg(track_rad=math.radians(p["track_deg"]) % (2 * math.pi), airspeed_mps=p["airspeed_mps"],
-                        duration_s=p["duration_s"], altitude_m=alt, climb_rate_mps=climb))
+        legs.append(Leg(track_rad=math.radians(p["track_deg"]) % (2 * math.pi),
+                        airspeed_mps=p["airspeed_mps"], duration_s=p["duration_s"], altitude_m=alt,
+                        climb_rate_mps=climb))
         h = h_end
     return Mission(name=name, legs=tuple(legs), start_altitude_m=float(start_altitude_m))
 

@@ -110,7 +110,8 @@ def steady_mask(f: pl.DataFrame, cfg: DetectorConfig = DetectorConfig()) -> np.n
     """Quasi-steady samples of one flight (sorted by time), before the minimum duration."""
     ft = features(f, cfg)
     turning = (ft["bank_deg"] >= cfg.max_bank_deg) | (ft["track_rate_dps"] >= cfg.max_track_rate_dps)
-    quiet = ((ft["airspeed_rate_mps2"] < cfg.max_airspeed_rate_mps2) & (ft["climb_accel_mps2"] < cfg.max_climb_accel_mps2)
+    quiet = ((ft["airspeed_rate_mps2"] < cfg.max_airspeed_rate_mps2)
+             & (ft["climb_accel_mps2"] < cfg.max_climb_accel_mps2)
              & (ft["throttle_rate_ps"] < cfg.max_throttle_rate_ps))
     t = f["time_s"].to_numpy()
     # time since the last turning sample (inf before the first one)
@@ -123,10 +124,11 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     if not mask.any():
         return []
     d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
-    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1)))
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1), strict=True))
 
 
-def detect_flight(f: pl.DataFrame, cfg: DetectorConfig = DetectorConfig()) -> tuple[list[Segment], np.ndarray]:
+def detect_flight(f: pl.DataFrame,
+                  cfg: DetectorConfig = DetectorConfig()) -> tuple[list[Segment], np.ndarray]:
     """Segments of one flight and the detected mask (segments only)."""
     t = f["time_s"].to_numpy()
     fid = int(f["flight_id"][0])

@@ -34,7 +34,8 @@ def moving_average(x: np.ndarray, n: int) -> np.ndarray:
 
 
 def settled_mask(time_s: np.ndarray, leg_index: np.ndarray, leg_track_rad: np.ndarray,
-                 true_v_n: np.ndarray, true_v_e: np.ndarray, true_phi: np.ndarray, rate_hz: float) -> np.ndarray:
+                 true_v_n: np.ndarray, true_v_e: np.ndarray, true_phi: np.ndarray,
+                 rate_hz: float) -> np.ndarray:
     """Boolean mask of the settled samples (see the module docstring)."""
     n = max(1, int(round(SMOOTH_S * rate_hz)))
     track = np.arctan2(true_v_e, true_v_n)

@@ -46,6 +46,7 @@ MAX_DT_S = 1.0 / 120.0
 MAX_WIND_FRACTION = 0.8
 DEFAULT_LATITUDE_DEG = 52.07     # Cranfield, as the trim factory
 DEFAULT_LONGITUDE_DEG = -0.63
+DEFAULT_TARGETS = DesignTargets()
 
 
 class FlightError(InputError):
@@ -105,7 +106,7 @@ class Simulator:
     """Flies `FlightConfig`s. Holds one trim solver per (aircraft, fidelity): build one per
     worker process (an FGFDMExec cannot be pickled)."""
 
-    def __init__(self, targets: DesignTargets = DesignTargets()) -> None:
+    def __init__(self, targets: DesignTargets = DEFAULT_TARGETS) -> None:
         self.targets = targets
         self._solvers: dict[tuple[str, str], object] = {}
 
@@ -129,7 +130,8 @@ class Simulator:
         res = self._solver(cfg.aircraft, cfg.fidelity).solve(spec)
         if not res.converged:
             raise FlightFailed(f"the first leg does not trim ({leg.airspeed_mps:g} m/s at "
-                              f"{mission.start_altitude_m:g} m in wind {tuple(cfg.wind_ned_mps)}): {res.fail_reason}")
+                              f"{mission.start_altitude_m:g} m in wind {tuple(cfg.wind_ned_mps)}): "
+                              f"{res.fail_reason}")
         return res
 
     def fly(self, cfg: FlightConfig,
@@ -153,15 +155,16 @@ class Simulator:
                   longitude_deg=cfg.longitude_deg, phi=trim.phi_rad, theta=trim.theta_rad, psi=trim.psi_rad,
                   u_b=trim.u_b_mps, v_b=trim.v_b_mps, w_b=trim.w_b_mps, elevator_cmd=trim.elevator_cmd,
                   aileron_cmd=trim.aileron_cmd, rudder_cmd=trim.rudder_cmd, throttle=trim.throttle,
-                  wind_ned_mps=cfg.wind_ned_mps, turbulence=turb.setting(cfg.turbulence, cfg.turbulence_model),
+                  wind_ned_mps=cfg.wind_ned_mps,
+                  turbulence=turb.setting(cfg.turbulence, cfg.turbulence_model),
                   turbulence_seed=seeds.turbulence, sim_seed=seeds.simulation)
         cols = _fly_loop(sim, ap, mission, n_sub, dt, cfg.rate_hz, trim, report)
         cols["flight_id"] = np.full(len(cols["time_s"]), cfg.flight_id, dtype=np.int64)
         for c, t in flog.TRUTH_OF.items():
             cols[c] = cols[t].copy()
-        cols["mission_settled"] = settled_mask(cols["time_s"], cols["mission_leg_index"], cols["mission_track_rad"],
-                                               cols["true_v_n_mps"], cols["true_v_e_mps"], cols["true_phi_rad"],
-                                               cfg.rate_hz)
+        cols["mission_settled"] = settled_mask(cols["time_s"], cols["mission_leg_index"],
+                                               cols["mission_track_rad"], cols["true_v_n_mps"],
+                                               cols["true_v_e_mps"], cols["true_phi_rad"], cfg.rate_hz)
         for c in flog.DERIVED_COLUMNS:
             cols[c] = np.zeros(len(cols["time_s"]))
         df = with_derived(flog.frame(cols))
@@ -206,22 +209,24 @@ def _fly_loop(sim: FlightFDM, ap: Autopilot, mission: Mission, n_sub: int, dt: f
         leg = legs[li]
         meas = Measured(airspeed=V, v_n=st[0], v_e=st[1], v_d=st[2], phi=st[3], theta=st[4], psi=st[5],
                         p=st[7], q=st[8], r=st[9], h=st[6], rho=rho, f_y=fy)
-        cmds = ap.update(meas, Target(leg.track_rad, leg.airspeed_mps, leg.altitude_m, leg.climb_rate_mps), dt)
+        cmds = ap.update(meas, Target(leg.track_rad, leg.airspeed_mps, leg.altitude_m, leg.climb_rate_mps),
+                         dt)
     rec["mission_leg_index"] = leg_rec
     return rec
 
 
 _RECORDED = (
-    "time_s", "true_v_n_mps", "true_v_e_mps", "true_v_d_mps", "true_phi_rad", "true_theta_rad", "true_psi_rad",
-    "true_altitude_m", "true_p_radps", "true_q_radps", "true_r_radps", "true_airspeed_mps", "true_alpha_rad",
-    "true_beta_rad", "true_wind_n_mps", "true_wind_e_mps", "true_wind_d_mps", "true_wind_steady_n_mps",
-    "true_wind_steady_e_mps", "true_wind_steady_d_mps", "true_elevator_rad", "true_aileron_rad", "true_rudder_rad",
-    "true_specific_force_x_mps2", "true_specific_force_y_mps2", "true_specific_force_z_mps2",
+    "time_s", "true_v_n_mps", "true_v_e_mps", "true_v_d_mps", "true_phi_rad", "true_theta_rad",
+    "true_psi_rad", "true_altitude_m", "true_p_radps", "true_q_radps", "true_r_radps", "true_airspeed_mps",
+    "true_alpha_rad", "true_beta_rad", "true_wind_n_mps", "true_wind_e_mps", "true_wind_d_mps",
+    "true_wind_steady_n_mps", "true_wind_steady_e_mps", "true_wind_steady_d_mps", "true_elevator_rad",
+    "true_aileron_rad", "true_rudder_rad", "true_specific_force_x_mps2", "true_specific_force_y_mps2",
+    "true_specific_force_z_mps2",
     "true_turb_p_radps", "true_turb_q_radps", "true_turb_r_radps", "elevator_cmd", "aileron_cmd",
     "rudder_cmd", "throttle", "true_throttle_pos", "mission_track_rad", "mission_airspeed_mps",
     "mission_altitude_m", "mission_climb_rate_mps")
-_STATE_COLS = ("true_v_n_mps", "true_v_e_mps", "true_v_d_mps", "true_phi_rad", "true_theta_rad", "true_psi_rad",
-               "true_altitude_m", "true_p_radps", "true_q_radps", "true_r_radps")
+_STATE_COLS = ("true_v_n_mps", "true_v_e_mps", "true_v_d_mps", "true_phi_rad", "true_theta_rad",
+               "true_psi_rad", "true_altitude_m", "true_p_radps", "true_q_radps", "true_r_radps")
 _AIR_COLS = ("true_airspeed_mps", "true_alpha_rad", "true_beta_rad", "true_wind_n_mps", "true_wind_e_mps",
              "true_wind_d_mps", "true_wind_steady_n_mps", "true_wind_steady_e_mps", "true_wind_steady_d_mps",
              "true_elevator_rad", "true_aileron_rad", "true_rudder_rad", "true_specific_force_x_mps2",
@@ -231,10 +236,10 @@ _AIR_COLS = ("true_airspeed_mps", "true_alpha_rad", "true_beta_rad", "true_wind_
 
 def _record(rec, i, t, st, air, cmds, leg, thr_pos) -> None:
     rec["time_s"][i] = t
-    for c, v in zip(_STATE_COLS, st):
+    for c, v in zip(_STATE_COLS, st, strict=False):
         rec[c][i] = v
     rec["true_psi_rad"][i] = (st[5] + math.pi) % (2 * math.pi) - math.pi
-    for c, v in zip(_AIR_COLS, air):
+    for c, v in zip(_AIR_COLS, air, strict=False):
         rec[c][i] = v
     rec["elevator_cmd"][i], rec["aileron_cmd"][i], rec["rudder_cmd"][i], rec["throttle"][i] = cmds
     rec["true_throttle_pos"][i] = thr_pos
@@ -258,7 +263,8 @@ def config_sha256(cfg: FlightConfig) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def flight_metadata(cfg: FlightConfig, mission: Mission, model: str, n_sub: int, dt: float, gains, seeds) -> dict:
+def flight_metadata(cfg: FlightConfig, mission: Mission, model: str, n_sub: int, dt: float, gains,
+                    seeds) -> dict:
     t = turb.setting(cfg.turbulence, cfg.turbulence_model)
     return {
         "config_sha256": config_sha256(cfg),
@@ -267,7 +273,8 @@ def flight_metadata(cfg: FlightConfig, mission: Mission, model: str, n_sub: int,
         "mission": {"name": mission.name, "start_altitude_m": mission.start_altitude_m,
                     "legs": [asdict(leg) for leg in mission.legs]},
         "wind_ned_mps": list(map(float, cfg.wind_ned_mps)),
-        "turbulence": {"level": cfg.turbulence, "model": t.model, "w20_mps": t.w20_mps, "severity": t.severity},
+        "turbulence": {"level": cfg.turbulence, "model": t.model, "w20_mps": t.w20_mps,
+                       "severity": t.severity},
         "noise": cfg.noise, "seed": cfg.seed, "flight_id": cfg.flight_id,
         "seeds": asdict(seeds), "rate_hz": cfg.rate_hz, "sim_dt_s": dt, "sim_steps_per_sample": n_sub,
         "longitudinal": cfg.longitudinal, "autopilot_gains": gains.to_dict(),

@@ -194,10 +194,12 @@ def read_ulog(path: str | Path, *, mapping: str | Path | None = None, rate_hz: f
     cols[f"wind_d_mps_{EKF2_METHOD}"] = np.full(n, np.nan)
     for c in flog.DERIVED_COLUMNS:
         cols[c] = np.zeros(n)
-    df = pl.DataFrame({k: cols[k] for k in ["flight_id", "time_s", *flog.MEASURED_COLUMNS, *flog.DERIVED_COLUMNS,
+    df = pl.DataFrame({k: cols[k] for k in ["flight_id", "time_s", *flog.MEASURED_COLUMNS,
+                                            *flog.DERIVED_COLUMNS,
                                             *(f"wind_{c}_mps_{EKF2_METHOD}" for c in "ned")]})
     df = with_derived(df)
-    info = {"source": str(path), "mapping": str(Path(mapping) if mapping else DEFAULT_MAPPING), "rate_hz": rate_hz,
+    info = {"source": str(path), "mapping": str(Path(mapping) if mapping else DEFAULT_MAPPING),
+            "rate_hz": rate_hz,
             "columns": used, "sys_name": ulog.msg_info_dict.get("sys_name"),
             "ver_hw": ulog.msg_info_dict.get("ver_hw"), "start_timestamp_us": int(ulog.start_timestamp)}
     return df, info
@@ -208,6 +210,6 @@ def write_ulog_log(df: pl.DataFrame, info: dict, out: str | Path) -> Path:
     import json
     Path(out).parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(out) as tmp:
-        df.write_parquet(tmp, metadata={flog.METADATA_KEY: json.dumps({"log_version": flog.LOG_VERSION, "ulog": info},
-                                                                      sort_keys=True)})
+        df.write_parquet(tmp, metadata={flog.METADATA_KEY: json.dumps(
+            {"log_version": flog.LOG_VERSION, "ulog": info}, sort_keys=True)})
     return Path(out)

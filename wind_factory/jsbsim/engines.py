@@ -141,7 +141,8 @@ def _propulsion_from_files(aircraft_dir: str, engine_dir: str, model: str) -> tu
         kind = ENGINE_KINDS.get(e_el.tag, "unknown") if e_el is not None else "unknown"
         thruster = THRUSTER_KINDS.get(t_el.tag, "unknown") if t_el is not None else "unknown"
         out.append(EngineInfo(
-            index=i, name=(e_el.get("name") if e_el is not None else None) or ex.spec.get("file", f"engine {i}"),
+            index=i,
+            name=(e_el.get("name") if e_el is not None else None) or ex.spec.get("file", f"engine {i}"),
             kind=kind, thruster=thruster,
             min_pitch_deg=_num(t_el, "minpitch", 0.0), max_pitch_deg=_num(t_el, "maxpitch", 0.0),
             min_rpm=_num(t_el, "minrpm", 0.0), max_rpm=_num(t_el, "maxrpm", 0.0)))
@@ -252,7 +253,7 @@ def _propeller_steady_state(fdm, engines: list[EngineInfo]) -> bool:
             put(fdm, P.engine(e.index, "constant-speed-mode"), 1)
         fdm.set_dt(DT)
         fdm.suspend_integration()
-        for x, v in zip(P.integrators, saved):
+        for x, v in zip(P.integrators, saved, strict=True):
             fdm[x.name] = v
         put(fdm, P.fuel_freeze, 0)
 
@@ -277,9 +278,9 @@ def _rpm_solve(fdm, idx, *, max_steps: int = 80, rtol: float = 1e-13) -> bool:
         fdm.set_dt(dt)
         fdm.run()
         r_new = [fdm[x] for x in names]
-        if all(abs(b - a) <= rtol * max(b, 1.0) for a, b in zip(r, r_new)):
+        if all(abs(b - a) <= rtol * max(b, 1.0) for a, b in zip(r, r_new, strict=True)):
             return True
-        f = [(b - a) / dt for a, b in zip(r, r_new)]
+        f = [(b - a) / dt for a, b in zip(r, r_new, strict=True)]
         if r_prev is not None:
             for j in range(n):
                 dr = r[j] - r_prev[j]
@@ -310,7 +311,7 @@ def _governed_solve(fdm, engines: list[EngineInfo], gov: list[EngineInfo], *, ma
     gidx = [all_idx.index(e.index) for e in gov]
 
     def g(pitch: np.ndarray) -> tuple[np.ndarray, bool]:
-        for e, p in zip(gov, pitch):
+        for e, p in zip(gov, pitch, strict=True):
             put(fdm, P.engine(e.index, "blade-angle"), float(p))
         ok = _rpm_solve(fdm, all_idx)
         return np.array(_rpms(fdm, all_idx))[gidx] - target, ok

@@ -74,7 +74,8 @@ def last_error() -> str:
     return _quiet().last_error()
 
 
-def open_fdm(aircraft: str | os.PathLike = "maraal", root: str | os.PathLike | None = None) -> "jsbsim.FGFDMExec":
+def open_fdm(aircraft: str | os.PathLike = "maraal",
+             root: str | os.PathLike | None = None) -> "jsbsim.FGFDMExec":
     """A quiet FGFDMExec with the aircraft loaded, output files disabled.
     Raises AircraftLoadError naming the file and JSBSim's reason."""
     loc = locate_aircraft(aircraft, root)

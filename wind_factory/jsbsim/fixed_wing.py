@@ -46,7 +46,7 @@ def fixed_wing_problem(fdm, engines: list[EngineInfo] | None = None) -> str | No
             fdm.run()
         pos.append([get(fdm, P.engine_fcs(e.index, "throttle-pos-norm")) for e in engines])
     set_controls(fdm, elevator_cmd=0.0, aileron_cmd=0.0, rudder_cmd=0.0, throttle=0.0)
-    if any(abs(b - a) < 0.05 for a, b in zip(*pos)):
+    if any(abs(b - a) < 0.05 for a, b in zip(*pos, strict=True)):
         return (f"its flight control system does not pass {P.throttle_cmd.name} to the engines "
                 f"(throttle positions {', '.join(f'{p:g}' for p in pos[1])} at command 0.7, "
                 f"{', '.join(f'{p:g}' for p in pos[0])} at 0.2)")

@@ -174,7 +174,8 @@ class P:
     ixx = Prop("inertia/ixx-slugs_ft2", SLUGFT2_TO_KGM2, "[kg m^2]")
     iyy = Prop("inertia/iyy-slugs_ft2", SLUGFT2_TO_KGM2, "[kg m^2]")
     izz = Prop("inertia/izz-slugs_ft2", SLUGFT2_TO_KGM2, "[kg m^2]")
-    ixz = Prop("inertia/ixz-slugs_ft2", SLUGFT2_TO_KGM2, "JSBSim's <ixz> (minus the integral of x z dm) [kg m^2]")
+    ixz = Prop("inertia/ixz-slugs_ft2", SLUGFT2_TO_KGM2,
+               "JSBSim's <ixz> (minus the integral of x z dm) [kg m^2]")
     cg_x = Prop("inertia/cg-x-in", 0.0254, "CG, structural frame x (aft) [m]")
     cg_z = Prop("inertia/cg-z-in", 0.0254, "CG, structural frame z (up) [m]")
     # the payload point mass (the airframe's first <pointmass>), set at run time to move the
