@@ -58,6 +58,6 @@ def forces_moments_components(airframe: Airframe, *, rho_kgpm3, airspeed_mps, al
 def forces_moments(airframe: Airframe, **state):
     """Aerodynamic force F_b [N] and moment M_b [N m] in body axes, each shape (..., 3).
     Keyword arguments as `forces_moments_components`."""
-    Fx, Fy, Fz, l, m, n = forces_moments_components(airframe, **state)
+    Fx, Fy, Fz, l_roll, m, n = forces_moments_components(airframe, **state)
     return (np.stack(np.broadcast_arrays(Fx, Fy, Fz), -1),
-            np.stack(np.broadcast_arrays(l, m, n), -1))
+            np.stack(np.broadcast_arrays(l_roll, m, n), -1))

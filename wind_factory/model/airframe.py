@@ -137,7 +137,8 @@ class Balance:
         m0, mp = self.empty.m_kg, self.payload_kg
         if mp == 0.0:
             return self.empty_cg_m
-        return tuple((m0 * a + mp * b) / (m0 + mp) for a, b in zip(self.empty_cg_m, self.payload_m))
+        return tuple((m0 * a + mp * b) / (m0 + mp)
+                     for a, b in zip(self.empty_cg_m, self.payload_m, strict=True))
 
     def body_arm_m(self, point_m) -> tuple[float, float, float]:
         """A structural point relative to the CG, body axes (x fwd, y right, z down) [m]."""
@@ -193,7 +194,8 @@ class Airframe:
     @property
     def thrust_arm_b_m(self) -> tuple[float, float, float]:
         """The thrust point relative to the CG, body axes [m]."""
-        return (0.0, 0.0, 0.0) if self.balance is None else self.balance.body_arm_m(self.balance.thrust_point_m)
+        return ((0.0, 0.0, 0.0) if self.balance is None
+                else self.balance.body_arm_m(self.balance.thrust_point_m))
 
     @property
     def k_induced(self) -> float:
@@ -216,7 +218,8 @@ def _by_suffix(props: dict[str, float], suffix: str, xml: Path) -> float:
     hits = [v for k, v in props.items() if k == suffix or k.endswith("/" + suffix)]
     if len(hits) != 1:
         raise AircraftLoadError(
-            f"aircraft file {xml}: the in-house model needs exactly one property '*/{suffix}', found {len(hits)}")
+            f"aircraft file {xml}: the in-house model needs exactly one property '*/{suffix}', "
+            f"found {len(hits)}")
     return hits[0]
 
 
@@ -257,7 +260,8 @@ def _load(xml_path: str) -> Airframe:
     if pointmasses:
         pm = pointmasses[0]
         if pm.find("inertia") is not None or pm.find("form") is not None:
-            raise AircraftLoadError(f"aircraft file {xml}: the payload point mass must have no inertia of its own")
+            raise AircraftLoadError(f"aircraft file {xml}: the payload point mass must have no inertia "
+                                    f"of its own")
         payload_kg = _number(pm, "weight", "mass", xml)
         payload_m = _location(pm.find("location"), xml)
     aero = AeroCoefficients(**{k: _by_suffix(props, s, xml) for k, s in _AERO_SUFFIX.items()})
@@ -265,7 +269,8 @@ def _load(xml_path: str) -> Airframe:
                            aileron_max_rad=_by_suffix(props, Declared.aileron_max_rad, xml),
                            rudder_max_rad=_by_suffix(props, Declared.rudder_max_rad, xml))
     systems = els.get("_systems")
-    sysprops = {} if systems is None else {p.text.strip(): float(p.get("value")) for p in systems.iter("property")
+    sysprops = {} if systems is None else {p.text.strip(): float(p.get("value"))
+                                           for p in systems.iter("property")
                                            if p.text and p.get("value") is not None}
     fraction = [v for k, v in sysprops.items() if k.endswith("/" + Declared.propeller_fraction)]
     if fraction and not 0.0 <= fraction[0] <= 1.0:
@@ -291,14 +296,17 @@ def _load(xml_path: str) -> Airframe:
             raise AircraftLoadError(f"aircraft file {xml}: the in-house model needs a spherical planet")
         rot = planet_el.find("rotation_rate")
         planet = Planet(radius_m=a,
-                        GM_m3ps2=xml_value_si(float(planet_el.find("GM").text), planet_el.find("GM").get("unit"), "GM"),
-                        rotation_radps=0.0 if rot is None else xml_value_si(float(rot.text), rot.get("unit"), "rate"),
+                        GM_m3ps2=xml_value_si(float(planet_el.find("GM").text),
+                                              planet_el.find("GM").get("unit"), "GM"),
+                        rotation_radps=(0.0 if rot is None
+                                        else xml_value_si(float(rot.text), rot.get("unit"), "rate")),
                         J2=float(planet_el.findtext("J2", "0")))
     cg = _location(_named(mb, "CG"), xml)
     arp = _location(_named(metrics, "AERORP"), xml)
     ext = els.get("external_reactions")
     force = None if ext is None else ext.find("force")
-    tp = _location(force.find("location"), xml) if force is not None and force.find("location") is not None else cg
+    tp = (_location(force.find("location"), xml) if force is not None and force.find("location") is not None
+          else cg)
     balance = Balance(empty=mass, empty_cg_m=cg, payload_kg=payload_kg, payload_m=payload_m or cg,
                       aero_rp_m=arp, thrust_point_m=tp)
     return Airframe(name=xml.stem, xml_path=str(xml), fidelity="full" if full else "paper",

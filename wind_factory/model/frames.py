@@ -46,7 +46,8 @@ def _dcm_elements(phi, theta, psi):
 
 def C_bn(phi, theta, psi):
     """Direction cosine matrix NED -> body: C_bn = R_phi R_theta R_psi (3-2-1 Euler)."""
-    phi, theta, psi = np.broadcast_arrays(np.asarray(phi, float), np.asarray(theta, float), np.asarray(psi, float))
+    phi, theta, psi = np.broadcast_arrays(np.asarray(phi, float), np.asarray(theta, float),
+                                          np.asarray(psi, float))
     e = _dcm_elements(phi, theta, psi)
     out = np.empty(phi.shape + (9,))
     for k in range(9):

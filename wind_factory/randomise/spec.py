@@ -73,7 +73,8 @@ class RandomiseSpec:
         """Sample i's parameter values, (path, value) in the file's order."""
         rng = np.random.Generator(np.random.Philox(key=[int(seed), int(i)]).jumped(1))
         u = rng.random(len(self.parameters))
-        return tuple((p.path, float(p.distribution.draw(p.nominal, ui))) for p, ui in zip(self.parameters, u))
+        return tuple((p.path, float(p.distribution.draw(p.nominal, ui)))
+                     for p, ui in zip(self.parameters, u, strict=True))
 
     def draw_many(self, seed: int, ids: Iterable[int]) -> list[tuple[tuple[str, float], ...]]:
         return [self.draw(seed, i) for i in ids]
@@ -95,7 +96,8 @@ def parse_randomise(text: str, airframe: Airframe, *, where: str = "randomise fi
         raise RandomiseError(f"{where}: invalid TOML ({e})") from None
     extra = sorted(set(doc) - {"randomise", "description"})
     if extra:
-        raise RandomiseError(f"{where}: unknown top-level key(s) {', '.join(extra)} (expected [randomise.\"PATH\"] tables)")
+        raise RandomiseError(f"{where}: unknown top-level key(s) {', '.join(extra)} "
+                             f"(expected [randomise.\"PATH\"] tables)")
     tables = doc.get("randomise")
     if not isinstance(tables, dict) or not tables:
         raise RandomiseError(f"{where}: no [randomise.\"PATH\"] table")
@@ -103,8 +105,9 @@ def parse_randomise(text: str, airframe: Airframe, *, where: str = "randomise fi
     params = []
     for key, table in tables.items():
         if key not in nominal:
-            raise RandomiseError(f"{where}: unknown property {key!r}: airframe {airframe.name} declares no such "
-                                 f"parameter (its parameters: `wind_factory.randomise.nominal_parameters`)")
+            raise RandomiseError(f"{where}: unknown property {key!r}: airframe {airframe.name} declares no "
+                                 f"such parameter (its parameters: "
+                                 f"`wind_factory.randomise.nominal_parameters`)")
         if inhouse and inhouse_field(key) is None:
             raise RandomiseError(f"{where}: {key!r}: the in-house model has no such parameter")
         try:
@@ -118,8 +121,9 @@ def parse_randomise(text: str, airframe: Airframe, *, where: str = "randomise fi
                                  f"physical range [{lo:g}, {hi:g}] (nominal {nominal[key]:g})")
         params.append(Parameter(key, nominal[key], dist, (lo, hi)))
     desc = doc.get("description", "")
-    return RandomiseSpec(parameters=tuple(params), text=text, sha256=hashlib.sha256(text.encode()).hexdigest(),
-                         path=path, description=desc if isinstance(desc, str) else "")
+    return RandomiseSpec(parameters=tuple(params), text=text,
+                         sha256=hashlib.sha256(text.encode()).hexdigest(), path=path,
+                         description=desc if isinstance(desc, str) else "")
 
 
 def load_randomise(file: str | os.PathLike, airframe: Airframe, *, inhouse: bool = False) -> RandomiseSpec:

@@ -19,7 +19,8 @@ May import: the standard library, numpy/tqdm/dask, and `wind_factory.errors`,
 from .pool import PoolRunner
 from .seam import DEFAULT_DASK_TIMEOUT_S, DEFAULT_RUNNER, RUNNERS, Runner, TaskJob, check_dask_address
 
-__all__ = ["Runner", "TaskJob", "make_runner", "RUNNERS", "DEFAULT_RUNNER", "check_dask_address", "PoolRunner"]
+__all__ = ["Runner", "TaskJob", "make_runner", "RUNNERS", "DEFAULT_RUNNER", "check_dask_address",
+           "PoolRunner"]
 
 
 def make_runner(runner: str = DEFAULT_RUNNER, *, workers: int, mp_context: str = "spawn",

@@ -120,9 +120,10 @@ def _deferred_signals():
     joins the executor's manager thread) can then wait forever. Seen in the suite on a loaded
     machine: tests/test_factory_cli.py's signal test's build process hung in a futex wait
     after the signal, no workers left, and outlived the test (not reproduced in 24 runs of
-    that test alone, before or after this change: rare; this removes the hazard). Here a signal only records itself; ``deliver()`` (called between waits, at
-    most 0.25 s later, and on leaving) runs the handler that was installed before, so the
-    caller sees the same exception at a point where no lock is held."""
+    that test alone, before or after this change: rare; this removes the hazard). Here a
+    signal only records itself; ``deliver()`` (called between waits, at most 0.25 s later,
+    and on leaving) runs the handler that was installed before, so the caller sees the same
+    exception at a point where no lock is held."""
     if threading.current_thread() is not threading.main_thread():
         yield lambda: None
         return

@@ -152,7 +152,7 @@ def rederive(frame: pl.DataFrame, changed: set[str]) -> pl.DataFrame:
     if (all(c in cols for c in _BODY_VELOCITY + _ATTITUDE + GROUND_VELOCITY_COLUMNS)
             and changed & set(GROUND_VELOCITY_COLUMNS + _ATTITUDE)):
         v = [frame.get_column(c).to_numpy() for c in GROUND_VELOCITY_COLUMNS + _ATTITUDE]
-        out.update(zip(_BODY_VELOCITY, ned_to_body_components(*v)))
+        out.update(zip(_BODY_VELOCITY, ned_to_body_components(*v), strict=True))
     if not out:
         return frame
     return frame.with_columns([pl.Series(c, np.asarray(v, dtype=np.float64), dtype=pl.Float64)

@@ -129,7 +129,8 @@ def _term(column: str, kind: str, spec: Any, where: str) -> NoiseTerm:
         raise NoiseProfileError(f"{where}: [{column}].{kind}: sigma_deg is only for an offset or "
                                 f"white term of a *_rad column")
     value = spec[has[0]]
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+    if (isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value)
+            or value < 0):
         raise NoiseProfileError(f"{where}: [{column}].{kind}.{has[0]} must be a number >= 0, got {value!r}")
     source = spec.get("source")
     if not isinstance(source, str) or not source.strip():
@@ -139,7 +140,8 @@ def _term(column: str, kind: str, spec: Any, where: str) -> NoiseTerm:
     return NoiseTerm(column, kind, sigma, source.strip())
 
 
-def profile_from_dict(doc: dict[str, Any], *, where: str = "profile", path: str | None = None) -> NoiseProfile:
+def profile_from_dict(doc: dict[str, Any], *, where: str = "profile",
+                      path: str | None = None) -> NoiseProfile:
     """Validate a parsed TOML document (see the module docstring)."""
     name = doc.get("name")
     if not isinstance(name, str) or not name:

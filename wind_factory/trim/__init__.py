@@ -24,8 +24,8 @@ from typing import Protocol, Sequence
 
 from .spec import ALTITUDE_RANGE_M, LATERAL_MODES, EngineState, TrimError, TrimResult, TrimSpec
 
-__all__ = ["TrimSpec", "TrimResult", "EngineState", "TrimError", "LATERAL_MODES", "ALTITUDE_RANGE_M", "Solver",
-           "make_solver", "BACKENDS", "DEFAULT_FIDELITY", "default_fidelity"]
+__all__ = ["TrimSpec", "TrimResult", "EngineState", "TrimError", "LATERAL_MODES", "ALTITUDE_RANGE_M",
+           "Solver", "make_solver", "BACKENDS", "DEFAULT_FIDELITY", "default_fidelity"]
 
 #: Each backend's own fidelity level (the one definition: make_solver, the factory, the CLIs):
 #: the in-house model has only the paper-equivalent physics of Eqs. 1-24; JSBSim flies 'full'.

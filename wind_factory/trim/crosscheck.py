@@ -99,7 +99,8 @@ def run(n: int, seed: int, fidelity: str = "paper", aircraft: str = "maraal") ->
                  "wind_ned_mps": list(s.wind_ned_mps), "lateral": s.lateral,
                  "this": {"converged": a.converged, "reason": a.fail_reason},
                  "reference": {"converged": b.converged, "reason": b.fail_reason}}
-                for i, (s, a, b) in enumerate(zip(specs, res, ref)) if a.converged != b.converged]
+                for i, (s, a, b) in enumerate(zip(specs, res, ref, strict=True))
+                if a.converged != b.converged]
         report["methods"][key] = entry
     # why the reference fails, for the envelope's edge
     reasons: dict[str, int] = {}
@@ -112,25 +113,34 @@ def run(n: int, seed: int, fidelity: str = "paper", aircraft: str = "maraal") ->
 
 
 def to_markdown(rep: dict) -> str:
-    lines = [f"# Trim cross-check: {rep['aircraft']}, {rep['fidelity']} level, {rep['samples']} specs, seed {rep['seed']}",
-             "", f"Reference: `{rep['reference']}`. Differences over specs where both converged; angles in rad.", "",
-             "| method | converged | same verdict | time/trim [ms] | " + " | ".join(f"{q} max / p99" for q in QUANTITIES) + " | within tol. |",
+    lines = [f"# Trim cross-check: {rep['aircraft']}, {rep['fidelity']} level, {rep['samples']} specs, "
+             f"seed {rep['seed']}",
+             "", f"Reference: `{rep['reference']}`. Differences over specs where both converged; "
+             "angles in rad.", "",
+             "| method | converged | same verdict | time/trim [ms] | "
+             + " | ".join(f"{q} max / p99" for q in QUANTITIES) + " | within tol. |",
              "|---" * (5 + len(QUANTITIES)) + "|"]
     for key, e in rep["methods"].items():
         if "abs_diff" in e:
-            cells = " | ".join(f"{e['abs_diff'][q]['max']:.1e} / {e['abs_diff'][q]['p99']:.1e}" for q in QUANTITIES)
+            cells = " | ".join(f"{e['abs_diff'][q]['max']:.1e} / {e['abs_diff'][q]['p99']:.1e}"
+                               for q in QUANTITIES)
             lines.append(f"| {key} | {e['converged_fraction']:.4f} | {e['verdict_agreement']:.4f} | "
-                         f"{e['time_per_trim_ms']:.2f} | {cells} | {'yes' if e['within_tolerance'] else 'no'} |")
+                         f"{e['time_per_trim_ms']:.2f} | {cells} | "
+                         f"{'yes' if e['within_tolerance'] else 'no'} |")
         else:
-            lines.append(f"| {key} (reference) | {e['converged_fraction']:.4f} | - | {e['time_per_trim_ms']:.2f} | "
+            lines.append(f"| {key} (reference) | {e['converged_fraction']:.4f} | - | "
+                         f"{e['time_per_trim_ms']:.2f} | "
                          + " | ".join("-" for _ in QUANTITIES) + " | - |")
     lines += ["", "Tolerances (paper level): " + ", ".join(f"{q} {t:g}" for q, t in rep["tolerance"].items()),
-              "", "Reference failures by reason: " + (", ".join(f"{k}: {v}" for k, v in rep["reference_fail_reasons"].items()) or "none"),
+              "", "Reference failures by reason: "
+              + (", ".join(f"{k}: {v}" for k, v in rep["reference_fail_reasons"].items()) or "none"),
               "", "## Verdict disagreements", ""]
     for key, e in rep["methods"].items():
         for d in e.get("disagreements", []):
-            lines.append(f"- {key}, spec {d['index']} (V {d['airspeed_mps']:.2f} m/s, h {d['altitude_m']:.0f} m, "
-                         f"gamma {d['gamma_deg']:.2f} deg, heading {d['track_deg']:.1f} deg, wind {np.round(d['wind_ned_mps'], 2).tolist()} m/s, "
+            lines.append(f"- {key}, spec {d['index']} (V {d['airspeed_mps']:.2f} m/s, "
+                         f"h {d['altitude_m']:.0f} m, "
+                         f"gamma {d['gamma_deg']:.2f} deg, heading {d['track_deg']:.1f} deg, "
+                         f"wind {np.round(d['wind_ned_mps'], 2).tolist()} m/s, "
                          f"{d['lateral']}): this {d['this']['converged']} ({d['this']['reason']}), "
                          f"reference {d['reference']['converged']} ({d['reference']['reason']})")
     return "\n".join(lines) + "\n"
@@ -142,7 +152,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0, help="sampling seed (default 0)")
     ap.add_argument("--fidelity", choices=("paper", "full"), default="paper",
                     help="JSBSim level compared with the in-house model (default paper)")
-    ap.add_argument("--out", default=None, help="output folder (default reports/crosscheck_<fidelity>_s<seed>)")
+    ap.add_argument("--out", default=None,
+                    help="output folder (default reports/crosscheck_<fidelity>_s<seed>)")
     args = ap.parse_args(argv)
     if args.samples <= 0:
         print("crosscheck_trims: error: --samples must be > 0", file=sys.stderr)

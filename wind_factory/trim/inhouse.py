@@ -60,7 +60,8 @@ class InhouseSolver:
         A few rows are evaluated one by one on Python floats (numpy's per-call overhead on
         tiny arrays costs 8x the arithmetic); many rows vectorised. Same equations."""
         if len(idx) <= 8:
-            return np.array([self._residual_row(sa, zr, int(i)) for zr, i in zip(z.tolist(), idx)])
+            return np.array([self._residual_row(sa, zr, int(i))
+                             for zr, i in zip(z.tolist(), idx, strict=True)])
         crab = sa.crab[idx]
         theta = z[:, 0]
         phi = np.where(crab, 0.0, z[:, 1])
@@ -122,8 +123,8 @@ class InhouseSolver:
         idx = np.nonzero(ok)[0]
         if idx.size:
             sub = sa.take(idx)
-            nr = eq.bounded_newton(lambda zz, ii: self._residual(sub, zz, ii), z0[idx], lo[idx], hi[idx], tol=TOL,
-                                   jac=lambda zz, ii: jac.jacobian_batch(self.airframe, sub, zz, ii))
+            nr = eq.bounded_newton(lambda zz, ii: self._residual(sub, zz, ii), z0[idx], lo[idx], hi[idx],
+                                   tol=TOL, jac=lambda zz, ii: jac.jacobian_batch(self.airframe, sub, zz, ii))
             z[idx], res[idx], conv[idx], iters[idx] = nr.z, nr.residual, nr.converged, nr.iterations
         dt = (time.perf_counter() - t0) / len(specs)
         return self._results(specs, sa, z, res, conv, iters, dt, lo, hi, [None] * len(specs))
@@ -172,7 +173,7 @@ class InhouseSolver:
             return eq.body_velocity(z[None], sa)[0, 0]
 
         sol = minimize(cost_and_grad, z0, jac=True, method="SLSQP",
-                       bounds=list(zip(lo[0], hi[0])),
+                       bounds=list(zip(lo[0], hi[0], strict=True)),
                        constraints=[{"type": "ineq", "fun": u_positive}],
                        options={"ftol": 1e-24, "maxiter": 500})
         r = Q(sol.x)
@@ -190,17 +191,18 @@ class InhouseSolver:
         cmd = z[:, 2:5] / np.array([lim.elevator_max_rad, lim.aileron_max_rad, lim.rudder_max_rad])
         resid = (np.asarray(res) * eq.RESIDUAL_SCALE).tolist()
         # columns as Python floats, computed for the batch at once (a TrimResult per row)
-        cols = (z[:, 2].tolist(), z[:, 3].tolist(), z[:, 4].tolist(), z[:, 5].tolist(), cmd[:, 0].tolist(),
-                cmd[:, 1].tolist(), cmd[:, 2].tolist(), alpha.tolist(), beta.tolist(), theta.tolist(), phi.tolist(),
-                np.asarray(wrap_angle(psi), dtype=float).tolist(), v_b[:, 0].tolist(), v_b[:, 1].tolist(),
-                v_b[:, 2].tolist(), sa.ground_speed_mps.tolist(), list(map(tuple, resid)),
-                np.asarray(iters).tolist(), np.asarray(conv).tolist(), solver_results)
+        cols = (z[:, 2].tolist(), z[:, 3].tolist(), z[:, 4].tolist(), z[:, 5].tolist(),
+                cmd[:, 0].tolist(), cmd[:, 1].tolist(), cmd[:, 2].tolist(), alpha.tolist(), beta.tolist(),
+                theta.tolist(), phi.tolist(), np.asarray(wrap_angle(psi), dtype=float).tolist(),
+                v_b[:, 0].tolist(), v_b[:, 1].tolist(), v_b[:, 2].tolist(), sa.ground_speed_mps.tolist(),
+                list(map(tuple, resid)), np.asarray(iters).tolist(), np.asarray(conv).tolist(), solver_results)
         out = []
         for i, (spec, de, da, dr, thr, ce, ca, cr, al, be, th, ph, ps, u, v, w, gs, rs, it, ok, sr) in \
-                enumerate(zip(specs, *cols)):
+                enumerate(zip(specs, *cols, strict=True)):
             reason = None
             if not math.isfinite(gs):
-                out.append(TrimResult(spec=spec, method=method, converged=False, iterations=0, solve_time_s=dt,
+                out.append(TrimResult(spec=spec, method=method, converged=False, iterations=0,
+                                      solve_time_s=dt,
                                       fail_reason="wind stronger than airspeed along the flight path"))
                 continue
             if not ok:
@@ -231,10 +233,11 @@ def residual_row(airframe: Airframe, sa: eq.SpecArrays, z: list, i: int) -> list
         phi_rad=phi, theta_rad=theta, psi_rad=psi, altitude_m=float(sa.altitude_m[i]),
         elevator_rad=z[2], aileron_rad=z[3], rudder_rad=z[4], throttle=z[5],
         wind_n_mps=wn, wind_e_mps=we, wind_d_mps=wd, rho_kgpm3=float(sa.rho_kgpm3[i]))
-    return [float(a) / s for a, s in zip(acc[:6], _SCALE)]
+    return [float(a) / s for a, s in zip(acc[:6], _SCALE, strict=True)]
 
 
-def solve_row(airframe: Airframe, sa: eq.SpecArrays, i: int, lo, hi, z0=None, *, tol: float = TOL) -> eq.NewtonResult:
+def solve_row(airframe: Airframe, sa: eq.SpecArrays, i: int, lo, hi, z0=None, *,
+              tol: float = TOL) -> eq.NewtonResult:
     """The in-house trim of spec ``i`` of ``sa`` (density ``sa.rho_kgpm3``): `equations.newton_one`
     on Python floats with the analytic Jacobian (`jacobian.jacobian_row`), from ``z0`` (None:
     `equations.initial_guess`)."""

@@ -171,7 +171,7 @@ class TrimResult:
         row["v_n_mps"], row["v_e_mps"], row["v_d_mps"] = (float(x) for x in body_to_ned_components(
             self.u_b_mps, self.v_b_mps, self.w_b_mps, self.phi_rad, self.theta_rad, self.psi_rad))
         names = ("udot_mps2", "vdot_mps2", "wdot_mps2", "pdot_radps2", "qdot_radps2", "rdot_radps2")
-        for n, v in zip(names, self.residuals):
+        for n, v in zip(names, self.residuals, strict=False):
             row[f"residual_{n}"] = float(v)
         row["converged"] = bool(self.converged)
         row["residual_max"] = self.residual_max
