@@ -195,7 +195,8 @@ class InhouseSolver:
                 cmd[:, 0].tolist(), cmd[:, 1].tolist(), cmd[:, 2].tolist(), alpha.tolist(), beta.tolist(),
                 theta.tolist(), phi.tolist(), np.asarray(wrap_angle(psi), dtype=float).tolist(),
                 v_b[:, 0].tolist(), v_b[:, 1].tolist(), v_b[:, 2].tolist(), sa.ground_speed_mps.tolist(),
-                list(map(tuple, resid)), np.asarray(iters).tolist(), np.asarray(conv).tolist(), solver_results)
+                list(map(tuple, resid)), np.asarray(iters).tolist(), np.asarray(conv).tolist(),
+                solver_results)
         out = []
         for i, (spec, de, da, dr, thr, ce, ca, cr, al, be, th, ph, ps, u, v, w, gs, rs, it, ok, sr) in \
                 enumerate(zip(specs, *cols, strict=True)):
