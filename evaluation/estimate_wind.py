@@ -137,7 +137,7 @@ def ekf_columns(frames: list[pl.DataFrame], methods=tuple(EKF_METHODS)) -> list[
         a[:f.height] = f.select(cols).to_numpy()
         return a
     t = np.stack([pad(f, ["time_s"])[:, 0] for f in frames])
-    for row, f in zip(t, frames):      # a clock that goes on over the padding (skipped samples)
+    for row, f in zip(t, frames, strict=True):      # a clock that goes on over the padding (skipped samples)
         dt = np.median(np.diff(row[:f.height])) if f.height > 1 else 1.0
         row[f.height:] = row[f.height - 1] + dt * np.arange(1, T - f.height + 1)
     v = np.stack([pad(f, ["v_n_mps", "v_e_mps", "v_d_mps"]) for f in frames])
@@ -242,13 +242,13 @@ def estimate_flight(f: pl.DataFrame, pieces: list[Segment], models: list[Model],
             row["true_airspeed_scale"] = float(pitot[sl].mean() / true_v.mean())
         for method, w in per_sample.items():
             mean = np.nanmean(w[sl], axis=0) if np.isfinite(w[sl]).any() else np.full(3, np.nan)
-            for c, v in zip(COMPONENTS, mean):
+            for c, v in zip(COMPONENTS, mean, strict=False):
                 row[f"wind_{c}_mps_{method}"] = float(v)
         for method, w in win.items():
-            for c, v in zip(COMPONENTS, w[j]):
+            for c, v in zip(COMPONENTS, w[j], strict=False):
                 row[f"wind_{c}_mps_{method}"] = float(v)
         for k, w in truth.items():
-            for c, v in zip(COMPONENTS, w[sl].mean(0)):
+            for c, v in zip(COMPONENTS, w[sl].mean(0), strict=True):
                 row[f"{k}_{c}_mps"] = float(v)
         rows.append(row)
     return rows
@@ -321,7 +321,8 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write(f"estimate_wind: error: {' '.join(str(exc).split())}\n")
         return 2
     if not rows:
-        sys.stderr.write(f"estimate_wind: error: no steady segment of {args.segment_s:g} s found in {args.log}\n")
+        sys.stderr.write(f"estimate_wind: error: no steady segment of {args.segment_s:g} s found in "
+                         f"{args.log}\n")
         return 2
     seg = pl.DataFrame(rows)
     detection = (score(np.concatenate(detected), np.concatenate(settled), dt, n_segments).to_dict()
