@@ -25,7 +25,7 @@ Simulated logs are read noise-free (their measured columns copy the truth) and g
 ``--noise`` (default typical) with ``--noise-seed``; a real log is used as it is.
 
 Writes ``segments.parquet``, ``report.json`` (RMSE / MAE per method and component against
-both truths, the turbulence floor, detection precision and recall), ``report.md`` and
+both truths, the mean-wind oracle's error, detection precision and recall), ``report.md`` and
 ``wind.png`` (truth and estimates against time for one flight, segments shaded).
 Without ``--model`` the baselines alone.
 """

@@ -3,9 +3,12 @@
 
 Scores are against two truths per piece: the mean *total* wind the aircraft flew through
 (``true_wind``: what any estimator's inputs carry) and the *steady* wind (``true_wind_steady``,
-what the issue's goals name). Their difference, the piece's mean turbulence, is the
-**turbulence floor**: no estimator working on the piece alone can beat its RMS against the
-steady wind (`turbulence.segment_mean_floor_mps` gives its expected size).
+what the issue's goals name). Their difference, the piece's mean turbulence, is the error
+against the steady wind of the **mean-wind oracle**, the estimator that knows the piece's
+mean total wind exactly (`turbulence.segment_mean_std_mps` gives its expected size). It is
+one estimator's error, not a lower bound: an estimator that passes only part of the
+turbulence into its estimate, leans on the prior of the steady winds or carries a flight's
+history can score below it against the steady wind. No per-piece lower bound is derived here.
 """
 from __future__ import annotations
 
@@ -51,7 +54,7 @@ class Report:
     info: dict
     methods: list[str]
     scores: list[Score]
-    floor_rmse_mps: dict[str, float] | None
+    mean_wind_oracle_rmse_mps: dict[str, float] | None
     goals: list[Goal] = field(default_factory=list)
     summary: str = ""
 
@@ -88,12 +91,12 @@ def scores(seg: pl.DataFrame) -> tuple[list[Score], dict | None]:
                 err[:, 2] = np.where(np.isfinite(err[:, 2]), err[:, 2], -tru[:, 2])
             rm, ma = _stats(err[rows])
             out.append(Score(m, t, int(rows.sum()), rm, ma))
-    floor = None
+    oracle = None
     if all(f"{t}_n_mps" in seg.columns for t in TRUTHS):
         d = (seg.select([f"true_wind_{c}_mps" for c in COMPONENTS]).to_numpy()
              - seg.select([f"true_wind_steady_{c}_mps" for c in COMPONENTS]).to_numpy())
-        floor = _stats(d)[0]
-    return out, floor
+        oracle = _stats(d)[0]
+    return out, oracle
 
 
 def goals(rep: Report) -> list[Goal]:
@@ -130,9 +133,10 @@ def markdown(rep: Report) -> str:
                   "|---|---|---|---|---|---|"]
         lines += [f"| {s.method} | {s.pieces} | {s.rmse_mps['north']:.3f} | {s.rmse_mps['east']:.3f} | "
                   f"{s.rmse_mps['down']:.3f} | {s.rmse_mps['horizontal']:.3f} |" for s in sc]
-        if truth == "true_wind_steady" and rep.floor_rmse_mps:
-            f = rep.floor_rmse_mps
-            lines.append(f"| *turbulence floor* (mean turbulence over a piece) | | {f['north']:.3f} | {f['east']:.3f} | "
+        if truth == "true_wind_steady" and rep.mean_wind_oracle_rmse_mps:
+            f = rep.mean_wind_oracle_rmse_mps
+            lines.append(f"| *mean-wind oracle* (knows the piece's mean total wind; not a bound) | | "
+                         f"{f['north']:.3f} | {f['east']:.3f} | "
                          f"{f['down']:.3f} | {f['horizontal']:.3f} |")
         lines.append("")
     lines += ["Horizontal-only estimators (the 2-D EKFs, EKF2's logged wind) are scored on down as an estimate "
@@ -181,8 +185,8 @@ def figure(path: Path, data, rep: Report) -> None:
 
 def write_report(out: Path, seg: pl.DataFrame, info: dict, figure_data) -> dict:
     info = {**info, "pieces": seg.height}
-    sc, floor = scores(seg)
-    rep = Report(info=info, methods=methods_of(seg), scores=sc, floor_rmse_mps=floor)
+    sc, oracle = scores(seg)
+    rep = Report(info=info, methods=methods_of(seg), scores=sc, mean_wind_oracle_rmse_mps=oracle)
     rep.goals = goals(rep)
     tri = rep.score("wind_triangle", "true_wind_steady") or rep.score("wind_triangle", "true_wind")
     rep.summary = (f"{seg.height} pieces, methods {', '.join(rep.methods)}"

@@ -6,7 +6,7 @@ sample is the mean of 5 log samples; headings through the mean of their sines an
 which is the anti-aliasing. A window lies entirely inside one detected segment. Its target
 is the mean true wind over the window: by default the total wind (steady plus turbulence:
 what the window's signals carry; a 10-s mean of light turbulence is ~0.5-1 m/s away from
-the steady wind, and no estimator can see past it), or the steady wind.
+the steady wind), or the steady wind.
 """
 from __future__ import annotations
 

@@ -11,7 +11,7 @@ integral scale of the transverse spectrum is h / 2) would be off by 100 %."""
 import numpy as np
 import pytest
 
-from wind_factory.flight.turbulence import MIL_F_8785C, dryden_low_altitude, segment_mean_floor_mps, setting
+from wind_factory.flight.turbulence import MIL_F_8785C, dryden_low_altitude, segment_mean_std_mps, setting
 from wind_factory.jsbsim.flight import FlightFDM
 from wind_factory.jsbsim.properties import P
 from wind_factory.jsbsim.units import FT_TO_M, KNOT_TO_MPS
@@ -80,8 +80,8 @@ def test_seeds():
     assert not np.allclose(a, c)
 
 
-def test_segment_mean_floor_limits():
+def test_segment_mean_std_limits():
     """The standard deviation of a T-second mean of an exponentially correlated process:
     sigma at T -> 0, sigma sqrt(2 tau / T) for T >> tau."""
-    assert segment_mean_floor_mps(1.0, 10.0, 1e-6) == pytest.approx(1.0, rel=1e-4)
-    assert segment_mean_floor_mps(1.0, 1.0, 1e4) == pytest.approx(np.sqrt(2e-4), rel=1e-3)
+    assert segment_mean_std_mps(1.0, 10.0, 1e-6) == pytest.approx(1.0, rel=1e-4)
+    assert segment_mean_std_mps(1.0, 1.0, 1e4) == pytest.approx(np.sqrt(2e-4), rel=1e-3)

@@ -90,10 +90,13 @@ def dryden_low_altitude(altitude_m: float, w20_mps: float) -> DrydenLowAltitude:
                              L_w=h * FT_TO_M)
 
 
-def segment_mean_floor_mps(sigma: float, integral_time_s: float, duration_s: float) -> float:
+def segment_mean_std_mps(sigma: float, integral_time_s: float, duration_s: float) -> float:
     """Standard deviation of the mean of a turbulence component over ``duration_s`` (an
-    exponentially correlated process with that integral time): what separates a segment's
-    mean wind from the steady wind, whatever the estimator."""
+    exponentially correlated process with that integral time): the expected RMS, against
+    the steady wind, of the *mean-wind oracle*, the estimator that knows the piece's mean
+    total wind exactly. It is the error of that one estimator, not a lower bound: one that
+    passes only part of the turbulence into its estimate, or leans on the prior of the
+    steady winds, or carries a flight's history, can go below it."""
     x = duration_s / integral_time_s
     if x < 1e-3:   # series of the expression below (it cancels catastrophically there)
         ratio = 1.0 - x / 3.0 + x * x / 12.0
