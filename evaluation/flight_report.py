@@ -1,14 +1,19 @@
 """The report of ``estimate_wind``: scores per method from ``segments.parquet`` rows,
 ``report.json`` / ``report.md`` and the figure. Report sections are dataclasses.
 
-Scores are against two truths per piece: the mean *total* wind the aircraft flew through
-(``true_wind``: what any estimator's inputs carry) and the *steady* wind (``true_wind_steady``,
-what the issue's goals name). Their difference, the piece's mean turbulence, is the error
+Scores are against two truths per piece, in this order: first the mean *total* wind the
+aircraft flew through (``true_wind``: what a piece's samples carry, so what an estimator
+working on the piece can tell), then the *steady* wind (``true_wind_steady``, what the
+issue-12 goals name). Their difference, the piece's mean turbulence, is the error
 against the steady wind of the **mean-wind oracle**, the estimator that knows the piece's
 mean total wind exactly (`turbulence.segment_mean_std_mps` gives its expected size). It is
 one estimator's error, not a lower bound: an estimator that passes only part of the
 turbulence into its estimate, leans on the prior of the steady winds or carries a flight's
 history can score below it against the steady wind. No per-piece lower bound is derived here.
+
+Each score says whether its method works on the piece alone (``history = False``: the wind
+triangle, the CNNs) or carries the flight's history into it (``history = True``: the EKFs,
+run over the whole flight, EKF2's logged wind, and ``<method>+flight`` running means).
 """
 from __future__ import annotations
 
@@ -24,7 +29,19 @@ from wind_factory.fileio import atomic_path, atomic_write_text
 
 COMPONENTS = ("n", "e", "d")
 NAMES = {"n": "north", "e": "east", "d": "down"}
-TRUTHS = ("true_wind_steady", "true_wind")
+#: the truths, in the order the tables give them
+TRUTHS = ("true_wind", "true_wind_steady")
+TRUTH_TITLES = {
+    "true_wind": "against the piece's mean total wind (steady + turbulence: what it flew through)",
+    "true_wind_steady": "against the steady wind"}
+#: methods whose estimate for a piece uses the flight before it (filters run over the whole flight)
+HISTORY_METHODS = ("ekf_px4", "ekf_ardupilot", "ekf_px4_3d", "ekf2_log")
+HORIZONTAL_ONLY = ("ekf_px4", "ekf_ardupilot", "ekf2_log")
+
+
+def carries_history(method: str) -> bool:
+    """Does ``method``'s estimate for a piece use the flight before the piece?"""
+    return method in HISTORY_METHODS or method.endswith("+flight")
 
 
 @dataclass
@@ -34,6 +51,7 @@ class Score:
     pieces: int
     rmse_mps: dict[str, float]
     mae_mps: dict[str, float]
+    history: bool = False    # the method carries the flight's history (not a per-piece estimator)
 
 
 @dataclass
@@ -42,11 +60,11 @@ class Goal:
     value: float
     target: float
     met: bool
-    tie: bool = False      # equal within 1 mm/s: the CNN's horizontal is the wind triangle by design
+    truth: str = "true_wind_steady"
 
     @property
     def verdict(self) -> str:
-        return "tie" if self.tie else ("yes" if self.met else "NO")
+        return "yes" if self.met else "NO"
 
 
 @dataclass
@@ -75,22 +93,24 @@ def _stats(err: np.ndarray) -> tuple[dict, dict]:
 
 
 def scores(seg: pl.DataFrame) -> tuple[list[Score], dict | None]:
+    """(every method against every truth the pieces carry, in `TRUTHS` order; the
+    mean-wind oracle's RMSE against the steady wind, or None)."""
     out = []
     truths = [t for t in TRUTHS if f"{t}_n_mps" in seg.columns]
-    for m in methods_of(seg):
-        est = seg.select([f"wind_{c}_mps_{m}" for c in COMPONENTS]).to_numpy()
-        for t in truths:
-            tru = seg.select([f"{t}_{c}_mps" for c in COMPONENTS]).to_numpy()
+    for t in truths:
+        tru = seg.select([f"{t}_{c}_mps" for c in COMPONENTS]).to_numpy()
+        for m in methods_of(seg):
+            est = seg.select([f"wind_{c}_mps_{m}" for c in COMPONENTS]).to_numpy()
             err = est - tru
             ok = np.isfinite(err)
             rows = ok[:, 0] & ok[:, 1]
             if not rows.any():
                 continue
-            if m in ("ekf_px4", "ekf_ardupilot", "ekf2_log") or not ok[rows, 2].any():
+            if m.split("+")[0] in HORIZONTAL_ONLY or not ok[rows, 2].any():
                 err = err.copy()   # horizontal-only estimators: down scored as 'no estimate' (0 m/s)
                 err[:, 2] = np.where(np.isfinite(err[:, 2]), err[:, 2], -tru[:, 2])
             rm, ma = _stats(err[rows])
-            out.append(Score(m, t, int(rows.sum()), rm, ma))
+            out.append(Score(m, t, int(rows.sum()), rm, ma, carries_history(m)))
     oracle = None
     if all(f"{t}_n_mps" in seg.columns for t in TRUTHS):
         d = (seg.select([f"true_wind_{c}_mps" for c in COMPONENTS]).to_numpy()
@@ -100,16 +120,16 @@ def scores(seg: pl.DataFrame) -> tuple[list[Score], dict | None]:
 
 
 def goals(rep: Report) -> list[Goal]:
-    """Issue 12's estimation goals for the windowed CNN (against the steady wind)."""
+    """Issue 12's estimation goals for the windowed CNN, against the steady wind (as the
+    issue states them). Every comparison is strict, with no tolerance: each can fail."""
     cnn, tri = rep.score("windowed_cnn", "true_wind_steady"), rep.score("wind_triangle", "true_wind_steady")
     if cnn is None or tri is None:
         return []
     c, t = cnn.rmse_mps, tri.rmse_mps
-
-    def le(name, k):
-        return Goal(name, c[k], t[k], c[k] <= t[k] + 1e-3, abs(c[k] - t[k]) <= 1e-3)
-    return [le("windowed CNN <= wind triangle, north", "north"), le("windowed CNN <= wind triangle, east", "east"),
-            Goal("windowed CNN <= 1/3 wind triangle, down", c["down"], t["down"] / 3, c["down"] <= t["down"] / 3),
+    return [Goal("windowed CNN <= wind triangle, north", c["north"], t["north"], c["north"] <= t["north"]),
+            Goal("windowed CNN <= wind triangle, east", c["east"], t["east"], c["east"] <= t["east"]),
+            Goal("windowed CNN <= 1/3 wind triangle, down", c["down"], t["down"] / 3,
+                 c["down"] <= t["down"] / 3),
             Goal("windowed CNN horizontal RMSE <= 0.5 m/s", c["horizontal"], 0.5, c["horizontal"] <= 0.5),
             Goal("windowed CNN vertical RMSE <= 0.3 m/s", c["down"], 0.3, c["down"] <= 0.3)]
 
@@ -124,30 +144,31 @@ def markdown(rep: Report) -> str:
         lines += [f"Segment detection against the mission's settled straight legs: precision {d['precision']:.3f}, "
                   f"recall {d['recall']:.3f} ({d['segments']} segments, {d['detected_s']:.0f} s detected, "
                   f"{d['settled_s']:.0f} s settled).", ""]
-    for truth, title in (("true_wind_steady", "against the steady wind"),
-                         ("true_wind", "against the piece's mean total wind (steady + turbulence)")):
-        sc = [s for s in rep.scores if s.truth == truth]
+    for truth in TRUTHS:
+        sc = sorted((s for s in rep.scores if s.truth == truth), key=lambda s: s.history)
         if not sc:
             continue
-        lines += [f"## RMSE {title} [m/s]", "", "| method | pieces | north | east | down | horizontal |",
-                  "|---|---|---|---|---|---|"]
-        lines += [f"| {s.method} | {s.pieces} | {s.rmse_mps['north']:.3f} | {s.rmse_mps['east']:.3f} | "
+        lines += [f"## RMSE {TRUTH_TITLES[truth]} [m/s]", "",
+                  "| method | uses | pieces | north | east | down | horizontal |",
+                  "|---|---|---|---|---|---|---|"]
+        lines += [f"| {s.method} | {'flight history' if s.history else 'the piece'} | {s.pieces} | "
+                  f"{s.rmse_mps['north']:.3f} | {s.rmse_mps['east']:.3f} | "
                   f"{s.rmse_mps['down']:.3f} | {s.rmse_mps['horizontal']:.3f} |" for s in sc]
         if truth == "true_wind_steady" and rep.mean_wind_oracle_rmse_mps:
             f = rep.mean_wind_oracle_rmse_mps
-            lines.append(f"| *mean-wind oracle* (knows the piece's mean total wind; not a bound) | | "
-                         f"{f['north']:.3f} | {f['east']:.3f} | "
-                         f"{f['down']:.3f} | {f['horizontal']:.3f} |")
+            lines.append(f"| *mean-wind oracle* (knows the piece's mean total wind; not a bound) | "
+                         f"the piece's truth | | {f['north']:.3f} | {f['east']:.3f} | {f['down']:.3f} | "
+                         f"{f['horizontal']:.3f} |")
         lines.append("")
-    lines += ["Horizontal-only estimators (the 2-D EKFs, EKF2's logged wind) are scored on down as an estimate "
-              "of 0 m/s.", ""]
+    lines += ["'flight history': the filters run over the whole flight (the EKFs, EKF2's logged wind) "
+              "and running means carry the flight before the piece into its estimate; the other methods "
+              "see the piece alone.",
+              "Horizontal-only estimators (the 2-D EKFs, EKF2's logged wind) are scored on down as an "
+              "estimate of 0 m/s.", ""]
     if rep.goals:
-        lines += ["## Goals (issue 12, windowed CNN against the steady wind)", "", "| goal | value | target | met |",
-                  "|---|---|---|---|"]
+        lines += ["## Goals (issue 12, windowed CNN against the steady wind)", "",
+                  "| goal | value | target | met |", "|---|---|---|---|"]
         lines += [f"| {g.name} | {g.value:.3f} | {g.target:.3f} | {g.verdict} |" for g in rep.goals]
-        if any(g.tie for g in rep.goals):
-            lines += ["", "tie: equal within 1 mm/s - the windowed CNN corrects the vertical only, so its horizontal "
-                      "estimate is the wind triangle's on the same samples."]
         lines.append("")
     return "\n".join(lines)
 
