@@ -20,12 +20,14 @@ Inside ``forward``, in this order (all exportable to ONNX):
    (ReLU), a global average over time, dense layers, the correction in the heading frame,
    rotated back to NED with psi_bar.
 
-Which components the network corrects is ``corrected`` (default: down only). The
-horizontal triangle's errors on a steady straight piece come from per-flight sensor biases
-(a 1 deg heading offset is 0.44 m/s across the track at 25 m/s; a 1 % airspeed scale 0.25
-m/s along it) and from the turbulence's mean over the piece, which no window can see; a
-network correcting them learns the training flights' biases (measured: validation error
-up, not down). ``corrected=("forward", "right", "down")`` is the option.
+The network corrects all three components: the triangle is its input and its prior, not
+its output. Horizontally the triangle's errors on a steady straight piece come from
+per-flight sensor biases (a 1 deg heading offset is 0.44 m/s across the track at 25 m/s; a
+1 % airspeed scale 0.25 m/s along it) and from the flow angles it assumes zero (against
+the steady wind, also from the turbulence's mean); what of them a window shows, the
+network may learn
+(tests/test_windowed_cnn.py: a pitot mis-scaled in every training window is corrected on
+north and east), what it does not show (a bias drawn afresh per flight) it cannot.
 
 `WindowedCNNConfig` defaults: 3 convolutions of kernel 5 (32, 64, 64 filters, strides 1, 2,
 2: the receptive field covers 21 samples, 2 s at 10 Hz), a dense 64. Training lives apart
@@ -59,12 +61,8 @@ class WindowedCNNConfig:
     conv_kernel: int = 5
     conv_strides: tuple[int, ...] = (1, 2, 2)
     dense_units: int = 64
-    corrected: tuple[str, ...] = ("down",)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "corrected", tuple(self.corrected))
-        if not self.corrected or any(c not in ("forward", "right", "down") for c in self.corrected):
-            raise ValueError(f"corrected must name components among forward, right, down, got {self.corrected}")
         object.__setattr__(self, "conv_filters", tuple(int(f) for f in self.conv_filters))
         object.__setattr__(self, "conv_strides", tuple(int(s) for s in self.conv_strides))
         if self.n_channels != len(WINDOW_COLUMNS):
@@ -85,7 +83,6 @@ class WindowedCNNConfig:
         d = asdict(self)
         d["conv_filters"] = list(self.conv_filters)
         d["conv_strides"] = list(self.conv_strides)
-        d["corrected"] = list(self.corrected)
         return d
 
 
@@ -98,8 +95,6 @@ class WindowedCNN(nn.Module):
         self.register_buffer("feature_mean", torch.zeros(N_FEATURES))
         self.register_buffer("feature_std", torch.ones(N_FEATURES))
         self.register_buffer("output_std", torch.ones(3))
-        mask = [1.0 if c in config.corrected else 0.0 for c in ("forward", "right", "down")]
-        self.register_buffer("correction_mask", torch.tensor(mask))
         layers: list[nn.Module] = []
         c_in = N_FEATURES
         for f, s in zip(config.conv_filters, config.conv_strides):
@@ -141,7 +136,7 @@ class WindowedCNN(nn.Module):
     def forward_heading(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """(wind in the heading frame [N, 3], cos psi_bar, sin psi_bar)."""
         feats, prior, c, s = self.frame(x)
-        return prior + self.correction(feats) * self.output_std * self.correction_mask, c, s
+        return prior + self.correction(feats) * self.output_std, c, s
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         w, c, s = self.forward_heading(x)

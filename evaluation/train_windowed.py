@@ -71,7 +71,6 @@ def fit(train_set: Callable[[int], tuple[np.ndarray, np.ndarray]], val: tuple[np
         model.feature_std.copy_(feats.std((0, 2)).clamp_min(1e-6))
         model.output_std.copy_(corr.std(0).clamp_min(1e-3))
         vf, vc = heading_targets(model, torch.from_numpy(val[0]), torch.from_numpy(val[1]))
-    mask = model.correction_mask
     opt = torch.optim.AdamW(model.parameters(), lr=lr, weight_decay=weight_decay)
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=epochs)
     gen = torch.Generator().manual_seed(seed)
@@ -86,7 +85,7 @@ def fit(train_set: Callable[[int], tuple[np.ndarray, np.ndarray]], val: tuple[np
         total = 0.0
         for i in range(0, len(perm), batch_size):
             b = perm[i:i + batch_size]
-            loss = torch.sum(mask * torch.mean((model.correction(feats[b]) - corr[b] / model.output_std) ** 2, 0)) / mask.sum()
+            loss = torch.mean((model.correction(feats[b]) - corr[b] / model.output_std) ** 2)
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -94,7 +93,7 @@ def fit(train_set: Callable[[int], tuple[np.ndarray, np.ndarray]], val: tuple[np
         sched.step()
         model.eval()
         with torch.no_grad():
-            vloss = float(torch.sum(mask * torch.mean((model.correction(vf) - vc / model.output_std) ** 2, 0)) / mask.sum())
+            vloss = float(torch.mean((model.correction(vf) - vc / model.output_std) ** 2))
         history.append({"epoch": epoch, "train_loss": total / len(perm), "val_loss": vloss})
         log(f"epoch {epoch:3d}  train {total / len(perm):.4f}  val {vloss:.4f}")
         if vloss < best:
@@ -144,8 +143,6 @@ def build_parser() -> Parser:
     p.add_argument("--out", required=True, help="run folder")
     p.add_argument("--noise", default="typical", help="noise profile for the training windows (default typical)")
     p.add_argument("--noise-seed", type=int, default=1000, help="first noise seed (default 1000)")
-    p.add_argument("--correct", choices=("down", "all"), default="down",
-                   help="components the network corrects (default: down; 'all': forward, right and down)")
     p.add_argument("--val-fraction", type=open_fraction, default=0.2, help="validation flights (default 0.2)")
     p.add_argument("--window-s", type=positive_float, default=10.0, help="window length [s] (default 10)")
     p.add_argument("--rate-hz", type=positive_float, default=10.0, help="model rate [Hz] (default 10)")
@@ -168,8 +165,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         check_profile(args.noise)
         df = read_log(args.flights)
-        cfg = WindowedCNNConfig(window=int(round(args.window_s * args.rate_hz)), rate_hz=args.rate_hz,
-                                corrected=("down",) if args.correct == "down" else ("forward", "right", "down"))
+        cfg = WindowedCNNConfig(window=int(round(args.window_s * args.rate_hz)), rate_hz=args.rate_hz)
         train_ids, val_ids = split_flights(df["flight_id"].to_numpy(), args.val_fraction, args.seed)
     except (InputError, ValueError) as exc:
         sys.stderr.write(f"train_flight_cnn: error: {' '.join(str(exc).split())}\n")

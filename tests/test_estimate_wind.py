@@ -62,8 +62,9 @@ def test_train_and_use_a_windowed_model(logs, tmp_path):
                           "--out", str(out)]) == 0
     seg = pl.read_parquet(out / "segments.parquet")
     assert np.isfinite(seg["wind_d_mps_windowed_cnn"].to_numpy()).all()
-    # down-only correction: horizontally the windowed CNN is the wind triangle on the same samples
-    assert np.allclose(seg["wind_n_mps_windowed_cnn"], seg["wind_n_mps_wind_triangle"], atol=2e-3)
+    # all three components corrected: its north is not the wind triangle's on the same samples
+    # (that it learns a horizontal correction is tests/test_windowed_cnn.py's pitot test)
+    assert not np.allclose(seg["wind_n_mps_windowed_cnn"], seg["wind_n_mps_wind_triangle"], atol=2e-3)
 
 
 def test_bad_input_is_one_line_exit_2(logs, tmp_path, capsys):

@@ -47,8 +47,6 @@ def test_shapes_and_config_checks():
     assert m(torch.from_numpy(random_windows())).shape == (6, 3)
     with pytest.raises(ValueError):
         WindowedCNNConfig(window=8)
-    with pytest.raises(ValueError):
-        WindowedCNNConfig(corrected=("up",))
 
 
 def test_prior_is_the_wind_triangle():
@@ -66,19 +64,53 @@ def test_prior_is_the_wind_triangle():
     assert np.abs(out - ref).max() < 2e-4
 
 
-def test_only_the_chosen_components_are_corrected():
-    x = torch.from_numpy(random_windows())
-    down = trained_like(WindowedCNNConfig(corrected=("down",)))
-    w, c, s = down.forward_heading(x)
-    feats, prior, _, _ = down.frame(x)
-    assert torch.allclose(w[:, :2], prior[:, :2]) and not torch.allclose(w[:, 2], prior[:, 2])
+def pitot_windows(n, seed, scale=1.08, T=30):
+    """Windows whose airspeed reads ``scale`` x the true one (a mis-scaled pitot), with the
+    true wind as target: the wind triangle is then wrong by (scale - 1) V along the nose."""
+    g = np.random.default_rng(seed)
+    x = random_windows(n=n, T=T, seed=seed)
+    V = g.uniform(20, 30, (n, 1)) + 0.3 * g.standard_normal((n, T))
+    psi, theta = x[:, I["psi_rad"]], x[:, I["theta_rad"]]
+    wind = g.uniform(-6, 6, (n, 3)) * np.array([1, 1, 0.2])
+    x[:, I["v_n_mps"]] = V * np.cos(theta) * np.cos(psi) + wind[:, :1]
+    x[:, I["v_e_mps"]] = V * np.cos(theta) * np.sin(psi) + wind[:, 1:2]
+    x[:, I["v_d_mps"]] = -V * np.sin(theta) + wind[:, 2:]
+    x[:, I["airspeed_mps"]] = scale * V
+    return x.astype(np.float32), wind.astype(np.float32)
+
+
+def test_north_east_are_learnt_not_the_triangles():
+    """Trained (evaluation.train_windowed.fit, the training code itself) on windows whose
+    pitot reads 8 % high, the network corrects the horizontal too: on other windows of the
+    same kind its north/east RMSE is under half the wind triangle's (which is off by
+    0.08 V ~ 2 m/s along the nose) and its output differs from the triangle's by > 1 m/s.
+    A network whose north/east were the triangle's (the old down-only mask) fails both."""
+    from evaluation.train_windowed import fit
+    torch.set_num_threads(1)
+    cfg = WindowedCNNConfig(window=30)
+    Xt, yt = pitot_windows(800, seed=1)
+    Xv, yv = pitot_windows(300, seed=2)
+    Xs, ys = pitot_windows(300, seed=3)
+    model, _ = fit(lambda epoch: (Xt, yt), (Xv, yv), config=cfg, epochs=12, batch_size=64, lr=3e-3,
+                   weight_decay=0.0, seed=0, log=lambda *_: None)
+    with torch.no_grad():
+        out = model(torch.from_numpy(Xs)).numpy()
+        feats, prior, c, s = model.frame(torch.from_numpy(Xs))
+    c, s = c[:, 0].numpy(), s[:, 0].numpy()
+    tri = np.stack([c * prior[:, 0].numpy() - s * prior[:, 1].numpy(),
+                    s * prior[:, 0].numpy() + c * prior[:, 1].numpy()], 1)
+    rm_cnn = np.sqrt(np.mean((out[:, :2] - ys[:, :2]) ** 2, 0))
+    rm_tri = np.sqrt(np.mean((tri - ys[:, :2]) ** 2, 0))
+    assert rm_tri.min() > 0.8                          # the triangle is wrong here
+    assert (rm_cnn < 0.5 * rm_tri).all(), (rm_cnn, rm_tri)
+    assert np.sqrt(np.mean((out[:, :2] - tri) ** 2)) > 1.0
 
 
 def test_heading_equivariance():
     """Turning the whole window (heading, ground velocity and so the wind) by 70 deg turns
     the estimate by 70 deg and leaves down alone: by construction, for any weights."""
     x = random_windows()
-    m = trained_like(WindowedCNNConfig(corrected=("forward", "right", "down")))
+    m = trained_like()
     d = math.radians(70)
     y = x.copy()
     y[:, I["psi_rad"]] = x[:, I["psi_rad"]] + d
