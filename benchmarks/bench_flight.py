@@ -10,6 +10,7 @@ the same run, does less.
 """
 
 import argparse
+import json
 import os
 import time
 
@@ -42,6 +43,7 @@ def main() -> None:
     ap.add_argument("--turbulence", default="light")
     ap.add_argument("--noise", default="typical")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--json", default=None, help="also write the figures printed here to this file")
     a = ap.parse_args()
     sim = Simulator()
     cfg = FlightConfig(wind_ned_mps=(3.0, -4.0, 0.3), turbulence=a.turbulence, noise=a.noise, duration_s=a.duration)
@@ -60,6 +62,12 @@ def main() -> None:
     print(f"  bare JSBSim steps, same flight: {best_bare:7.0f}x real time")
     print(f"  ratio (ours / bare): {best_full / best_bare:.2f}; target >= 100x real time per core: "
           f"{'met' if best_full >= 100 else 'MISSED'}")
+    if a.json:
+        with open(a.json, "w") as fh:
+            json.dump({"duration_s": duration, "turbulence": a.turbulence, "noise": a.noise,
+                       "repeats": a.repeats, "x_real_time": best_full, "x_real_time_all": full,
+                       "bare_x_real_time": best_bare, "target_x_real_time": 100, "met": best_full >= 100},
+                      fh, indent=2)
 
 
 if __name__ == "__main__":

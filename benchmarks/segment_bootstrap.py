@@ -27,6 +27,8 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import json
+from pathlib import Path
 
 import numpy as np
 import polars as pl
@@ -60,6 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--pool-flight", action="store_true",
                    help="also each method's causal running mean over the pieces of its flight")
+    p.add_argument("--json", type=Path, default=None, help="also write the figures printed here to this file")
     a = p.parse_args(argv)
     seg = pl.read_parquet(a.segments).sort(["flight_id", "t_start_s"])
     if a.pool_flight:
@@ -71,6 +74,8 @@ def main(argv: list[str] | None = None) -> int:
     draws = np.random.default_rng(a.seed).integers(0, n_flights, size=(a.reps, n_flights))
     print(f"{a.segments}: {seg.height} pieces, {n_flights} flights, against the {a.truth} wind, "
           f"{a.reps} bootstrap draws of flights")
+    doc = {"segments": str(a.segments), "pieces": seg.height, "flights": n_flights, "truth": a.truth,
+           "reps": a.reps, "seed": a.seed, "methods": a.methods, "components": {}}
     for c, name in COMPONENTS:
         t = seg[f"{truth}_{c}_mps"].to_numpy()
         err = {m: seg[f"wind_{c}_mps_{m}"].to_numpy() - t for m in a.methods}
@@ -81,10 +86,16 @@ def main(argv: list[str] | None = None) -> int:
                                 turb) / np.dot(turb, turb)) for m in a.methods}
         print(f"  {name}: RMSE " + ", ".join(f"{m} {v:.3f}" for m, v in full.items())
               + "; turbulence gain " + ", ".join(f"{m} {g:.2f}" for m, g in gain.items()))
+        doc["components"][name] = {"rmse_mps": full, "turbulence_gain": gain, "differences": []}
         for x, y in itertools.combinations(a.methods, 2):
             d = boot[x] - boot[y]
             lo, hi = np.percentile(d, [2.5, 97.5])
             print(f"    {x} - {y}: {full[x] - full[y]:+.3f} m/s, 95 % interval [{lo:+.3f}, {hi:+.3f}]")
+            doc["components"][name]["differences"].append(
+                {"a": x, "b": y, "difference_mps": full[x] - full[y],
+                 "interval_95_mps": [float(lo), float(hi)]})
+    if a.json:
+        a.json.write_text(json.dumps(doc, indent=2) + "\n")
     return 0
 
 
