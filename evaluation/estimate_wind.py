@@ -45,7 +45,7 @@ Every log is used as it is (its own noise, recorded in a simulated log's metadat
 real log it is refused (one line, exit 2), so a log's noise is never doubled.
 
 Writes ``segments.parquet``, ``report.json`` (RMSE / MAE per method and component against
-both truths, the turbulence floor, detection precision and recall; ``flight_wind``: the
+both truths, the mean-wind oracle's error (not a bound), detection precision and recall; ``flight_wind``: the
 flight's wind by each method, the mean of its pieces with their spread, and the airspeed
 scale where a method estimates one, `flight_wind`), ``report.md``, ``wind.png`` (truth and
 estimates against time for one flight, segments shaded) and ``pieces.png`` (wind per piece
