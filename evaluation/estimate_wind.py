@@ -141,7 +141,8 @@ def ekf_columns(frames: list[pl.DataFrame], methods=tuple(EKF_METHODS)) -> list[
         dt = np.median(np.diff(row[:f.height])) if f.height > 1 else 1.0
         row[f.height:] = row[f.height - 1] + dt * np.arange(1, T - f.height + 1)
     v = np.stack([pad(f, ["v_n_mps", "v_e_mps", "v_d_mps"]) for f in frames])
-    other = [np.stack([pad(f, [c])[:, 0] for f in frames]) for c in ("airspeed_mps", "phi_rad", "theta_rad", "psi_rad")]
+    other = [np.stack([pad(f, [c])[:, 0] for f in frames])
+             for c in ("airspeed_mps", "phi_rad", "theta_rad", "psi_rad")]
     res = {m: run_wind_ekf(t, v, *other, PRESETS[p]) for m, p in EKF_METHODS.items() if m in methods}
     return [{m: w[i, :f.height] for m, w in res.items()} for i, f in enumerate(frames)]
 
@@ -234,7 +235,8 @@ def estimate_flight(f: pl.DataFrame, pieces: list[Segment], models: list[Model],
         row = {"flight_id": s.flight_id, "t_start_s": s.t_start_s, "t_end_s": s.t_end_s, "kind": s.kind}
         if sc is not None:
             scale = sc.airspeed_scale[sl]
-            row["airspeed_scale_ekf_px4_scale"] = float(np.nanmean(scale)) if np.isfinite(scale).any() else np.nan
+            row["airspeed_scale_ekf_px4_scale"] = (float(np.nanmean(scale)) if np.isfinite(scale).any()
+                                                   else np.nan)
         if fit_orbits:
             row.update(_orbit_fit_row(s, vel[sl], None if pitot is None else pitot[sl]))
         if "true_airspeed_mps" in f.columns and pitot is not None:
@@ -275,7 +277,8 @@ def build_parser() -> Parser:
                    " 'Generic logs'), or of a ULog (default: the bundled fixed-wing one)")
     p.add_argument("--rate-hz", type=positive_float, default=None,
                    help="resampling rate of a .csv/.parquet/.bin/.ulg log (default: the log's median rate)")
-    p.add_argument("--figure-flight", type=int, default=None, help="flight shown in the figure (default: the first)")
+    p.add_argument("--figure-flight", type=int, default=None,
+                   help="flight shown in the figure (default: the first)")
     return p
 
 
@@ -303,7 +306,7 @@ def main(argv: list[str] | None = None) -> int:
         if max(f["time_s"][-1] - f["time_s"][0] for _, f in all_flights) < args.segment_s - 1e-9:
             raise InputError(f"{args.log}: every flight is shorter than one piece ({args.segment_s:g} s)")
         ekfs = ekf_columns([f for _, f in all_flights], [m for m in run if m in EKF_METHODS])
-        for (fid, f), ekf in zip(all_flights, ekfs):
+        for (fid, f), ekf in zip(all_flights, ekfs, strict=True):
             rate = log_rate_hz(f)
             dt = 1.0 / rate
             segs, mask = detect_flight(f, DetectorConfig())
@@ -337,7 +340,8 @@ def main(argv: list[str] | None = None) -> int:
             "noise_seed": added["seed"] if added else None,
             "log_noise": [{"file": f, "profile": p, "seed": s} for f, p, s in loaded.noise],
             "segment_s": args.segment_s,
-            "detector": DetectorConfig().to_dict(), "detection": detection, "wall_s": time.perf_counter() - t0,
+            "detector": DetectorConfig().to_dict(), "detection": detection,
+            "wall_s": time.perf_counter() - t0,
             "flights": int(df["flight_id"].n_unique())}
     winds = flight_winds(seg)
     extra = {"flight_wind": [w.to_dict() for w in winds], "unavailable": [u.to_dict() for u in unavailable]}

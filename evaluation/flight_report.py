@@ -142,9 +142,9 @@ def markdown(rep: Report) -> str:
              f"models: {i['models'] or 'none'}.", ""]
     if i.get("detection"):
         d = i["detection"]
-        lines += [f"Segment detection against the mission's settled straight legs: precision {d['precision']:.3f}, "
-                  f"recall {d['recall']:.3f} ({d['segments']} segments, {d['detected_s']:.0f} s detected, "
-                  f"{d['settled_s']:.0f} s settled).", ""]
+        lines += [f"Segment detection against the mission's settled straight legs: "
+                  f"precision {d['precision']:.3f}, recall {d['recall']:.3f} ({d['segments']} segments, "
+                  f"{d['detected_s']:.0f} s detected, {d['settled_s']:.0f} s settled).", ""]
     for truth in TRUTHS:
         sc = sorted((s for s in rep.scores if s.truth == truth), key=lambda s: s.history)
         if not sc:

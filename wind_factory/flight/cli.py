@@ -39,7 +39,8 @@ def build_parser() -> Parser:
                description="Fly missions on JSBSim with an autopilot, a steady 3-D wind "
                "and Dryden turbulence; write flight logs (Parquet).")
     p.add_argument("--aircraft", default="maraal", help="aircraft name or path (default maraal)")
-    p.add_argument("--fidelity", choices=FIDELITIES, default="full", help="full (default) or the paper-equivalent level")
+    p.add_argument("--fidelity", choices=FIDELITIES, default="full",
+                   help="full (default) or the paper-equivalent level")
     p.add_argument("--mission", default="default",
                    help="'default', 'loiter' (one orbit for the duration), 'survey' (20-s legs, "
                         "180-deg turns) or a mission TOML file")

@@ -169,9 +169,9 @@ class Simulator:
         cols["flight_id"] = np.full(len(cols["time_s"]), cfg.flight_id, dtype=np.int64)
         for c, t in flog.TRUTH_OF.items():
             cols[c] = cols[t].copy()
-        cols["mission_settled"] = settled_mask(cols["time_s"], cols["mission_leg_index"], cols["mission_track_rad"],
-                                               cols["true_v_n_mps"], cols["true_v_e_mps"], cols["true_phi_rad"],
-                                               cfg.rate_hz)
+        cols["mission_settled"] = settled_mask(cols["time_s"], cols["mission_leg_index"],
+                                               cols["mission_track_rad"], cols["true_v_n_mps"],
+                                               cols["true_v_e_mps"], cols["true_phi_rad"], cfg.rate_hz)
         cols["mission_settled"] &= ~np.isfinite(cols["mission_orbit_radius_m"])
         cols["mission_kind"] = kind_labels(cols["time_s"], cols["mission_settled"], cols["true_phi_rad"],
                                            cols["true_psi_rad"], np.isfinite(cols["mission_orbit_radius_m"]),
@@ -261,8 +261,8 @@ _RECORDED = (
     "rudder_cmd", "throttle", "true_throttle_pos", "mission_track_rad", "mission_airspeed_mps",
     "mission_altitude_m", "mission_climb_rate_mps", "true_pos_n_m", "true_pos_e_m",
     "mission_orbit_radius_m", "mission_orbit_centre_n_m", "mission_orbit_centre_e_m")
-_STATE_COLS = ("true_v_n_mps", "true_v_e_mps", "true_v_d_mps", "true_phi_rad", "true_theta_rad", "true_psi_rad",
-               "true_altitude_m", "true_p_radps", "true_q_radps", "true_r_radps")
+_STATE_COLS = ("true_v_n_mps", "true_v_e_mps", "true_v_d_mps", "true_phi_rad", "true_theta_rad",
+               "true_psi_rad", "true_altitude_m", "true_p_radps", "true_q_radps", "true_r_radps")
 _AIR_COLS = ("true_airspeed_mps", "true_alpha_rad", "true_beta_rad", "true_wind_n_mps", "true_wind_e_mps",
              "true_wind_d_mps", "true_wind_steady_n_mps", "true_wind_steady_e_mps", "true_wind_steady_d_mps",
              "true_elevator_rad", "true_aileron_rad", "true_rudder_rad", "true_specific_force_x_mps2",
