@@ -120,16 +120,20 @@ def test_the_result_file_says_what_was_run(res):
     assert {"wind_triangle", "windowed_cnn"} <= set(c["rmse_mps"]["true_wind"])
 
 
+#: the files a run writes into its own --out folder (named in the README as what comes out)
+RUN_OUTPUTS = {"report.json", "report.md", "segments.parquet", "wind.png", "pieces.png"}
+
+
 def test_paths_printed_in_the_flight_readme_exist():
     """Every file or folder the flight README prints in backticks (a name with a file
     extension or ending in /) is there, relative to the repository, the README, the package
-    or scripts/ and benchmarks/; placeholders (capitals, angle brackets, *) and run outputs
-    under runs/ or reports/ aside."""
+    or scripts/ and benchmarks/; placeholders (capitals, angle brackets, *), run outputs
+    under runs/ or reports/ and the names of a run's own output files aside."""
     text = README.read_text()
     missing = []
     bases = (ROOT, README.parent, ROOT / "wind_factory", ROOT / "scripts", ROOT / "benchmarks")
     for p in re.findall(r"`([\w./<>*-]+\.(?:py|toml|json|md|sh|ulg|parquet|xml)|[\w./-]+/)`", text):
-        if re.search(r"[<>*]|[A-Z]{3,}", p) or p.startswith(("runs/", "reports/")):
+        if re.search(r"[<>*]|[A-Z]{3,}", p) or p.startswith(("runs/", "reports/")) or p in RUN_OUTPUTS:
             continue
         if not any((base / p).exists() for base in bases):
             missing.append(p)
