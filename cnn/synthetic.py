@@ -84,6 +84,11 @@ def make_synthetic_trims(n_rows: int, *, seed: int = 0, failed_fraction: float =
     }
     data["v_n_mps"], data["v_e_mps"], data["v_d_mps"] = body_to_ned_components(
         data["u_b_mps"], data["v_b_mps"], data["w_b_mps"], data["phi_rad"], data["theta_rad"], data["psi_rad"])
+    # straight trims (schema version 4's turn columns): no rates, gamma_air from the velocities
+    an, ae, ad = (data[f"v_{k}_mps"] - data[f"wind_{k}_mps"] for k in ("n", "e", "d"))
+    data["gamma_air_rad"] = np.arctan2(-ad, np.hypot(an, ae))
+    for c in ("turn_rate_radps", "p_radps", "q_radps", "r_radps"):
+        data[c] = np.zeros(n)
     for c in ("elevator_rad", "aileron_rad", "rudder_rad", "throttle", "alpha_rad"):
         data[c] = np.where(converged, data[c], np.nan)
     missing = [c for c in TRIM_SCHEMA if c not in data]

@@ -25,12 +25,15 @@ import polars as pl
 
 from .fileio import atomic_path
 
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 #: Columns renamed since earlier schema versions: old name -> new name (version 1 -> 2).
 RENAMED_COLUMNS: dict[str, str] = {"heading_rad": "track_rad"}
 #: Columns added in version 3 that a reader derives for older files: the ground velocity NED,
 #: rotated out of the body velocity by the attitude (exactly what `TrimResult.as_row` writes).
 GROUND_VELOCITY_COLUMNS: tuple[str, ...] = ("v_n_mps", "v_e_mps", "v_d_mps")
+#: Columns added in version 4 (turning trims): a reader derives them for older files, whose
+#: rows are all straight trims (turn rate and body rates 0, gamma_air from the velocities).
+TURN_COLUMNS: tuple[str, ...] = ("gamma_air_rad", "turn_rate_radps", "p_radps", "q_radps", "r_radps")
 METADATA_KEY = "wind_factory"
 
 #: column -> (polars dtype, unit / meaning)
@@ -40,12 +43,21 @@ _COLUMNS: dict[str, tuple[Any, str]] = {
     "aircraft": (pl.String, "aircraft name (e.g. 'maraal')"),
     "backend": (pl.String, "'jsbsim' or 'inhouse'"),
     "fidelity": (pl.String, "'full' or 'paper'"),
-    "lateral_mode": (pl.String, "'sideslip' (nose on track, bank free) or 'crab' (wings level, beta = 0)"),
+    "lateral_mode": (pl.String, "'sideslip' (nose on track, bank free), 'crab' (wings level, beta = 0) "
+                     "or 'coordinated' (a steady coordinated turn: beta = 0, bank free; since schema "
+                     "version 4)"),
     # spec (what was asked)
     "airspeed_mps": (pl.Float64, "true airspeed V [m/s]"),
     "altitude_m": (pl.Float64, "geometric altitude above sea level h [m]"),
-    "gamma_rad": (pl.Float64, "ground-referenced flight-path angle [rad]"),
-    "track_rad": (pl.Float64, "ground track chi, clockwise from north [rad] (= psi_rad in sideslip mode; in crab mode psi_rad differs). Named heading_rad in schema version 1"),
+    "gamma_rad": (pl.Float64, "ground-referenced flight-path angle [rad] (asked for a straight trim; the "
+                  "result for a turn)"),
+    "gamma_air_rad": (pl.Float64, "air-relative flight-path angle [rad] (asked for a turn; the result for a "
+                      "straight trim). Since schema version 4"),
+    "turn_rate_radps": (pl.Float64, "heading rate omega of a coordinated turn [rad/s], positive turning "
+                        "right (0: straight). Since schema version 4"),
+    "track_rad": (pl.Float64, "ground track chi, clockwise from north [rad] (= psi_rad in sideslip "
+                  "mode; in crab mode psi_rad differs; a turn's results). Named heading_rad in schema "
+                  "version 1"),
     "wind_n_mps": (pl.Float64, "wind north component, direction the air moves [m/s]"),
     "wind_e_mps": (pl.Float64, "wind east component, direction the air moves [m/s]"),
     "wind_d_mps": (pl.Float64, "wind down component (positive = sinking air) [m/s]"),
@@ -66,6 +78,10 @@ _COLUMNS: dict[str, tuple[Any, str]] = {
     "v_b_mps": (pl.Float64, "body-axis velocity relative to the ground (JSBSim u/v/w), y [m/s]"),
     "w_b_mps": (pl.Float64, "body-axis velocity relative to the ground (JSBSim u/v/w), z [m/s]"),
     "ground_speed_mps": (pl.Float64, "ground speed |V_ground|, 3-D magnitude [m/s]"),
+    "p_radps": (pl.Float64, "body roll rate, omega (-sin theta) [rad/s] (0 for straight trims). Since schema "
+                "version 4"),
+    "q_radps": (pl.Float64, "body pitch rate, omega sin phi cos theta [rad/s]. Since schema version 4"),
+    "r_radps": (pl.Float64, "body yaw rate, omega cos phi cos theta [rad/s]. Since schema version 4"),
     "v_n_mps": (pl.Float64, "ground velocity north (GNSS velocity; C_nb (u_b, v_b, w_b)) [m/s]. Since schema version 3"),
     "v_e_mps": (pl.Float64, "ground velocity east [m/s]. Since schema version 3"),
     "v_d_mps": (pl.Float64, "ground velocity down (positive = descending) [m/s]. Since schema version 3"),
@@ -197,6 +213,11 @@ def read_dataset(path: str | os.PathLike, *, lazy: bool = False) -> pl.DataFrame
     if missing_v and all(c in schema for c in _BODY_VELOCITY_AND_ATTITUDE):
         frame = frame.with_columns(ground_velocity_exprs())
         schema.update({c: pl.Float64 for c in missing_v})
+    missing_t = [c for c in TURN_COLUMNS if c not in schema]
+    needed = (*GROUND_VELOCITY_COLUMNS, "wind_n_mps", "wind_e_mps", "wind_d_mps")
+    if missing_t and all(c in schema for c in needed):
+        frame = frame.with_columns(straight_turn_exprs())
+        schema.update({c: pl.Float64 for c in missing_t})
     validate_schema(schema, where=str(path))
     return frame if lazy else frame.collect()
 
@@ -214,6 +235,15 @@ def ground_velocity_exprs() -> list[pl.Expr]:
     return [(ct * cs * u + (sf * st * cs - cf * ss) * v + (cf * st * cs + sf * ss) * w).alias("v_n_mps"),
             (ct * ss * u + (sf * st * ss + cf * cs) * v + (cf * st * ss - sf * cs) * w).alias("v_e_mps"),
             (-st * u + sf * ct * v + cf * ct * w).alias("v_d_mps")]
+
+
+def straight_turn_exprs() -> list[pl.Expr]:
+    """`TURN_COLUMNS` of a straight trim (what `TrimResult.as_row` writes for one): rates 0,
+    gamma_air = atan2(-(v_d - W_d), |(v_n - W_n, v_e - W_e)|)."""
+    an, ae = pl.col("v_n_mps") - pl.col("wind_n_mps"), pl.col("v_e_mps") - pl.col("wind_e_mps")
+    ad = pl.col("v_d_mps") - pl.col("wind_d_mps")
+    return [pl.arctan2(-ad, (an * an + ae * ae).sqrt()).alias("gamma_air_rad"),
+            *(pl.lit(0.0).alias(c) for c in TURN_COLUMNS[1:])]
 
 
 def read_metadata(path: str | os.PathLike) -> dict[str, Any]:

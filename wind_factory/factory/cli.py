@@ -16,7 +16,7 @@ from typing import Any, Sequence
 
 from ..cliargs import Parser, add_runner_arguments, error_line, positive_float
 from ..errors import BuildFailed
-from ..trim import BACKENDS, DEFAULT_FIDELITY
+from ..trim import BACKENDS, DEFAULT_FIDELITY, LATERAL_MODES
 from .aircraft import aircraft_listing
 from .build import build_dataset
 from .config import (
@@ -79,9 +79,11 @@ def build_parser() -> argparse.ArgumentParser:
                         "sweeps of it (Maraal: the paper's)")
     g.add_argument("--list-aircraft", action="store_true",
                    help="print the aircraft --aircraft accepts (each checked in JSBSim) and exit")
-    g.add_argument("--lateral", choices=("sideslip", "crab"), default=None,
-                   help="lateral trim mode: sideslip (nose on track, bank free) or crab (wings "
-                        "level, beta = 0) (default sideslip)")
+    g.add_argument("--lateral", choices=LATERAL_MODES, default=None,
+                   help="lateral trim mode: sideslip (nose on track, bank free), crab (wings "
+                        "level, beta = 0) or coordinated (steady coordinated turns at "
+                        "--turn-rate-range: beta = 0, bank free; --gamma-range is then the "
+                        "air-relative flight-path angle, --track the heading) (default sideslip)")
     g.add_argument("--method", default=None,
                    help="trim algorithm (default: jsbsim 'root', the root-finder on JSBSim's "
                         "accelerations, or 'jsbsim', JSBSim's own trim; inhouse 'batched', or "
@@ -109,7 +111,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="TOML file with sampling settings (keys as in SamplingConfig: "
                         "airspeed_range_mps, altitude_range_m, gamma_range_deg, wind_h_max_mps, "
                         "wind_direction_range_deg, wind_v_max_mps, track_mode, track_deg, "
-                        "lateral, latitude_deg, longitude_deg), top level or under [sampling] "
+                        "lateral, latitude_deg, longitude_deg, turn_rate_range_degps), top level or "
+                        "under [sampling] "
                         "(default: none)")
     s.add_argument("--randomise", type=Path, default=None, metavar="FILE.toml",
                    help="airframe randomisation: each sample draws airframe parameters (aerodynamic "
@@ -121,6 +124,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--altitude-range", **_pair("altitude above sea level h", "m", d.altitude_range_m))
     s.add_argument("--gamma-range", **_pair("ground-referenced flight-path angle gamma", "deg, "
                                             "stored in rad", d.gamma_range_deg))
+    s.add_argument("--turn-rate-range", **_pair("heading rate of a coordinated turn, positive "
+                                                "turning right (needs --lateral coordinated)", "deg/s, "
+                                                "stored in rad/s", d.turn_rate_range_degps))
     s.add_argument("--wind-h-max", type=float, default=None, metavar="MPS",
                    help=f"horizontal wind speed ~ U[0, MPS] [m/s] (default {d.wind_h_max_mps:g})")
     s.add_argument("--wind-direction-range",
@@ -169,7 +175,7 @@ def _sampling_overrides(args: argparse.Namespace) -> dict[str, Any]:
         "wind_direction_range_deg": args.wind_direction_range, "wind_v_max_mps": args.wind_v_max,
         "track_mode": args.track_mode, "track_deg": args.track_deg,
         "lateral": args.lateral, "latitude_deg": args.latitude_deg,
-        "longitude_deg": args.longitude_deg,
+        "longitude_deg": args.longitude_deg, "turn_rate_range_degps": args.turn_rate_range,
     }
     return cli
 

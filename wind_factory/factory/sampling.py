@@ -19,7 +19,13 @@ in this fixed order and scaled:
   wind_ned = (W_h cos chi_w, W_h sin chi_w, W_d)
 
 The seventh draw is made even for a fixed track, so switching the track mode changes
-nothing else.
+nothing else. An eighth is drawn only for turns (lateral 'coordinated'; Philox's stream
+gives the same first seven either way, so straight specs are unchanged):
+
+  omega    ~ U[turn_rate_range_degps], stored in rad/s   heading rate, + turns right
+
+and a turn's spec holds gamma as the air-relative flight-path angle (`gamma_air_rad`) and
+chi as its heading (`heading_rad`): the ground gamma and track result.
 """
 
 from __future__ import annotations
@@ -42,6 +48,8 @@ TRACK_MODES = ("fixed", "uniform")
 #: Sampling keys of schema version 1 (they held the ground track under a heading name).
 LEGACY_KEYS = {"heading_mode": "track_mode", "heading_deg": "track_deg"}
 N_DRAWS = 7
+#: |turn rate| a sampling range may ask for [deg/s] (TrimSpec allows 1 rad/s)
+MAX_TURN_RATE_DEGPS = 45.0
 
 
 @dataclass(frozen=True)
@@ -59,11 +67,12 @@ class SamplingConfig:
     lateral: str = "sideslip"
     latitude_deg: float = DEFAULT_LATITUDE_DEG
     longitude_deg: float = DEFAULT_LONGITUDE_DEG
+    turn_rate_range_degps: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)
-            if f.name.endswith(("_range_mps", "_range_m", "_range_deg")):
+            if f.name.endswith(("_range_mps", "_range_m", "_range_deg", "_range_degps")):
                 try:
                     lo, hi = (float(x) for x in v)
                 except (TypeError, ValueError):
@@ -82,7 +91,7 @@ class SamplingConfig:
     def validate(self) -> None:
         """ValueError naming the first bad setting."""
         for name in ("airspeed_range_mps", "altitude_range_m", "gamma_range_deg",
-                     "wind_direction_range_deg"):
+                     "wind_direction_range_deg", "turn_rate_range_degps"):
             lo, hi = getattr(self, name)
             if not (math.isfinite(lo) and math.isfinite(hi)):
                 raise ValueError(f"{name}: range must be finite, got [{lo}, {hi}]")
@@ -111,6 +120,13 @@ class SamplingConfig:
             raise ValueError(f"track_mode: must be one of {TRACK_MODES}, got {self.track_mode!r}")
         if self.lateral not in LATERAL_MODES:
             raise ValueError(f"lateral: must be one of {LATERAL_MODES}, got {self.lateral!r}")
+        lo, hi = self.turn_rate_range_degps
+        if max(abs(lo), abs(hi)) > MAX_TURN_RATE_DEGPS:
+            raise ValueError(f"turn_rate_range_degps: must lie in [-{MAX_TURN_RATE_DEGPS:g}, "
+                             f"{MAX_TURN_RATE_DEGPS:g}] deg/s, got [{lo}, {hi}]")
+        if (lo, hi) != (0.0, 0.0) and self.lateral != "coordinated":
+            raise ValueError(f"turn_rate_range_degps: turns need lateral 'coordinated' (beta = 0, bank "
+                             f"free), not {self.lateral!r}")
         if not -90 <= self.latitude_deg <= 90:
             raise ValueError(f"latitude_deg: must be in [-90, 90], got {self.latitude_deg}")
         if not -180 <= self.longitude_deg <= 360:
@@ -166,7 +182,8 @@ def _scale(u: float, lo: float, hi: float) -> float:
 
 
 def sample_spec(cfg: SamplingConfig, seed: int, sample_id: int) -> TrimSpec:
-    u = sample_generator(seed, sample_id).random(N_DRAWS)
+    turning = cfg.lateral == "coordinated"
+    u = sample_generator(seed, sample_id).random(N_DRAWS + 1 if turning else N_DRAWS)
     v = _scale(u[0], *cfg.airspeed_range_mps)
     h = _scale(u[1], *cfg.altitude_range_m)
     gamma = math.radians(_scale(u[2], *cfg.gamma_range_deg))
@@ -177,6 +194,12 @@ def sample_spec(cfg: SamplingConfig, seed: int, sample_id: int) -> TrimSpec:
         track = 2.0 * math.pi * u[6]
     else:
         track = math.radians(cfg.track_deg)
+    if turning:
+        return TrimSpec(airspeed_mps=v, altitude_m=h, gamma_air_rad=gamma, heading_rad=track,
+                        turn_rate_radps=math.radians(_scale(u[7], *cfg.turn_rate_range_degps)),
+                        wind_ned_mps=(wh * math.cos(chi), wh * math.sin(chi), wd),
+                        lateral=cfg.lateral, latitude_deg=cfg.latitude_deg,
+                        longitude_deg=cfg.longitude_deg)
     return TrimSpec(airspeed_mps=v, altitude_m=h, gamma_rad=gamma, track_rad=track,
                     wind_ned_mps=(wh * math.cos(chi), wh * math.sin(chi), wd),
                     lateral=cfg.lateral, latitude_deg=cfg.latitude_deg,

@@ -14,6 +14,9 @@
 - ``"root"``: the same equations as a square root-finding problem, one spec at a time
   (bounded Newton, `equations.bounded_newton`).
 - ``"batched"``: the same Newton on thousands of specs at once, vectorised Jacobians.
+
+Turn specs (lateral 'coordinated') are solved one by one by `turning.solve_row` whatever
+the method (a forward-difference Jacobian); the straight specs of a batch as above.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ from ..model.frames import air_relative_body, airdata, ned_to_body_components, w
 from ..randomise.parameters import airframe_with
 from . import equations as eq
 from . import jacobian as jac
+from . import turning
 from .spec import TrimResult, TrimSpec
 
 _SCALE = eq.RESIDUAL_SCALE.tolist()
@@ -102,6 +106,10 @@ class InhouseSolver:
         return self._solve_same_airframe(specs)
 
     def _solve_same_airframe(self, specs: list[TrimSpec]) -> list[TrimResult]:
+        if any(s.turning for s in specs):   # turns (`turning`): one by one, whatever the method
+            straight = iter(self._solve_same_airframe([s for s in specs if not s.turning]))
+            return [turning.solve_inhouse(self.airframe, s, f"inhouse-{self.method}", time.perf_counter(),
+                                          time.perf_counter) if s.turning else next(straight) for s in specs]
         if self.method == "batched":
             return self._solve_batch(specs)
         out = []

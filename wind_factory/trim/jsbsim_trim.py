@@ -11,6 +11,9 @@ After every JSBSim trim the result is re-read from JSBSim (airspeed, ground flig
 angle, ground track, heading, wind, and all six accelerations at the trimmed state, with
 integration suspended) and marked not converged if any is off: JSBSim's trim can report
 success with residuals left.
+
+Turn specs (lateral 'coordinated') go to `turning_jsbsim` (a root-finder) whatever the
+method: JSBSim's own turn trim assumes calm air and level flight.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ from ..model.frames import ground_velocity_ned, ned_to_body_components, wrap_ang
 from . import envelope
 from . import equations as eq
 from . import jsbsim_fast as fast
+from . import turning_jsbsim
 from .envelope import LevelPolar
 from .jsbsim_fast import ROOT_TOL, TimeLimit, check_time
 from .spec import EngineState, TrimResult, TrimSpec
@@ -93,6 +97,9 @@ class JSBSimSolver:
         return self.solve_many([spec])[0]
 
     def solve_many(self, specs: Sequence[TrimSpec]) -> list[TrimResult]:
+        if any(s.turning for s in specs):   # turns: `turning_jsbsim`, whatever the method
+            straight = iter(self.solve_many([s for s in specs if not s.turning]))
+            return [self._solve_turn(s) if s.turning else next(straight) for s in specs]
         out = []
         if self.method == "root" and self._fast:
             batch = fast.prepare(self, specs)
@@ -104,6 +111,10 @@ class JSBSimSolver:
             with self._airframe_parameters(s.params):
                 out.append(self._solve_jsbsim(s) if self.method == "jsbsim" else self._solve_root(s))
         return out
+
+    def _solve_turn(self, spec: TrimSpec) -> TrimResult:
+        with self._airframe_parameters(spec.params):
+            return turning_jsbsim.solve(self, spec, (JSBSIM_ACC_TOL, KINEMATIC_TOL, WIND_TOL_MPS))
 
     def _airframe_parameters(self, params):
         """A spec's airframe parameters (`TrimSpec.params`) set on the FDM for its trim (every

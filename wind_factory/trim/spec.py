@@ -2,7 +2,9 @@
 back (`TrimResult`).
 
 SI units and radians throughout. Wind is NED, the velocity of the air mass ("blowing
-toward"). The flight-path angle is **ground-referenced** (errata item 5).
+toward"). The flight-path angle of a straight trim is **ground-referenced**; that of a
+turn (lateral mode 'coordinated') is air-relative (`TrimSpec.gamma_air_rad`), the ground
+one resulting (`wind_factory.trim.turning`).
 """
 
 from __future__ import annotations
@@ -16,8 +18,8 @@ import numpy as np
 from ..dataset import engine_column
 from ..model.frames import body_to_ned_components
 
-LateralMode = Literal["sideslip", "crab"]
-LATERAL_MODES: tuple[str, ...] = ("sideslip", "crab")
+LateralMode = Literal["sideslip", "crab", "coordinated"]
+LATERAL_MODES: tuple[str, ...] = ("sideslip", "crab", "coordinated")
 #: Altitudes a trim may be asked for [m]; the one definition (TrimSpec and the factory's
 #: sampling check it)
 ALTITUDE_RANGE_M: tuple[float, float] = (-1000.0, 30000.0)
@@ -30,7 +32,8 @@ class TrimError(RuntimeError):
 
 @dataclass(frozen=True)
 class TrimSpec:
-    """One steady, straight trim to solve.
+    """One steady trim to solve: straight (lateral 'sideslip' or 'crab') or a steady
+    coordinated turn (lateral 'coordinated', `wind_factory.trim.turning`).
 
     airspeed_mps  true airspeed V [m/s], > 0
     altitude_m    geometric altitude above sea level h [m]
@@ -39,7 +42,14 @@ class TrimSpec:
                   [rad]; in sideslip mode the heading psi equals it, in crab mode the
                   trimmed heading differs (nose into the wind)
     wind_ned_mps  steady wind (W_n, W_e, W_d), direction the air moves [m/s]
-    lateral       'sideslip' (nose on track, bank free) or 'crab' (wings level, beta = 0)
+    lateral       'sideslip' (nose on track, bank free), 'crab' (wings level, beta = 0) or
+                  'coordinated' (beta = 0, bank free, turning at ``turn_rate_radps``: a
+                  steady turn relative to the air mass). In coordinated mode ``gamma_rad``
+                  and ``track_rad`` are not inputs (they result; leave them 0): the inputs
+                  are ``gamma_air_rad`` and ``heading_rad``
+    turn_rate_radps  heading rate omega [rad/s], positive turning right (coordinated only)
+    gamma_air_rad air-relative flight-path angle [rad] (coordinated only)
+    heading_rad   heading psi at this instant of the turn [rad] (coordinated only)
     params        airframe parameters of this trim, (property path, value) pairs
                   (`wind_factory.randomise`): every solver trims the airframe with these set
                   (JSBSim: at run time before the trim; in-house: `randomise.airframe_with`);
@@ -55,6 +65,9 @@ class TrimSpec:
     latitude_deg: float = 0.0
     longitude_deg: float = 0.0
     params: tuple[tuple[str, float], ...] = ()
+    turn_rate_radps: float = 0.0
+    gamma_air_rad: float = 0.0
+    heading_rad: float = 0.0
 
     def __post_init__(self) -> None:
         params = tuple((str(k), float(v)) for k, v in self.params)
@@ -66,7 +79,7 @@ class TrimSpec:
             raise ValueError(f"wind_ned_mps: expected 3 components, got {len(w)}")
         object.__setattr__(self, "wind_ned_mps", w)
         for name in ("airspeed_mps", "altitude_m", "gamma_rad", "track_rad",
-                     "latitude_deg", "longitude_deg"):
+                     "latitude_deg", "longitude_deg", "turn_rate_radps", "gamma_air_rad", "heading_rad"):
             v = float(getattr(self, name))
             if not math.isfinite(v):
                 raise ValueError(f"{name}: must be finite, got {v}")
@@ -84,6 +97,23 @@ class TrimSpec:
             raise ValueError(f"latitude_deg: must be in [-90, 90], got {self.latitude_deg}")
         if self.lateral not in LATERAL_MODES:
             raise ValueError(f"lateral: must be one of {LATERAL_MODES}, got {self.lateral!r}")
+        if self.lateral == "coordinated":
+            if self.gamma_rad != 0.0 or self.track_rad != 0.0:
+                raise ValueError("gamma_rad, track_rad: not inputs of a coordinated turn (they result); "
+                                 "set gamma_air_rad and heading_rad")
+            if abs(self.gamma_air_rad) >= math.pi / 2:
+                raise ValueError(f"gamma_air_rad: must satisfy |gamma| < pi/2, got {self.gamma_air_rad}")
+            if abs(self.turn_rate_radps) > 1.0:
+                raise ValueError(f"turn_rate_radps: must be within +-1 rad/s, got {self.turn_rate_radps}")
+        elif (self.turn_rate_radps, self.gamma_air_rad, self.heading_rad) != (0.0, 0.0, 0.0):
+            raise ValueError(f"turn_rate_radps, gamma_air_rad, heading_rad: only for lateral 'coordinated', "
+                             f"not {self.lateral!r}")
+
+    @property
+    def turning(self) -> bool:
+        """Lateral mode 'coordinated' (a turn, or at turn rate 0 a straight trim at beta = 0,
+        bank free, solved by `wind_factory.trim.turning`)."""
+        return self.lateral == "coordinated"
 
     @property
     def wind(self) -> np.ndarray:
@@ -133,6 +163,9 @@ class TrimResult:
     v_b_mps: float = math.nan
     w_b_mps: float = math.nan
     ground_speed_mps: float = math.nan
+    p_radps: float = 0.0
+    q_radps: float = 0.0
+    r_radps: float = 0.0
     residuals: tuple[float, float, float, float, float, float] = (math.nan,) * 6
     iterations: int = 0
     solve_time_s: float = 0.0
@@ -149,13 +182,22 @@ class TrimResult:
         return np.array([self.elevator_rad, self.aileron_rad, self.rudder_rad])
 
     def as_row(self) -> dict[str, Any]:
-        """A flat dict with the dataset's column names (units in the names)."""
+        """A flat dict with the dataset's column names (units in the names). A turn's
+        ``gamma_rad`` and ``track_rad`` (ground) are those its state results in; a straight
+        trim's ``gamma_air_rad`` is the one its state results in."""
         s = self.spec
+        vn, ve, vd = (float(x) for x in body_to_ned_components(
+            self.u_b_mps, self.v_b_mps, self.w_b_mps, self.phi_rad, self.theta_rad, self.psi_rad))
+        wn, we, wd = s.wind_ned_mps
+        ground = (math.atan2(-vd, math.hypot(vn, ve)), math.atan2(ve, vn))
+        gamma_air = math.atan2(-(vd - wd), math.hypot(vn - wn, ve - we))
         row = {
             "airspeed_mps": s.airspeed_mps,
             "altitude_m": s.altitude_m,
-            "gamma_rad": s.gamma_rad,
-            "track_rad": s.track_rad,
+            "gamma_rad": ground[0] if s.turning else s.gamma_rad,
+            "track_rad": ground[1] if s.turning else s.track_rad,
+            "gamma_air_rad": s.gamma_air_rad if s.turning else gamma_air,
+            "turn_rate_radps": s.turn_rate_radps,
             "wind_n_mps": s.wind_ned_mps[0],
             "wind_e_mps": s.wind_ned_mps[1],
             "wind_d_mps": s.wind_ned_mps[2],
@@ -165,11 +207,11 @@ class TrimResult:
         }
         for k in ("elevator_rad", "aileron_rad", "rudder_rad", "throttle", "elevator_cmd",
                   "aileron_cmd", "rudder_cmd", "alpha_rad", "beta_rad", "theta_rad",
-                  "phi_rad", "psi_rad", "u_b_mps", "v_b_mps", "w_b_mps", "ground_speed_mps"):
+                  "phi_rad", "psi_rad", "u_b_mps", "v_b_mps", "w_b_mps", "ground_speed_mps",
+                  "p_radps", "q_radps", "r_radps"):
             row[k] = float(getattr(self, k))
         # ground velocity NED (what a GNSS receiver measures): the body velocity rotated out
-        row["v_n_mps"], row["v_e_mps"], row["v_d_mps"] = (float(x) for x in body_to_ned_components(
-            self.u_b_mps, self.v_b_mps, self.w_b_mps, self.phi_rad, self.theta_rad, self.psi_rad))
+        row["v_n_mps"], row["v_e_mps"], row["v_d_mps"] = vn, ve, vd
         names = ("udot_mps2", "vdot_mps2", "wdot_mps2", "pdot_radps2", "qdot_radps2", "rdot_radps2")
         for n, v in zip(names, self.residuals):
             row[f"residual_{n}"] = float(v)

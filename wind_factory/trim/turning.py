@@ -1,0 +1,211 @@
+"""Steady coordinated turns in a uniform 3-D wind (lateral mode 'coordinated').
+
+Physics. A steady turn in a uniform wind is steady relative to the air mass: the true
+airspeed V, the air-relative flight-path angle gamma_air, the sideslip (0) and the heading
+rate omega are constant, the bank phi is free. The attitude (phi, theta) is constant and
+the heading psi grows at omega, so the body rates (earth-relative, body axes) are
+
+    (p, q, r) = omega (-sin theta, sin phi cos theta, cos phi cos theta)
+
+(then phi-dot = theta-dot = 0, psi-dot = omega), constant: the angular accelerations are 0.
+The air-relative velocity is constant in body axes; the earth-relative one is
+v_b = v_air_b + C_bn W, and C_bn turns with the body, so
+
+    v_b' = d/dt (C_bn W) = -omega_b x (C_bn W)          (not 0 in wind)
+
+is the body acceleration of the trim (`turn_accelerations`). The trim condition is: the six
+body accelerations of the equations of motion equal (-omega_b x W_b, 0, 0, 0).
+
+Unknowns z = (alpha, phi, elevator, aileron, rudder, throttle). beta = 0 and V hold by
+construction (v_air_b = V (cos alpha, 0, sin alpha)); theta follows from gamma_air
+(`theta_for`), psi is the spec's ``heading_rad``. At turn rate 0 this is a straight trim at
+beta = 0, bank free (the crab mode frees the heading and holds phi = 0 instead).
+
+Alpha-dot and beta-dot. JSBSim (FGAuxiliary), and the in-house model after it, take
+alpha-dot and beta-dot from the earth-relative body accelerations. In a turn in wind these
+are the non-zero v_b' above, so CL_alphadot and CY_betadot see a small rate although the
+air-relative alpha and beta do not move: at a given air-relative turn the aerodynamics,
+hence the controls, change slightly with the heading (the wind's direction in body axes).
+Every trim is solved at its own heading; `heading_sensitivity` measures the spread and
+docs/turning-trims.md records it.
+
+Solvers. In-house: `equations.newton_one` on Python floats with a forward-difference
+Jacobian (`fd_jacobian`); straight specs keep their analytic-Jacobian path untouched. JSBSim:
+`turning_jsbsim`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import atmosphere
+from ..model.airframe import Airframe, ControlLimits
+from ..model.atmosphere import G0_MPS2
+from ..model.dynamics import body_accelerations_components
+from ..model.frames import ned_to_body_components, wrap_angle
+from ..model.propulsion import throttle_for_thrust
+from . import equations as eq
+from .spec import TrimResult, TrimSpec
+
+UNKNOWNS = ("alpha", "phi", "elevator", "aileron", "rudder", "throttle")
+ALPHA_BOUND = 0.6        # |alpha| bound of the root-finder [rad] (34 deg: beyond any trim)
+FD_STEP = 1e-7           # forward-difference step of the Jacobian (as `equations.bounded_newton`)
+TOL = 1e-11              # scaled residual, as the straight root-finder
+_SCALE = eq.RESIDUAL_SCALE.tolist()
+
+
+def body_rates(omega, phi, theta):
+    """(p, q, r) [rad/s] of a steady turn at heading rate ``omega``."""
+    ct = math.cos(theta)
+    return -omega * math.sin(theta), omega * math.sin(phi) * ct, omega * math.cos(phi) * ct
+
+
+def theta_for(alpha: float, phi: float, gamma_air: float) -> float:
+    """Pitch angle at which the air velocity V (cos alpha, 0, sin alpha) (body axes, beta = 0)
+    climbs at ``gamma_air`` with bank ``phi``: sin gamma = sin theta cos alpha - cos phi
+    cos theta sin alpha, solved on the branch through theta = alpha + gamma at phi = 0."""
+    a, b = math.cos(alpha), math.cos(phi) * math.sin(alpha)
+    return math.atan2(b, a) + math.asin(max(-1.0, min(1.0, math.sin(gamma_air) / math.hypot(a, b))))
+
+
+def turn_accelerations(p, q, r, wx, wy, wz):
+    """The body accelerations (udot, vdot, wdot) [m/s^2] of the earth-relative body velocity
+    in a steady turn: -omega_b x W_b (W_b = C_bn W, the wind in body axes)."""
+    return -(q * wz - r * wy), -(r * wx - p * wz), -(p * wy - q * wx)
+
+
+def lag_rates(ua, va, wa, udot, vdot, wdot):
+    """(alpha-dot, beta-dot) [rad/s] JSBSim's FGAuxiliary computes from the air-relative body
+    velocity and the earth-relative body accelerations (`dynamics` uses the same)."""
+    muw = ua * ua + wa * wa
+    vt2 = muw + va * va
+    adot = (ua * wdot - wa * udot) / muw
+    bdot = (muw * vdot - va * (ua * udot + wa * wdot)) / (vt2 * math.sqrt(muw))
+    return adot, bdot
+
+
+@dataclass(frozen=True)
+class TurnState:
+    """The state of unknowns (alpha, phi) of a turn spec (SI, radians): attitude,
+    earth-relative body velocity, body rates, the target accelerations (udot, vdot, wdot,
+    pdot, qdot, rdot) and the alpha-dot, beta-dot they imply."""
+    phi: float
+    theta: float
+    psi: float
+    u: float
+    v: float
+    w: float
+    p: float
+    q: float
+    r: float
+    target: tuple[float, float, float, float, float, float]
+    alphadot: float
+    betadot: float
+
+
+def turn_state(spec: TrimSpec, alpha: float, phi: float) -> TurnState:
+    V, psi = spec.airspeed_mps, spec.heading_rad
+    theta = theta_for(alpha, phi, spec.gamma_air_rad)
+    ua, va, wa = V * math.cos(alpha), 0.0, V * math.sin(alpha)
+    wn, we, wd = spec.wind_ned_mps
+    wx, wy, wz = (float(c) for c in ned_to_body_components(wn, we, wd, phi, theta, psi))
+    p, q, r = body_rates(spec.turn_rate_radps, phi, theta)
+    ud, vd, wdd = turn_accelerations(p, q, r, wx, wy, wz)
+    adot, bdot = lag_rates(ua, va, wa, ud, vd, wdd)
+    return TurnState(phi, theta, psi, ua + wx, va + wy, wa + wz, p, q, r, (ud, vd, wdd, 0.0, 0.0, 0.0),
+                     adot, bdot)
+
+
+def residual_row(airframe: Airframe, spec: TrimSpec, z, rho_kgpm3: float) -> list:
+    """Scaled body accelerations less the turn's (6) of the in-house model at unknowns z."""
+    st = turn_state(spec, z[0], z[1])
+    acc = body_accelerations_components(
+        airframe, u_b_mps=st.u, v_b_mps=st.v, w_b_mps=st.w, p_radps=st.p, q_radps=st.q, r_radps=st.r,
+        phi_rad=st.phi, theta_rad=st.theta, psi_rad=st.psi, altitude_m=spec.altitude_m,
+        elevator_rad=z[2], aileron_rad=z[3], rudder_rad=z[4], throttle=z[5],
+        wind_n_mps=spec.wind_ned_mps[0], wind_e_mps=spec.wind_ned_mps[1], wind_d_mps=spec.wind_ned_mps[2],
+        alphadot_radps=st.alphadot, betadot_radps=st.betadot, rho_kgpm3=rho_kgpm3)
+    return [(float(a) - t) / s for a, t, s in zip(acc[:6], st.target, _SCALE, strict=True)]
+
+
+def bounds(lim: ControlLimits) -> tuple[list, list]:
+    lo = [-ALPHA_BOUND, -eq.ANGLE_BOUND, -lim.elevator_max_rad, -lim.aileron_max_rad, -lim.rudder_max_rad,
+          0.0]
+    hi = [ALPHA_BOUND, eq.ANGLE_BOUND, lim.elevator_max_rad, lim.aileron_max_rad, lim.rudder_max_rad, 1.0]
+    return lo, hi
+
+
+def initial_guess(airframe: Airframe, spec: TrimSpec, rho_kgpm3: float) -> list:
+    """The coordinated-turn estimate: bank tan phi = omega V cos gamma / g, alpha and elevator
+    from the lift L = W cos gamma / cos phi and Cm = 0, throttle from drag plus the climb
+    component of weight, aileron and rudder 0."""
+    a, g, m = airframe.aero, airframe.geometry, airframe.mass.m_kg
+    V, gam = spec.airspeed_mps, spec.gamma_air_rad
+    phi = math.atan(spec.turn_rate_radps * V * math.cos(gam) / G0_MPS2)
+    qS = 0.5 * rho_kgpm3 * V * V * g.S_m2
+    W = m * G0_MPS2
+    CLreq = W * math.cos(gam) / (qS * math.cos(phi))
+    det = a.CLalpha * a.Cmde - a.CLde * a.Cmalpha
+    al = ((CLreq - a.CL0) * a.Cmde + a.CLde * a.Cm0) / det
+    de = (-a.Cm0 - a.Cmalpha * al) / a.Cmde
+    D = qS * (a.CD0 + airframe.k_induced * CLreq ** 2)
+    thr = float(np.clip(throttle_for_thrust(airframe, D + W * math.sin(gam), V, rho_kgpm3), 0.02, 0.98))
+    z = [al, phi, de, 0.0, 0.0, thr]
+    return [v if math.isfinite(v) else 0.0 for v in z]
+
+
+def fd_jacobian(fun, z, f, hi, step: float = FD_STEP):
+    """Forward differences d f_i / d z_j (6 x 6), stepping inward at an upper bound."""
+    J = np.empty((6, 6))
+    for j in range(6):
+        h = step if z[j] + step <= hi[j] else -step
+        zp = list(z)
+        zp[j] += h
+        J[:, j] = [(a - b) / h for a, b in zip(fun(zp), f, strict=True)]
+    return J
+
+
+def solve_row(airframe: Airframe, spec: TrimSpec, rho_kgpm3: float, z0=None, *,
+              tol: float = TOL) -> eq.NewtonResult:
+    """The in-house trim of a turn spec: `equations.newton_one` with a forward-difference
+    Jacobian, refreshed at every step (reused once the residual is below 1e-4, as the
+    straight root-finder)."""
+    lo, hi = bounds(airframe.limits)
+    if z0 is None:
+        z0 = initial_guess(airframe, spec, rho_kgpm3)
+
+    def fun(z):
+        return residual_row(airframe, spec, z, rho_kgpm3)
+
+    def jac(z):
+        return fd_jacobian(fun, z, fun(z), hi)
+
+    return eq.newton_one(fun, jac, z0, lo, hi, tol=tol, reuse_below=1e-4)
+
+
+def solve_inhouse(airframe: Airframe, spec: TrimSpec, method: str, t0: float, now) -> TrimResult:
+    """One in-house turn trim as a `TrimResult` (``now``: the clock, for the solve time)."""
+    rho = float(atmosphere.density_kgpm3(spec.altitude_m))
+    nr = solve_row(airframe, spec, rho)
+    z = nr.z[0].tolist()
+    st = turn_state(spec, z[0], z[1])
+    lim = airframe.limits
+    lo, hi = bounds(lim)
+    ok, reason = bool(nr.converged[0]), None
+    if not ok:
+        reason = eq.saturation_reason(nr.z[0], np.array(lo), np.array(hi), UNKNOWNS) or \
+            f"no trim found (scaled residual {np.max(np.abs(nr.residual[0])):.2e})"
+    elif st.u <= 0.0:
+        ok, reason = False, "u_b <= 0 (Eq. 27)"
+    resid = tuple(float(r) * s for r, s in zip(nr.residual[0], _SCALE, strict=True))
+    return TrimResult(
+        spec=spec, method=method, converged=ok, fail_reason=reason, elevator_rad=z[2], aileron_rad=z[3],
+        rudder_rad=z[4], throttle=z[5], elevator_cmd=z[2] / lim.elevator_max_rad,
+        aileron_cmd=z[3] / lim.aileron_max_rad, rudder_cmd=z[4] / lim.rudder_max_rad, alpha_rad=z[0],
+        beta_rad=0.0, theta_rad=st.theta, phi_rad=st.phi, psi_rad=float(wrap_angle(st.psi)), u_b_mps=st.u,
+        v_b_mps=st.v, w_b_mps=st.w, ground_speed_mps=math.sqrt(st.u ** 2 + st.v ** 2 + st.w ** 2),
+        p_radps=st.p, q_radps=st.q, r_radps=st.r, residuals=resid, iterations=int(nr.iterations[0]),
+        solve_time_s=now() - t0)

@@ -1,0 +1,181 @@
+"""Steady coordinated turns on JSBSim (lateral mode 'coordinated'; physics and unknowns in
+`turning`): Newton on JSBSim's own body accelerations at frozen states, less the turn's
+(`turning.turn_accelerations`), the body rates written as the IC (``ic/{p,q,r}-rad_sec``).
+
+- Residual: the settled accelerations (`state.Frozen.evaluate`, run() until they repeat bit
+  for bit), not the one-pass residual of the straight fast path: in a turn in wind the
+  alpha-dot and beta-dot JSBSim takes from the previous pass's accelerations are those of
+  the non-zero target, not 0, so one pass would have a root of its own.
+- Warm start: the in-house turn trim (`turning.solve_row`), its throttle moved to where
+  JSBSim's thrust equals the in-house trim's (`jsbsim_fast.throttle_for`); Newton Jacobian: the in-house
+  model's forward-difference Jacobian at the warm start with JSBSim's density, its throttle
+  column rescaled by JSBSim's thrust slope over the in-house one (one `Frozen.thrust_at`
+  probe; the full level's thrust law is not the in-house one), reused at every step; a
+  forward-difference JSBSim Jacobian after a step that fell short (`equations.newton_one`).
+- Verification, as straight trims: at the result the settled accelerations must equal the
+  turn's to JSBSim's trim tolerances, and airspeed, air-relative flight-path angle, heading,
+  sideslip 0, body rates and wind are re-read from JSBSim.
+
+JSBSim's own turn trim (tTurn, ``do_simple_trim`` 5 with a bank) assumes calm air and level
+flight and solves the sideslip at a given bank: it is a reference in calm level flight only
+(tests/test_trim_turning.py), never a solver of these specs. Needs an airframe with an
+in-house model (Maraal); others get a failed result saying so.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..jsbsim import fdmexec
+from ..jsbsim import state as jst
+from ..jsbsim.properties import P, get
+from ..model import atmosphere
+from ..model.airframe import ControlLimits
+from ..model.frames import wrap_angle
+from ..model.propulsion import thrust_N
+from . import equations as eq
+from . import turning
+from .jacobian import thrust_slope_N
+from .jsbsim_fast import ROOT_TOL, THRUST_RTOL, WARM_TOL, TimeLimit, check_time, throttle_for
+from .spec import TrimResult, TrimSpec
+
+FD_STEP = 1e-7
+THROTTLE_PROBE = 1e-4      # throttle step of the thrust-slope probe
+_INV_SCALE = [1.0 / float(k) for k in eq.RESIDUAL_SCALE]
+
+
+def frozen_state(solver, spec: TrimSpec, z) -> tuple[jst.FrozenState, turning.TurnState]:
+    """The JSBSim frozen state of unknowns z (rates included) and its `turning.TurnState`."""
+    st = turning.turn_state(spec, float(z[0]), float(z[1]))
+    lim = solver.limits
+    fs = jst.FrozenState(phi_rad=st.phi, theta_rad=st.theta, psi_rad=st.psi, u_b_mps=st.u, v_b_mps=st.v,
+                         w_b_mps=st.w, p_radps=st.p, q_radps=st.q, r_radps=st.r, altitude_m=spec.altitude_m,
+                         latitude_deg=spec.latitude_deg, longitude_deg=spec.longitude_deg,
+                         wind_ned_mps=spec.wind_ned_mps, elevator_cmd=float(z[2]) / lim[0],
+                         aileron_cmd=float(z[3]) / lim[1], rudder_cmd=float(z[4]) / lim[2],
+                         throttle=float(z[5]), params=spec.params)
+    return fs, st
+
+
+def solve(solver, spec: TrimSpec, tolerances) -> TrimResult:
+    """One turn trim on ``solver`` (a `jsbsim_trim.JSBSimSolver`), verified with
+    ``tolerances`` (accelerations (6), kinematic, wind: those of straight trims)."""
+    t0 = time.perf_counter()
+    limit = solver.time_limit_s
+    af = solver._guess_airframe
+    if af is None or solver.steady_engines:
+        return solver._fail(spec, "jsbsim-root", "coordinated turns need an airframe with an in-house "
+                            "model and no engine states (the warm start and Newton Jacobian)", t0)
+    lo, hi = turning.bounds(ControlLimits(*solver.limits))
+    rho_ih = float(atmosphere.density_kgpm3(spec.altitude_m))
+    warm = turning.solve_row(af, spec, rho_ih, tol=WARM_TOL)
+    z0 = warm.z[0] if np.all(np.isfinite(warm.z[0])) else np.array(turning.initial_guess(af, spec, rho_ih))
+    frozen, scale = solver._frozen, _INV_SCALE
+    ctx: dict = {"last": None}
+    solver._counts["trims"] += 1
+
+    def fun(z):
+        check_time(t0, limit)
+        solver._counts["evaluations"] += 1
+        fs, st = frozen_state(solver, spec, z)
+        # the first evaluation from the canonical IC, then this trim's own: the result
+        # depends on the spec alone
+        acc = frozen.evaluate(fs, canonical=ctx["last"] is None)
+        ctx["last"] = list(z)
+        return [(a - t) * k for a, t, k in zip(acc.tolist(), st.target, scale, strict=True)]
+
+    def model_jac(z):
+        if "J" not in ctx:   # first call: the FDM holds the evaluation at z
+            rho = frozen.get(P.rho)
+            T0 = frozen.thrust()
+            k_jsb = (frozen.thrust_at(z[5] + THROTTLE_PROBE) - T0) / THROTTLE_PROBE
+            k_ih = float(thrust_slope_N(af, z[5], spec.airspeed_mps, rho))
+            f_ih = lambda zz: turning.residual_row(af, spec, zz, rho)  # noqa: E731
+            J = turning.fd_jacobian(f_ih, list(z), f_ih(list(z)), hi)
+            if k_ih != 0.0 and math.isfinite(k_jsb):
+                J[:, 5] *= k_jsb / k_ih
+            ctx["J"] = J
+        return ctx["J"]
+
+    def fd_jac(z, f):
+        solver._counts["fd_jacobians"] += 1
+        return turning.fd_jacobian(fun, z, f, hi, FD_STEP)
+
+    try:
+        # the full level's thrust law is not the in-house one: from the first evaluation (at
+        # the warm start), the throttle at which JSBSim's thrust is the in-house trim's
+        fun(list(z0))
+        V = spec.airspeed_mps
+        target = float(thrust_N(af, z0[5], V, rho_ih))
+        T = frozen.thrust()
+        if abs(T - target) > THRUST_RTOL * max(abs(target), 1.0):
+            z0 = np.array(z0, dtype=float)
+            z0[5] = throttle_for(solver, target, float(z0[5]), lo[5], hi[5], T,
+                                 float(thrust_slope_N(af, z0[5], V, rho_ih)))[0]
+        nr = eq.newton_one(fun, model_jac, z0, lo, hi, tol=ROOT_TOL, max_iter=30, fd_jac=fd_jac)
+        z = nr.z[0]
+        if ctx["last"] != z.tolist():
+            fun(z)
+    except TimeLimit:
+        return solver._fail(spec, "jsbsim-root", f"time limit {limit:g} s reached", t0)
+    reason = None
+    if not nr.converged[0]:
+        reason = eq.saturation_reason(z, np.array(lo), np.array(hi), turning.UNKNOWNS) or \
+            f"no trim found (scaled residual {np.max(np.abs(nr.residual[0])):.2e})"
+    return verify(solver, spec, z, t0, reason, tolerances, iterations=int(nr.iterations[0]))
+
+
+def verify(solver, spec: TrimSpec, z, t0: float, reason: str | None, tolerances, *,
+           iterations: int) -> TrimResult:
+    """The straight trims' verification for a turn, on the FDM left at unknowns z: the
+    settled accelerations less the turn's within JSBSim's trim tolerances, and airspeed,
+    air-relative flight-path angle, heading, sideslip, body rates and wind as asked."""
+    acc_tol, KINEMATIC_TOL, WIND_TOL_MPS = tolerances
+    fdm = solver.fdm
+    g = lambda p: get(fdm, p)  # noqa: E731
+    with fdmexec.suspended(fdm):
+        solver._frozen.settle()
+        acc = solver._frozen.read_accelerations()
+    st = turning.turn_state(spec, float(z[0]), float(z[1]))
+    res = [a - t for a, t in zip(acc, st.target, strict=True)]
+    V, psi, beta = g(P.vt), g(P.psi), g(P.beta)
+    vn, ve, vd = g(P.vn), g(P.ve), g(P.vd)
+    wind = (g(P.wind_n_total), g(P.wind_e_total), g(P.wind_d_total))
+    an, ae, ad = vn - wind[0], ve - wind[1], vd - wind[2]
+    gamma_air = math.atan2(-ad, math.hypot(an, ae))
+    rates = (g(P.p), g(P.q), g(P.r))
+    if reason is None:
+        checks = [
+            (abs(V - spec.airspeed_mps) <= KINEMATIC_TOL * spec.airspeed_mps,
+             lambda: f"airspeed off ({V:.9g} m/s)"),
+            (abs(gamma_air - spec.gamma_air_rad) <= KINEMATIC_TOL,
+             lambda: f"air-relative flight-path angle off ({gamma_air:.9g} rad)"),
+            (abs(wrap_angle(psi - spec.heading_rad)) <= KINEMATIC_TOL,
+             lambda: f"heading off ({psi:.9g} rad)"),
+            (abs(beta) <= KINEMATIC_TOL, lambda: f"sideslip not zero ({beta:.3g} rad)"),
+            (all(abs(a - b) <= KINEMATIC_TOL * max(1.0, abs(spec.turn_rate_radps)) for a, b in
+                 zip(rates, (st.p, st.q, st.r), strict=True)), lambda: f"body rates off ({rates})"),
+            (all(abs(w - s) <= WIND_TOL_MPS for w, s in zip(wind, spec.wind_ned_mps, strict=True)),
+             lambda: f"wind not held ({np.array(wind)})"),
+            (all(abs(a) <= t for a, t in zip(res, acc_tol, strict=True)),
+             lambda: f"residual accelerations left (max {np.max(np.abs(res)):.2e})"),
+            (not g(P.alpha_max) > g(P.alpha_min) or g(P.alpha_min) <= g(P.alpha) <= g(P.alpha_max),
+             lambda: f"alpha {math.degrees(g(P.alpha)):.2f} deg outside the airframe's alpha limits"),
+        ]
+        reason = next((msg() for ok, msg in checks if not ok), None)
+    de, da, dr = (g(p) if ok else math.nan for p, ok in
+                  zip((P.elevator_pos, P.aileron_pos, P.rudder_pos), solver.surfaces_respond, strict=True))
+    ce, ca, cr = (g(c) + g(t) for c, t in ((P.elevator_cmd, P.pitch_trim_cmd),
+                                           (P.aileron_cmd, P.roll_trim_cmd),
+                                           (P.rudder_cmd, P.yaw_trim_cmd)))
+    return TrimResult(
+        spec=spec, method="jsbsim-root", converged=reason is None, fail_reason=reason,
+        elevator_rad=de, aileron_rad=da, rudder_rad=dr, throttle=g(P.throttle_pos),
+        elevator_cmd=ce, aileron_cmd=ca, rudder_cmd=cr, alpha_rad=g(P.alpha), beta_rad=beta,
+        theta_rad=g(P.theta), phi_rad=g(P.phi), psi_rad=float(wrap_angle(psi)), u_b_mps=g(P.u),
+        v_b_mps=g(P.v), w_b_mps=g(P.w), ground_speed_mps=math.sqrt(vn * vn + ve * ve + vd * vd),
+        p_radps=rates[0], q_radps=rates[1], r_radps=rates[2], residuals=tuple(float(a) for a in res),
+        iterations=iterations, engines=solver._engine_states(), solve_time_s=time.perf_counter() - t0)
