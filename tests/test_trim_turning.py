@@ -26,7 +26,10 @@ from pathlib import Path
 import jsbsim
 import numpy as np
 import pytest
+from trim_helpers import frozen_accelerations
 
+from wind_factory import dataset as ds
+from wind_factory.factory import BuildConfig, build_dataset
 from wind_factory.factory.sampling import SamplingConfig, sample_specs
 from wind_factory.jsbsim import fdmexec
 from wind_factory.jsbsim.properties import P, get, put
@@ -68,13 +71,18 @@ def jsb_full():
 
 
 # -- in-house: the trim is a steady turn of the equations of motion ---------------------
-#: How far 3 s of flight from a turn trim in wind may leave the steady air-relative turn
-#: with the alpha-dot and beta-dot terms in (JSBSim's convention, `turning` docstring): they
-#: see the earth-relative accelerations, which rotate with the heading, so the trim itself
-#: moves with the heading (docs/turning-trims.md) and the flight follows it slowly. Measured
-#: drifts at <= 8 m/s of wind, |omega| <= 0.3 rad/s: airspeed 2e-3..1.5e-2 m/s, alpha
-#: 2e-5..2.4e-4 rad, bank 2e-5..4.5e-4 rad, heading 5e-6..1e-3 rad (JSBSim, full level).
-DRIFT_TOL = {"airspeed": 0.05, "alpha": 1e-3, "beta": 1e-3, "phi": 2e-3, "theta": 3e-3, "heading": 3e-3}
+#: How far 3 s of JSBSim flight from a stored turn trim in wind may leave the steady
+#: air-relative turn: JSBSim takes alpha-dot and beta-dot from the earth-relative
+#: accelerations, which rotate with the heading, so the trim itself moves with the heading
+#: (docs/turning-trims.md) and the flight follows it slowly. Measured over 12 sampled turns
+#: (<= 8 m/s of wind, |omega| <= 0.33 rad/s, 22-32 m/s): airspeed <= 1.7e-2 m/s, alpha
+#: <= 3.0e-4 rad, bank <= 7.7e-4 rad, heading <= 2.6e-3 rad (0.26 % of the 1 rad turned).
+#: The heading's: 1 % of the angle turned in 3 s, plus 2e-4 rad.
+DRIFT_TOL = {"airspeed": 0.05, "alpha": 1e-3, "beta": 1e-3, "phi": 2e-3, "theta": 3e-3}
+
+
+def heading_tol(omega: float, seconds: float = 3.0) -> float:
+    return 0.01 * abs(omega) * seconds + 2e-4
 
 
 def _airframe(lags: bool):
@@ -90,7 +98,7 @@ def _solver(lags: bool):
     return s
 
 
-def _fly_inhouse(r, af, seconds=3.0, dt=0.01):
+def _fly_inhouse(r, af, seconds=2.0, dt=0.02):
     """RK4 of the in-house 6-DOF from a trim's state, controls held; returns (t, states)."""
     x = np.array([r.u_b_mps, r.v_b_mps, r.w_b_mps, r.p_radps, r.q_radps, r.r_radps, r.phi_rad, r.theta_rad,
                   r.psi_rad, 0.0, 0.0, -r.spec.altitude_m])
@@ -111,7 +119,7 @@ def _fly_inhouse(r, af, seconds=3.0, dt=0.01):
     return dt * np.arange(len(out)), np.array(out)
 
 
-def _drift(r, af, seconds=3.0) -> dict:
+def _drift(r, af, seconds=2.0) -> dict:
     """Largest departure over the flight from the steady turn (airspeed [m/s], alpha, beta,
     phi, theta, heading - omega t [rad])."""
     from wind_factory.model.frames import air_relative_body, airdata
@@ -130,10 +138,10 @@ CASES = [(0.15, (5.0, -3.0, 1.0)), (-0.3, (-6.0, 4.0, -1.5)), (0.0, (4.0, 4.0, 0
 @pytest.mark.parametrize("omega,wind", CASES)
 def test_inhouse_turn_trim_is_an_exactly_steady_turn_without_the_lag_terms(omega, wind):
     """Without the alpha-dot and beta-dot terms nothing in the model sees the heading, so a
-    turn trim in wind must be an exact steady turn: 3 s of the in-house equations of motion
-    from it (ground path level: a climb would change the density) stay on it to 1e-8 (a trim
-    error of 1e-10 m/s^2 moves nothing measurably in 3 s; a wrong condition moves ~1e-2,
-    next test)."""
+    turn trim in wind must be an exact steady turn: 2 s of the in-house equations of motion
+    (RK4, 50 Hz: its error at these rates is ~(omega dt)^5, 1e-12) from it (ground path
+    level: a climb would change the density) stay on it to 1e-8 (a trim error of 1e-10
+    m/s^2 moves nothing measurably in 2 s; a wrong condition moves ~1e-2, next test)."""
     s = _solver(lags=False)
     r = s.solve(turn(omega=omega, wind=wind, gamma_air="level"))
     assert r.converged, r.fail_reason
@@ -152,7 +160,8 @@ def test_the_straight_condition_in_a_turn_in_wind_is_not_steady(monkeypatch):
     r = s.solve(turn(omega=0.2, wind=(6.0, 0.0, 0.0), gamma_air="level"))
     assert r.converged
     d = _drift(r, s.airframe)
-    assert any(d[k] > DRIFT_TOL[k] for k in d), d
+    tol = {**DRIFT_TOL, "heading": heading_tol(0.2, 2.0)}
+    assert any(d[k] > tol[k] for k in d), d
 
 
 def test_coordinated_at_turn_rate_zero_is_the_crab_trim(inhouse):
@@ -295,16 +304,20 @@ def test_jsbsim_own_turn_trim_in_calm_level_air():
 
 
 # -- time-domain replay of stored rows in plain JSBSim -----------------------------------
-def _replay(row, seconds=3.0, rates=True):
-    """A stored row flown in a plain FGFDMExec (Maraal's full level): IC from the row
-    (attitude, body velocities, body rates), the row's commands and its wind in the gusts,
-    run_ic, the commands held; (t, heading, airspeed, alpha, bank) per step at 120 Hz."""
+def _plain_fdm():
     fdm = jsbsim.FGFDMExec(str(REPO))
     fdm.set_debug_level(0)
     fdm.set_output_path("/dev/null")
     assert fdm.load_model("maraal")
     fdm.disable_output()
     fdm.set_dt(1.0 / 120.0)
+    return fdm
+
+
+def _write_row(fdm, row, rates=True):
+    """IC from the row (attitude, body velocities, body rates unless ``rates`` is False), its
+    commands, its wind in the gusts before run_ic (which leaves them: its pass computes the
+    accelerations the first time step integrates, in this wind) and after."""
     for prop, value in ((P.ic_h, row["altitude_m"] / FT_TO_M), (P.ic_lat, row["latitude_deg"]),
                         (P.ic_lon, row["longitude_deg"]), (P.ic_phi, row["phi_rad"]),
                         (P.ic_theta, row["theta_rad"]), (P.ic_psi, row["psi_rad"]),
@@ -315,13 +328,18 @@ def _replay(row, seconds=3.0, rates=True):
     for prop, col in ((P.elevator_cmd, "elevator_cmd"), (P.aileron_cmd, "aileron_cmd"),
                       (P.rudder_cmd, "rudder_cmd"), (P.engine_fcs(0, "throttle-cmd-norm"), "throttle")):
         fdm[prop.name] = row[col]
-    # the wind in the gusts before run_ic (which leaves them: its pass then computes the
-    # accelerations the first step integrates in this wind) and after it
-    for _ in range(2):
+    for k in range(2):
         for prop, col in ((P.gust_n, "wind_n_mps"), (P.gust_e, "wind_e_mps"), (P.gust_d, "wind_d_mps")):
             put(fdm, prop, row[col])
-        if _ == 0:
+        if k == 0:
             fdm.run_ic()
+
+
+def _replay(row, seconds=3.0, rates=True):
+    """A stored row flown in a plain FGFDMExec (Maraal's full level), the commands held;
+    (t, heading, airspeed, alpha, bank) per step at 120 Hz."""
+    fdm = _plain_fdm()
+    _write_row(fdm, row, rates)
     out = []
     for _ in range(int(round(seconds * 120))):
         fdm.run()
@@ -330,15 +348,73 @@ def _replay(row, seconds=3.0, rates=True):
 
 
 @pytest.fixture(scope="module")
-def stored_rows(jsb_full):
-    """Rows as the factory stores them (`TrimResult.as_row`) of full-level turns in 3-D wind,
-    their ground paths level (in a climb the density, and so the trim, changes)."""
-    specs = [turn(omega=0.2, heading=0.3, wind=(6.0, -4.0, 1.0), gamma_air="level"),
-             turn(omega=-0.3, heading=2.5, wind=(-5.0, 5.0, -1.5), V=30.0, gamma_air="level"),
-             turn(omega=0.1, heading=4.0, wind=(0.0, 7.0, 0.5), V=22.0, gamma_air="level")]
-    res = jsb_full.solve_many(specs)
-    assert all(r.converged for r in res)
-    return [r.as_row() for r in res]
+def stored(tmp_path_factory):
+    """A small turning dataset as the factory writes it (build_dataset, JSBSim full level):
+    turns of +-20 deg/s in up to 8 m/s of horizontal wind, ground paths level (in a climb the
+    density, and so the trim, changes along the replay)."""
+    out = tmp_path_factory.mktemp("turns") / "turns.parquet"
+    sampling = SamplingConfig(lateral="coordinated", turn_rate_range_degps=(-20.0, 20.0),
+                              track_mode="uniform", gamma_range_deg=(0.0, 0.0), wind_v_max_mps=0.0,
+                              wind_h_max_mps=8.0,
+                              airspeed_range_mps=(22.0, 32.0), altitude_range_m=(300.0, 1500.0))
+    build_dataset(BuildConfig(samples=8, chunk_size=8, workers=1, seed=11, sampling=sampling), out,
+                  progress=False)
+    return ds.read_dataset(out), ds.read_metadata(out)
+
+
+@pytest.fixture(scope="module")
+def stored_rows(stored):
+    rows = list(stored[0].iter_rows(named=True))
+    assert all(r["converged"] for r in rows)
+    return rows
+
+
+def test_stored_rows_hold_the_turn(stored, stored_rows):
+    """The columns of a stored turn, checked from the row alone: body rates omega (-sin theta,
+    sin phi cos theta, cos phi cos theta), sideslip 0, the asked air-relative flight-path
+    angle (here 0) against the row's ground velocity less its wind, the ground gamma and
+    track as the ground velocity gives them; schema version 4."""
+    assert stored[1]["schema_version"] == ds.SCHEMA_VERSION == 4
+    for r in stored_rows:
+        om, ph, th = r["turn_rate_radps"], r["phi_rad"], r["theta_rad"]
+        assert r["lateral_mode"] == "coordinated" and abs(math.degrees(om)) <= 20.0
+        want = (-om * math.sin(th), om * math.sin(ph) * math.cos(th), om * math.cos(ph) * math.cos(th))
+        assert (r["p_radps"], r["q_radps"], r["r_radps"]) == pytest.approx(want, abs=1e-12)
+        assert abs(r["beta_rad"]) <= 1e-9
+        an, ae, ad = (r[f"v_{k}_mps"] - r[f"wind_{k}_mps"] for k in "ned")
+        assert math.atan2(-ad, math.hypot(an, ae)) == pytest.approx(r["gamma_air_rad"], abs=1e-9)
+        assert r["gamma_air_rad"] == 0.0
+        ground = math.atan2(-r["v_d_mps"], math.hypot(r["v_n_mps"], r["v_e_mps"]))
+        assert r["gamma_rad"] == pytest.approx(ground, abs=1e-12)
+        assert r["track_rad"] == pytest.approx(math.atan2(r["v_e_mps"], r["v_n_mps"]), abs=1e-12)
+
+
+def _frozen_replay(row, rates=True):
+    """README's replay of a stored row, frozen, in plain JSBSim: the IC with the row's body
+    rates, its commands and its wind, run until the accelerations repeat."""
+    fdm = _plain_fdm()
+    _write_row(fdm, row, rates)
+    return frozen_accelerations(fdm, 40)
+
+
+def _expected_turn_accelerations(row):
+    """(udot, vdot, wdot, 0, 0, 0) of a steady turn, from the row's columns alone: the body
+    velocity turns with the body, so v_b' = -omega_b x (C_bn W)."""
+    from wind_factory.model.frames import ned_to_body
+    w_b = ned_to_body(np.array([row["wind_n_mps"], row["wind_e_mps"], row["wind_d_mps"]]), row["phi_rad"],
+                      row["theta_rad"], row["psi_rad"])
+    om_b = np.array([row["p_radps"], row["q_radps"], row["r_radps"]])
+    return np.concatenate([-np.cross(om_b, w_b), np.zeros(3)])
+
+
+def test_every_stored_turn_row_rechecks_in_plain_jsbsim(stored_rows):
+    """Every stored row, replayed frozen in a plain FGFDMExec, gives the accelerations of the
+    steady turn (not zero: up to omega |W| ~ 2.8 m/s^2 here) within JSBSim's trim tolerance
+    (measured ~1e-10); with the rates left out (a straight trim's replay) it does not."""
+    for row in stored_rows:
+        want = _expected_turn_accelerations(row)
+        assert np.all(np.abs(_frozen_replay(row) - want) <= JSBSIM_ACC_TOL)
+        assert not np.all(np.abs(_frozen_replay(row, rates=False) - want) <= JSBSIM_ACC_TOL)
 
 
 def _departures(row, traj) -> dict:
@@ -351,13 +427,13 @@ def _departures(row, traj) -> dict:
 
 def test_stored_turn_rows_replay_as_steady_turns_in_plain_jsbsim(stored_rows):
     """3 s of JSBSim time-domain flight from each stored row (plain FGFDMExec, controls held):
-    the heading turns at the row's turn rate (over 3 s at 0.1-0.3 rad/s, a 1 % error in the
-    rate would be 3e-3..9e-3 rad), airspeed, alpha and bank hold, all within DRIFT_TOL (the
-    heading effect of JSBSim's alpha-dot; the round earth's transport rate, V/R ~ 4e-6 rad/s,
-    is far below)."""
+    the heading turns at the row's turn rate (within 1 % of the angle turned, `heading_tol`),
+    airspeed, alpha and bank hold, within DRIFT_TOL (the heading effect of JSBSim's
+    alpha-dot; the round earth's transport rate, V/R ~ 4e-6 rad/s, is far below)."""
     for row in stored_rows:
         d = _departures(row, _replay(row))
-        assert all(d[k] <= DRIFT_TOL[k] for k in d), d
+        tol = {**DRIFT_TOL, "heading": heading_tol(row["turn_rate_radps"])}
+        assert all(d[k] <= tol[k] for k in d), d
 
 
 def test_the_replay_check_fails_without_the_body_rates(stored_rows):
@@ -365,4 +441,5 @@ def test_the_replay_check_fails_without_the_body_rates(stored_rows):
     trim's IC) leave the turn by more than DRIFT_TOL within 3 s."""
     for row in stored_rows:
         d = _departures(row, _replay(row, rates=False))
-        assert any(d[k] > DRIFT_TOL[k] for k in d), d
+        tol = {**DRIFT_TOL, "heading": heading_tol(row["turn_rate_radps"])}
+        assert any(d[k] > tol[k] for k in d), d

@@ -169,10 +169,10 @@ def fd_jacobian(fun, z, f, hi, step: float = FD_STEP):
 
 
 def solve_row(airframe: Airframe, spec: TrimSpec, rho_kgpm3: float, z0=None, *,
-              tol: float = TOL) -> eq.NewtonResult:
+              tol: float = TOL, jacobians: list | None = None) -> eq.NewtonResult:
     """The in-house trim of a turn spec: `equations.newton_one` with a forward-difference
     Jacobian, refreshed at every step (reused once the residual is below 1e-4, as the
-    straight root-finder)."""
+    straight root-finder). ``jacobians``: a list the Jacobians used are appended to."""
     lo, hi = bounds(airframe.limits)
     if z0 is None:
         z0 = initial_guess(airframe, spec, rho_kgpm3)
@@ -181,7 +181,10 @@ def solve_row(airframe: Airframe, spec: TrimSpec, rho_kgpm3: float, z0=None, *,
         return residual_row(airframe, spec, z, rho_kgpm3)
 
     def jac(z):
-        return fd_jacobian(fun, z, fun(z), hi)
+        J = fd_jacobian(fun, z, fun(z), hi)
+        if jacobians is not None:
+            jacobians.append(J)
+        return J
 
     return eq.newton_one(fun, jac, z0, lo, hi, tol=tol, reuse_below=1e-4)
 

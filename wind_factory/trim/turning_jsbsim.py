@@ -2,15 +2,20 @@
 `turning`): Newton on JSBSim's own body accelerations at frozen states, less the turn's
 (`turning.turn_accelerations`), the body rates written as the IC (``ic/{p,q,r}-rad_sec``).
 
-- Residual: the settled accelerations (`state.Frozen.evaluate`, run() until they repeat bit
-  for bit), not the one-pass residual of the straight fast path: in a turn in wind the
-  alpha-dot and beta-dot JSBSim takes from the previous pass's accelerations are those of
-  the non-zero target, not 0, so one pass would have a root of its own.
+- Residual: the accelerations after run_ic and PASSES = 4 frozen passes, not the one pass of
+  the straight fast path: in a turn in wind the alpha-dot and beta-dot JSBSim takes from
+  the previous pass's accelerations are those of the non-zero target, not 0, so the lag's
+  error does not scale with the residual and one pass has a root of its own. Each pass
+  contracts it by ~1e-2 (Maraal): after 4 the root is the settled one's to round-off (100
+  sampled turns: settled residual at the result <= 9.3e-11 m/s^2 with 4 passes, as with
+  `Frozen.evaluate`'s run-until-bit-repeat, which takes 7-9 passes and on a few per cent of
+  evaluations never repeats and runs to its 40; 1.9e-9 with 3, 1.4e-7 with 2).
 - Warm start: the in-house turn trim (`turning.solve_row`), its throttle moved to where
-  JSBSim's thrust equals the in-house trim's (`jsbsim_fast.throttle_for`); Newton Jacobian: the in-house
-  model's forward-difference Jacobian at the warm start with JSBSim's density, its throttle
+  JSBSim's thrust equals the in-house trim's (`jsbsim_fast.throttle_for`). Newton Jacobian:
+  the in-house model's forward-difference Jacobian of the warm start's last step, its throttle
   column rescaled by JSBSim's thrust slope over the in-house one (one `Frozen.thrust_at`
-  probe; the full level's thrust law is not the in-house one), reused at every step; a
+  probe; the full level's thrust law is not the in-house one), then Broyden's update at
+  every step (100 sampled turns, full level: 6.2 evaluations per trim, 7.4 without); a
   forward-difference JSBSim Jacobian after a step that fell short (`equations.newton_one`).
 - Verification, as straight trims: at the result the settled accelerations must equal the
   turn's to JSBSim's trim tolerances, and airspeed, air-relative flight-path angle, heading,
@@ -43,6 +48,8 @@ from .jsbsim_fast import ROOT_TOL, THRUST_RTOL, WARM_TOL, TimeLimit, check_time,
 from .spec import TrimResult, TrimSpec
 
 FD_STEP = 1e-7
+#: frozen passes per residual evaluation after run_ic (see the module docstring)
+PASSES = 4
 THROTTLE_PROBE = 1e-4      # throttle step of the thrust-slope probe
 _INV_SCALE = [1.0 / float(k) for k in eq.RESIDUAL_SCALE]
 
@@ -71,7 +78,8 @@ def solve(solver, spec: TrimSpec, tolerances) -> TrimResult:
                             "model and no engine states (the warm start and Newton Jacobian)", t0)
     lo, hi = turning.bounds(ControlLimits(*solver.limits))
     rho_ih = float(atmosphere.density_kgpm3(spec.altitude_m))
-    warm = turning.solve_row(af, spec, rho_ih, tol=WARM_TOL)
+    jacobians: list = []
+    warm = turning.solve_row(af, spec, rho_ih, tol=WARM_TOL, jacobians=jacobians)
     z0 = warm.z[0] if np.all(np.isfinite(warm.z[0])) else np.array(turning.initial_guess(af, spec, rho_ih))
     frozen, scale = solver._frozen, _INV_SCALE
     ctx: dict = {"last": None}
@@ -83,21 +91,36 @@ def solve(solver, spec: TrimSpec, tolerances) -> TrimResult:
         fs, st = frozen_state(solver, spec, z)
         # the first evaluation from the canonical IC, then this trim's own: the result
         # depends on the spec alone
-        acc = frozen.evaluate(fs, canonical=ctx["last"] is None)
+        frozen.start(fs, canonical=ctx["last"] is None)
+        with fdmexec.suspended(frozen.fdm):
+            for _ in range(PASSES):
+                frozen.fdm.run()
+            acc = frozen.read_accelerations()
         ctx["last"] = list(z)
-        return [(a - t) * k for a, t, k in zip(acc.tolist(), st.target, scale, strict=True)]
+        ctx["f"] = [(a - t) * k for a, t, k in zip(acc, st.target, scale, strict=True)]
+        return ctx["f"]
 
     def model_jac(z):
         if "J" not in ctx:   # first call: the FDM holds the evaluation at z
             rho = frozen.get(P.rho)
             T0 = frozen.thrust()
             k_jsb = (frozen.thrust_at(z[5] + THROTTLE_PROBE) - T0) / THROTTLE_PROBE
-            k_ih = float(thrust_slope_N(af, z[5], spec.airspeed_mps, rho))
-            f_ih = lambda zz: turning.residual_row(af, spec, zz, rho)  # noqa: E731
-            J = turning.fd_jacobian(f_ih, list(z), f_ih(list(z)), hi)
+            if jacobians:   # the warm start's last (the in-house density is 1e-8 off JSBSim's)
+                J, thr = np.array(jacobians[-1]), float(warm.z[0][5])
+            else:
+                f_ih = lambda zz: turning.residual_row(af, spec, zz, rho)  # noqa: E731
+                J, thr = turning.fd_jacobian(f_ih, list(z), f_ih(list(z)), hi), z[5]
+            k_ih = float(thrust_slope_N(af, thr, spec.airspeed_mps, rho))
             if k_ih != 0.0 and math.isfinite(k_jsb):
                 J[:, 5] *= k_jsb / k_ih
             ctx["J"] = J
+        else:   # Broyden's update from the last Jacobian's point to here
+            dz = np.subtract(z, ctx["zJ"])
+            dzz = float(dz @ dz)
+            if dzz > 0.0:
+                J = ctx["J"]
+                ctx["J"] = J + np.outer(np.subtract(ctx["f"], ctx["fJ"]) - J @ dz, dz) / dzz
+        ctx["zJ"], ctx["fJ"] = list(z), list(ctx["f"])
         return ctx["J"]
 
     def fd_jac(z, f):

@@ -1,0 +1,71 @@
+"""Turning trims against straight ones, side by side: time per trim of the same solver on
+n straight specs (the factory's sampling, lateral 'sideslip', uniform track) and n turn
+specs (the same draws, lateral 'coordinated', turn rate ~ U[-25, 25] deg/s), in
+alternating blocks of 50 so that a change of load on the machine hits both alike; CPU
+time of the process (`time.process_time`), as wall time on a shared machine measures the
+other jobs.
+
+    python benchmarks/bench_turning.py [--n 500] [--seed 0]
+
+Prints, per solver (in-house root, JSBSim root at the full and the paper level): converged
+fractions, median and mean CPU time per trim, and the ratio turn / straight of the means.
+"""
+
+import argparse
+import os
+import time
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+from wind_factory.factory.sampling import SamplingConfig, sample_specs  # noqa: E402
+from wind_factory.trim import make_solver  # noqa: E402
+
+BLOCK = 50
+
+
+def _time(solver, specs):
+    out, times = [], []
+    for s in specs:
+        t0 = time.process_time()
+        out.append(solver.solve(s))
+        times.append(time.process_time() - t0)
+    return out, times
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=500)
+    ap.add_argument("--seed", type=int, default=0)
+    a = ap.parse_args(argv)
+    base = SamplingConfig(track_mode="uniform", wind_h_max_mps=8.0)
+    straight = sample_specs(base, a.seed, range(a.n))
+    turns = sample_specs(SamplingConfig(track_mode="uniform", wind_h_max_mps=8.0, lateral="coordinated",
+                                        turn_rate_range_degps=(-25.0, 25.0)), a.seed, range(a.n))
+    for backend, fidelity in (("inhouse", "paper"), ("jsbsim", "full"), ("jsbsim", "paper")):
+        solver = make_solver(backend=backend, fidelity=fidelity)
+        solver.solve(straight[0])
+        solver.solve(turns[0])                      # warm-up (imports, caches)
+        res = {"straight": ([], []), "turn": ([], [])}
+        for b0 in range(0, a.n, BLOCK):
+            for name, specs in (("straight", straight), ("turn", turns)):
+                r, t = _time(solver, specs[b0:b0 + BLOCK])
+                res[name][0].extend(r)
+                res[name][1].extend(t)
+        line = []
+        for name, (r, t) in res.items():
+            t = np.array(t) * 1e3
+            conv = sum(x.converged for x in r) / len(r)
+            line.append(f"{name}: converged {conv:.1%}, median {np.median(t):.3f} ms, "
+                        f"mean {t.mean():.3f} ms")
+        ratio = np.mean(res["turn"][1]) / np.mean(res["straight"][1])
+        if hasattr(solver, "_counts"):
+            line.append(f"counts (both) {solver._counts}")
+        print(f"{backend}/{fidelity} root, n={a.n} each: " + "; ".join(line)
+              + f"; turn/straight (means) {ratio:.2f}")
+
+
+if __name__ == "__main__":
+    main()
