@@ -443,3 +443,31 @@ def test_the_replay_check_fails_without_the_body_rates(stored_rows):
         d = _departures(row, _replay(row, rates=False))
         tol = {**DRIFT_TOL, "heading": heading_tol(row["turn_rate_radps"])}
         assert any(d[k] > tol[k] for k in d), d
+
+
+# -- the heading effect (docs/turning-trims.md, results/turning_heading_sensitivity.json) ----
+def test_the_committed_heading_sensitivity_is_what_the_code_gives():
+    """The committed spreads (max - min over 36 headings) come out again for the in-house
+    model and JSBSim's paper level (1e-9 relative: same code, same specs); the controls hold:
+    no spread without the alpha-dot terms or in calm air at the paper level, and a spread in
+    wind (so the effect the docs describe is there)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("hs", REPO / "benchmarks" / "turn_heading_sensitivity.py")
+    hs = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(hs)
+    doc = json.loads((REPO / "results" / "turning_heading_sensitivity.json").read_text())
+    solvers = {"inhouse": make_solver(backend="inhouse"),
+               "inhouse_without_alphadot_terms": hs.lag_free(make_solver(backend="inhouse")),
+               "jsbsim_paper": make_solver(backend="jsbsim", fidelity="paper")}
+    for case in doc["cases"]:
+        calm = not any(case["wind_ned_mps"])
+        for name, s in solvers.items():
+            V, om, wind = case["airspeed_mps"], case["turn_rate_radps"], tuple(case["wind_ned_mps"])
+            spread, ok = hs.sweep(s, V, om, wind)
+            assert ok and case[name]["all_converged"]
+            for q, v in spread.items():
+                assert v == pytest.approx(case[name]["spread"][q], rel=1e-9, abs=1e-14), (name, q)
+            if name == "inhouse_without_alphadot_terms" or calm:
+                assert max(spread.values()) < 1e-14
+        if not calm:
+            assert case["inhouse"]["spread"]["elevator_rad"] > 1e-4
