@@ -114,6 +114,8 @@ BAD = [
     (["--out", "blocker/sub/x.parquet"], "cannot write output folder"),
     (["--config", "bad.toml"], "inverted range"),
     (["--solver-factory", "test_factory_fakes:make_unloadable"], "JSBSim could not load"),
+    (["--turn-rate-range", "-10", "10"], "turns need lateral 'coordinated'"),
+    (["--lateral", "coordinated", "--turn-rate-range", "-60", "10"], "turn_rate_range_degps: must lie in"),
 ]
 
 

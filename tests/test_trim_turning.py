@@ -210,6 +210,18 @@ def test_turn_sampling_keeps_the_straight_draws():
     assert min(rates) < -10 and max(rates) > 10 and all(-25 <= x <= 25 for x in rates)
 
 
+def test_a_build_of_turns_is_refused_for_an_airframe_the_turn_solver_cannot_fly():
+    """c172x has no in-house model (and engine states): the build is refused before anything
+    is written, one line naming the mode."""
+    from wind_factory.factory.config import FactoryError
+    sampling = SamplingConfig(lateral="coordinated", turn_rate_range_degps=(-10.0, 10.0),
+                              airspeed_range_mps=(45.0, 50.0))
+    with pytest.raises(FactoryError, match="lateral 'coordinated'.*cannot trim turns"):
+        BuildConfig(aircraft="c172x", samples=4, sampling=sampling).resolve()
+    BuildConfig(aircraft="c172x", samples=4, sampling=replace(sampling, lateral="sideslip",
+                                                              turn_rate_range_degps=(0.0, 0.0))).resolve()
+
+
 def test_turn_rates_need_the_coordinated_mode():
     with pytest.raises(ValueError, match="coordinated"):
         SamplingConfig(turn_rate_range_degps=(-10, 10))

@@ -224,6 +224,10 @@ class BuildConfig:
         except (ValueError, ImportError) as e:
             msg = " ".join(str(e).split())
             raise FactoryError(f"cannot build the {self.backend} solver: {msg}") from None
+        if sampling.lateral == "coordinated" and not getattr(probe, "supports_turns", True):
+            raise FactoryError(f"lateral 'coordinated': the {self.backend} solver of aircraft {ac.name} "
+                               f"cannot trim turns (they need an in-house model of the airframe and no "
+                               f"engine states)")
         return replace(plan, solver_method=str(getattr(probe, "method", method)))
 
     def _load_randomise(self, ac: ResolvedAircraft, fidelity: str):

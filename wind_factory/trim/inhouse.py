@@ -46,6 +46,7 @@ SLSQP_TOL = 1e-9      # what SLSQP reliably reaches on the scaled residual
 
 class InhouseSolver:
     backend = "inhouse"
+    supports_turns = True
 
     def __init__(self, *, aircraft: str = "maraal", fidelity: str = "paper", method: str = "root") -> None:
         if fidelity != "paper":

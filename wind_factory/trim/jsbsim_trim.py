@@ -112,6 +112,11 @@ class JSBSimSolver:
                 out.append(self._solve_jsbsim(s) if self.method == "jsbsim" else self._solve_root(s))
         return out
 
+    @property
+    def supports_turns(self) -> bool:
+        """Whether coordinated turns trim here (`turning_jsbsim`: an in-house model, no engine states)."""
+        return self._fast
+
     def _solve_turn(self, spec: TrimSpec) -> TrimResult:
         with self._airframe_parameters(spec.params):
             return turning_jsbsim.solve(self, spec, (JSBSIM_ACC_TOL, KINEMATIC_TOL, WIND_TOL_MPS))
