@@ -250,6 +250,20 @@ def test_jsbsim_agrees_with_inhouse_on_200_turn_specs(inhouse, jsb_paper):
     assert max(worst.values()) <= 1e-5, worst
 
 
+@pytest.mark.parametrize("method", ["root", "batched", "slsqp"])
+def test_every_inhouse_method_takes_turns_alone_or_mixed(method):
+    """A batch of turns only, and turns mixed with straight specs: every in-house method
+    keeps the order and solves each kind by its own path (the straight ones as alone)."""
+    s = make_solver(backend="inhouse", method=method)
+    turns = sample_specs(TURNS, 3, range(3))
+    straight = sample_specs(replace(TURNS, lateral="sideslip", turn_rate_range_degps=(0.0, 0.0)), 3, range(3))
+    mixed = [turns[0], straight[0], straight[1], turns[1], turns[2], straight[2]]
+    alone_t, alone_s, got = s.solve_many(turns), s.solve_many(straight), s.solve_many(mixed)
+    assert [r.spec for r in got] == mixed
+    want = [alone_t[0], alone_s[0], alone_s[1], alone_t[1], alone_t[2], alone_s[2]]
+    assert [r.controls_rad.tolist() for r in got] == [r.controls_rad.tolist() for r in want]
+
+
 def test_jsbsim_full_level_turns_converge_and_verify(jsb_full):
     specs = sample_specs(TURNS, 5, range(30))
     res = jsb_full.solve_many(specs)

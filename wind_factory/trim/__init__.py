@@ -16,6 +16,9 @@ is the default on JSBSim: over 500 random specs at the full level it converged o
 3e-4 m/s^2), and it is ~5.5x faster than a bare loop of JSBSim's own trim on the same specs
 (benchmarks/bench_trim.py; Maraal: the in-house trim as the warm start and its analytic
 Jacobian as the Newton Jacobian, `jsbsim_fast`).
+
+Steady coordinated turns (``TrimSpec(lateral="coordinated", turn_rate_radps=...)``) go to
+`turning` (in-house) and `turning_jsbsim` whatever the method (docs/turning-trims.md).
 """
 
 from __future__ import annotations

@@ -1,6 +1,7 @@
 """Cross-validation of the trim methods on the same random specs.
 
-``python scripts/crosscheck_trims.py --samples 500 --seed 0 [--fidelity paper|full]``
+``python scripts/crosscheck_trims.py --samples 500 --seed 0 [--fidelity paper|full]
+[--turn-rate-range LO HI]``
 
 Every method trims the same specs (the paper's envelope, winds from any direction,
 headings 0-360 deg, both lateral modes alternating); each is compared with the reference
@@ -53,15 +54,21 @@ def methods_for(fidelity: str) -> list[tuple[str, str]]:
     return inhouse + [("jsbsim", "jsbsim"), ("jsbsim", "root")]
 
 
-def crosscheck_specs(n: int, seed: int, *, envelope: SamplingConfig | None = None):
-    """n specs: the paper's envelope, uniform heading, lateral modes alternating."""
+def crosscheck_specs(n: int, seed: int, *, envelope: SamplingConfig | None = None,
+                     turn_rate_range_degps: tuple[float, float] | None = None):
+    """n specs: the paper's envelope, uniform heading, lateral modes alternating; with
+    ``turn_rate_range_degps`` coordinated turns at rates in that range instead."""
     cfg = envelope or SamplingConfig(track_mode="uniform")
+    if turn_rate_range_degps is not None:
+        cfg = replace(cfg, lateral="coordinated", turn_rate_range_degps=tuple(turn_rate_range_degps))
+        return sample_specs(cfg, seed, range(n))
     specs = sample_specs(cfg, seed, range(n))
     return [replace(s, lateral="crab" if i % 2 else "sideslip") for i, s in enumerate(specs)]
 
 
-def run(n: int, seed: int, fidelity: str = "paper", aircraft: str = "maraal") -> dict:
-    specs = crosscheck_specs(n, seed)
+def run(n: int, seed: int, fidelity: str = "paper", aircraft: str = "maraal",
+        turn_rate_range_degps: tuple[float, float] | None = None) -> dict:
+    specs = crosscheck_specs(n, seed, turn_rate_range_degps=turn_rate_range_degps)
     results: dict[str, list] = {}
     timing: dict[str, float] = {}
     for backend, method in methods_for(fidelity):
@@ -95,7 +102,9 @@ def run(n: int, seed: int, fidelity: str = "paper", aircraft: str = "maraal") ->
                 and entry["verdict_agreement"] >= VERDICT_AGREEMENT_MIN)
             entry["disagreements"] = [
                 {"index": i, "airspeed_mps": s.airspeed_mps, "altitude_m": s.altitude_m,
-                 "gamma_deg": math.degrees(s.gamma_rad), "track_deg": math.degrees(s.track_rad),
+                 "gamma_deg": math.degrees(s.gamma_air_rad if s.turning else s.gamma_rad),
+                 "track_deg": math.degrees(s.heading_rad if s.turning else s.track_rad),
+                 "turn_rate_degps": math.degrees(s.turn_rate_radps),
                  "wind_ned_mps": list(s.wind_ned_mps), "lateral": s.lateral,
                  "this": {"converged": a.converged, "reason": a.fail_reason},
                  "reference": {"converged": b.converged, "reason": b.fail_reason}}
@@ -143,6 +152,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--fidelity", choices=("paper", "full"), default="paper",
                     help="JSBSim level compared with the in-house model (default paper)")
     ap.add_argument("--out", default=None, help="output folder (default reports/crosscheck_<fidelity>_s<seed>)")
+    ap.add_argument("--turn-rate-range", type=float, nargs=2, default=None, metavar=("LO", "HI"),
+                    help="cross-check coordinated turns at rates ~ U[LO, HI] deg/s instead (the flight-path "
+                         "angle air-relative, the track the heading) (default: straight trims)")
     args = ap.parse_args(argv)
     if args.samples <= 0:
         print("crosscheck_trims: error: --samples must be > 0", file=sys.stderr)
@@ -153,7 +165,11 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:
         print(f"crosscheck_trims: error: cannot write {out}: {exc.strerror}", file=sys.stderr)
         return 2
-    rep = run(args.samples, args.seed, args.fidelity)
+    try:
+        rep = run(args.samples, args.seed, args.fidelity, turn_rate_range_degps=args.turn_rate_range)
+    except ValueError as exc:
+        print(f"crosscheck_trims: error: {exc}", file=sys.stderr)
+        return 2
     atomic_write_text(out / "crosscheck.json", json.dumps(rep, indent=2))
     md = to_markdown(rep)
     atomic_write_text(out / "crosscheck.md", md)

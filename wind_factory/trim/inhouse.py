@@ -108,7 +108,8 @@ class InhouseSolver:
 
     def _solve_same_airframe(self, specs: list[TrimSpec]) -> list[TrimResult]:
         if any(s.turning for s in specs):   # turns (`turning`): one by one, whatever the method
-            straight = iter(self._solve_same_airframe([s for s in specs if not s.turning]))
+            rest = [s for s in specs if not s.turning]
+            straight = iter(self._solve_same_airframe(rest) if rest else [])
             return [turning.solve_inhouse(self.airframe, s, f"inhouse-{self.method}", time.perf_counter(),
                                           time.perf_counter) if s.turning else next(straight) for s in specs]
         if self.method == "batched":

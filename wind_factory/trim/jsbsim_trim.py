@@ -98,7 +98,8 @@ class JSBSimSolver:
 
     def solve_many(self, specs: Sequence[TrimSpec]) -> list[TrimResult]:
         if any(s.turning for s in specs):   # turns: `turning_jsbsim`, whatever the method
-            straight = iter(self.solve_many([s for s in specs if not s.turning]))
+            rest = [s for s in specs if not s.turning]
+            straight = iter(self.solve_many(rest) if rest else [])
             return [self._solve_turn(s) if s.turning else next(straight) for s in specs]
         out = []
         if self.method == "root" and self._fast:
