@@ -17,6 +17,9 @@ is the default on JSBSim: over 500 random specs at the full level it converged o
 (benchmarks/bench_trim.py; Maraal: the in-house trim as the warm start and its analytic
 Jacobian as the Newton Jacobian, `jsbsim_fast`).
 
+Steady coordinated turns (``TrimSpec(lateral="coordinated", turn_rate_radps=...)``) go to
+`turning` (in-house) and `turning_jsbsim` whatever the method (docs/turning-trims.md).
+
 May import: `wind_factory.model`, `jsbsim`, `randomise`, `dataset`, `errors`, `fileio`,
 `cliargs`; `crosscheck` (the cross-validation command) also the factory's spec sampling.
 Never the flights, the runners or the learning side.

@@ -11,6 +11,9 @@ After every JSBSim trim the result is re-read from JSBSim (airspeed, ground flig
 angle, ground track, heading, wind, and all six accelerations at the trimmed state, with
 integration suspended) and marked not converged if any is off: JSBSim's trim can report
 success with residuals left.
+
+Turn specs (lateral 'coordinated') go to `turning_jsbsim` (a root-finder) whatever the
+method: JSBSim's own turn trim assumes calm air and level flight.
 """
 
 from __future__ import annotations
@@ -32,7 +35,7 @@ from ..jsbsim.properties import P, get, put
 from ..jsbsim.units import FT_TO_M
 from ..model.airframe import ControlLimits, load_airframe, paper_model_name
 from ..model.frames import ground_velocity_ned, ned_to_body_components, wrap_angle
-from . import envelope
+from . import envelope, turning_jsbsim
 from . import equations as eq
 from . import jsbsim_fast as fast
 from .envelope import LevelPolar
@@ -93,6 +96,10 @@ class JSBSimSolver:
         return self.solve_many([spec])[0]
 
     def solve_many(self, specs: Sequence[TrimSpec]) -> list[TrimResult]:
+        if any(s.turning for s in specs):   # turns: `turning_jsbsim`, whatever the method
+            rest = [s for s in specs if not s.turning]
+            straight = iter(self.solve_many(rest) if rest else [])
+            return [self._solve_turn(s) if s.turning else next(straight) for s in specs]
         out = []
         if self.method == "root" and self._fast:
             batch = fast.prepare(self, specs)
@@ -104,6 +111,15 @@ class JSBSimSolver:
             with self._airframe_parameters(s.params):
                 out.append(self._solve_jsbsim(s) if self.method == "jsbsim" else self._solve_root(s))
         return out
+
+    @property
+    def supports_turns(self) -> bool:
+        """Whether coordinated turns trim here (`turning_jsbsim`: an in-house model, no engine states)."""
+        return self._fast
+
+    def _solve_turn(self, spec: TrimSpec) -> TrimResult:
+        with self._airframe_parameters(spec.params):
+            return turning_jsbsim.solve(self, spec, (JSBSIM_ACC_TOL, KINEMATIC_TOL, WIND_TOL_MPS))
 
     def _airframe_parameters(self, params):
         """A spec's airframe parameters (`TrimSpec.params`) set on the FDM for its trim (every
