@@ -6,7 +6,7 @@ a column of the wrong type or an unreadable file raise :class:`DataError`, whose
 is one line meant for the user (the command-line tools print it and exit with code 2).
 
 The split is by ``sample_id`` (all rows of one sample land in the same part), seeded, and
-follows the paper (Section 4.2, errata item 8): 15 % of the samples for test, then 15 % of
+follows the paper (Section 4.2, docs/paper-departures.md §8): 15 % of the samples for test, then 15 % of
 the rest for validation.
 """
 from __future__ import annotations

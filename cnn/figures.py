@@ -5,7 +5,7 @@ with a warning.
 - ``fig4_mse.png``: training and validation MSE per epoch (the paper's Fig. 4);
 - ``fig5_estimated_vs_actual.png``: estimated and actual wind per component over test
   samples (the paper's Fig. 5; its caption says "actual power", it means the wind,
-  errata item 11);
+  docs/paper-departures.md §11);
 - ``scatter_pred_vs_true.png``: predicted against true wind per component.
 """
 from __future__ import annotations

@@ -3,7 +3,7 @@
 RMSE = sqrt(mean(e^2)) and MAE = mean(|e|) over the test samples, per wind component and
 over all components together ("all": every component of every sample, pooled). For any
 set of errors MAE <= RMSE (Cauchy-Schwarz); the paper's Table 3 prints MAE > RMSE in
-every row, so its two column labels are probably swapped (errata item 9).
+every row, so its two column labels are probably swapped (docs/paper-departures.md §9).
 """
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ PAPER_TABLE3: dict = {
     "rmse_mps": {"all": 7.03, "north": 6.98, "east": 5.88, "down": 8.22},
     "mae_mps": {"all": 8.71, "north": 8.28, "east": 6.29, "down": 11.57},
     "note": ("as printed in the paper; MAE > RMSE is impossible for one set of errors "
-             "(errata item 9: the column labels are probably swapped; units not stated)"),
+             "(docs/paper-departures.md §9: the column labels are probably swapped; units not stated)"),
 }
 
 

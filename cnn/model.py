@@ -15,7 +15,7 @@ layer type        kernel  filters  stride   activation
 8     dense               1                 linear
 ====  ==========  ======  =======  =======  ==========
 
-Errata item 10: with no padding the first convolution reduces the length 8 to 1, so
+docs/paper-departures.md §10: with no padding the first convolution reduces the length 8 to 1, so
 every later kernel-1 convolution (whatever its stride) is a dense layer on a length-1
 sequence, and the flatten hands 128 features to the dense 50.
 
@@ -252,7 +252,7 @@ class WindCNN1D(_Standardized):
         self.flat_features = c_in * lengths[-1]
         self.dense = GroupedLinear(self.flat_features, config.dense_units, g)
         self.out = GroupedLinear(config.dense_units, config.outputs_per_network, g)
-        # Errata item 10: length 1 after every convolution -> they are dense layers.
+        # docs/paper-departures.md §10: length 1 after every convolution -> they are dense layers.
         self.use_dense_path = all(n == 1 for n in lengths)
 
     def forward_standardized(self, z: torch.Tensor) -> torch.Tensor:

@@ -1,6 +1,6 @@
 """A synthetic trim table with the dataset factory's schema and a known wind function.
 
-Not physics: the 8 inputs are drawn independently over the paper's ranges (errata item 8)
+Not physics: the 8 inputs are drawn independently over the paper's ranges (docs/paper-departures.md §8)
 and the wind is a smooth, mildly non-linear function of them (:func:`wind_function`) plus
 Gaussian noise, so that tests and benchmarks can train on it without the factory. A
 fraction of rows is marked ``converged = False`` (with NaN controls) like failed trims.

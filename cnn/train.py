@@ -3,7 +3,7 @@
 ``wf-train-cnn --data PATH [--out runs/NAME] [--epochs 100] [--batch-size 50] [--seed 0]
 [--outputs joint|per-component] [--lr 1e-3]``
 
-What it does (Section 4.2 of the paper, errata items 8-10):
+What it does (Section 4.2 of the paper, docs/paper-departures.md §8-10):
 
 1. reads the converged trims (:func:`cnn.data.load_trim_table`);
 2. splits the distinct ``sample_id`` values with the seed: 15 % test, then 15 % of the

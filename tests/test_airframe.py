@@ -99,7 +99,7 @@ def test_coefficients_limits_and_thrust_equal_jsbsim(paper, fdm_paper):
     assert lim.aileron_max_rad == pytest.approx(f[_declared(Declared.aileron_max_rad)], rel=REL)
     assert lim.rudder_max_rad == pytest.approx(f[_declared(Declared.rudder_max_rad)], rel=REL)
     assert paper.thrust.T_max_N == pytest.approx(f[_declared(Declared.thrust_max_n)], rel=REL)
-    # k = 1/(pi AR e) (errata 6), as JSBSim's function computes it from its own metrics
+    # k = 1/(pi AR e) (docs/paper-departures.md §6), as JSBSim's function computes it from its own metrics
     # (JSBSim's pi is typed to 15 digits: 1e-15)
     assert paper.k_induced == pytest.approx(f[P.maraal_k_induced.name], rel=REL)
     assert f[_declared(Declared.fidelity_full)] == 0.0
@@ -141,7 +141,7 @@ def test_gammas_solve_eulers_equations(paper):
     rng = np.random.default_rng(7)
     assert _check_gammas(paper.mass, rng) <= 1e-12
     # a body with a large product of inertia and unequal moments, so every Ixz term and the
-    # Gamma_5 form (errata 7) matter at the 1e-12 level
+    # Gamma_5 form (docs/paper-departures.md §7) matter at the 1e-12 level
     big = MassProperties(m_kg=1.0, Ixx_kgm2=2.0, Iyy_kgm2=5.0, Izz_kgm2=4.0, Ixz_kgm2=1.3)
     assert _check_gammas(big, rng) <= 1e-12
     neg = dataclasses.replace(big, Ixz_kgm2=-0.9)
@@ -150,7 +150,7 @@ def test_gammas_solve_eulers_equations(paper):
 
 def test_gammas_check_is_sensitive():
     """The reference above detects a single wrong coefficient: Gamma_5 with the sign of its
-    Ixz^2 term flipped (errata 7 is about exactly this coefficient)."""
+    Ixz^2 term flipped (docs/paper-departures.md §7 is about exactly this coefficient)."""
     mp = MassProperties(m_kg=1.0, Ixx_kgm2=2.0, Iyy_kgm2=5.0, Izz_kgm2=4.0, Ixz_kgm2=1.3)
 
     class Wrong(MassProperties):

@@ -18,9 +18,9 @@ from wind_factory.jsbsim.properties import P
 from wind_factory.model import atmosphere as atm
 
 # ---------------------------------------------------------------------------------
-# JSBSim 1.3.3's own unit conversions (shared/notes/jsbsim-facts.md, section "Earth,
-# gravity, atmosphere": "slug/ft^3 x 515.378818 = kg/m^3; psf x 47.880259 = Pa;
-# R / 1.8 = K"). The foot is the international foot, 0.3048 m exactly.
+# JSBSim 1.3.3's own unit conversions (docs/jsbsim-behaviour.md §7: slug/ft^3 x
+# 515.378818 = kg/m^3; psf x 47.880259 = Pa; R / 1.8 = K). The foot is the international
+# foot, 0.3048 m exactly.
 # ---------------------------------------------------------------------------------
 KGPM3_PER_SLUG_PER_FT3 = 515.378818
 PA_PER_PSF = 47.880259

@@ -1,5 +1,5 @@
 """Table 2's 1-D CNN: architecture, hand parameter count, standardisation, the two
-output modes and the dense-equivalent evaluation (errata item 10)."""
+output modes and the dense-equivalent evaluation (docs/paper-departures.md §10)."""
 from __future__ import annotations
 
 import numpy as np
@@ -55,7 +55,7 @@ def test_layer_shapes_follow_table2():
     assert [c.stride[0] for c in convs] == [1, 4, 4, 4, 4, 4]
     assert all(c.padding[0] == 0 for c in convs)
     assert model.dense.out_features == 50 and model.out.out_features == 1
-    # errata item 10: the first convolution reduces the length 8 to 1
+    # docs/paper-departures.md §10: the first convolution reduces the length 8 to 1
     assert model.config.lengths() == [1, 1, 1, 1, 1, 1]
     assert model.flat_features == 128
     assert model.use_dense_path

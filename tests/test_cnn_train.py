@@ -109,7 +109,7 @@ def test_rmse_is_never_below_mae():
             assert m["rmse_mps"][c] >= m["mae_mps"][c]
     e = np.full((10, 3), 2.5)  # equality for constant |error|
     assert rmse(e) == pytest.approx(mae(e))
-    # the paper's Table 3 as printed violates it in every row (errata item 9)
+    # the paper's Table 3 as printed violates it in every row (docs/paper-departures.md §9)
     assert all(PAPER_TABLE3["mae_mps"][c] > PAPER_TABLE3["rmse_mps"][c] for c in (*COMPONENTS, "all"))
 
 

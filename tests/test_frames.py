@@ -98,7 +98,7 @@ def test_airdata_signs():
 
 
 # ----------------------------------------------------------------------------------------
-# Eqs. 18/22/23 as printed (literal_paper) vs the correct wind rotation (errata item 1)
+# Eqs. 18/22/23 as printed (literal_paper) vs the correct wind rotation (docs/paper-departures.md §1)
 def test_literal_paper_wind_agrees_only_when_body_axes_are_ned():
     rng = np.random.default_rng(RNG_SEED + 4)
     v_b = rng.uniform(-30, 30, (200, 3))

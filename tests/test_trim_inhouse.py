@@ -61,7 +61,7 @@ def test_trimmed_state_is_a_trim_of_the_full_equations(root):
 
 
 def test_headwind_leaves_the_air_relative_trim_unchanged(root):
-    # errata 4: in level flight a headwind only changes the ground speed
+    # docs/paper-departures.md §4: in level flight a headwind only changes the ground speed
     calm = root.solve(TrimSpec(airspeed_mps=28.0, altitude_m=800.0, track_rad=0.7))
     head = root.solve(TrimSpec(airspeed_mps=28.0, altitude_m=800.0, track_rad=0.7,
                                wind_ned_mps=(-6.0 * math.cos(0.7), -6.0 * math.sin(0.7), 0.0)))

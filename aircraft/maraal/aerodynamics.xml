@@ -1,6 +1,6 @@
 <?xml version="1.0"?>
 <!-- Maraal aerodynamics: the paper's Eqs. 17, 19-21 and 24, plus the moment coefficients
-     the paper needs but never gives (errata 2). Coefficients are declared below as
+     the paper needs but never gives (docs/paper-departures.md §2). Coefficients are declared below as
      properties (the single source the in-house model reads, see wind_factory/model/airframe.py);
      provenance: README.md beside this file. Full level only (maraal/fidelity/full = 1):
      lift blends into flat-plate lift past stall (Beard and McLain 2012, Eq. 4.9). -->
@@ -48,7 +48,7 @@
   <function name="aero/maraal/b-over-2V-s"><description>b/(2V) [s], current frame</description>
     <quotient><product><value>0.5</value><property>metrics/bw-ft</property></product><property>velocities/vt-fps</property></quotient>
   </function>
-  <function name="aero/maraal/k-induced"><description>k = 1/(pi AR e), Eq. 24 corrected (errata 6)</description>
+  <function name="aero/maraal/k-induced"><description>k = 1/(pi AR e), Eq. 24 corrected (docs/paper-departures.md §6)</description>
     <quotient><value>1.0</value><product><value>3.14159265358979</value><property>maraal/aero/oswald-e</property><quotient><product><property>metrics/bw-ft</property><property>metrics/bw-ft</property></product><property>metrics/Sw-sqft</property></quotient></product></quotient>
   </function>
   <function name="aero/maraal/CL-linear"><description>Eq. 19</description>

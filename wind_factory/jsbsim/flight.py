@@ -7,7 +7,7 @@ steady wind, turbulence, seeds, load factors). Everything crossing it is SI and 
   after ``run_ic()`` (which wipes it). The trims carry it in the gust properties; a flight
   must not, because the Milspec/Tustin turbulence axes follow ``psiw``, the direction of
   the *steady* wind, which JSBSim updates only from ``atmosphere/wind-*`` and only when its
-  north component is non-zero (jsbsim-facts.md, "Time-domain flights"). A pure east wind
+  north component is non-zero (docs/jsbsim-behaviour.md §9). A pure east wind
   gets ``TINY_NORTH_FPS`` north so that psiw follows it; the log's steady-wind truth is
   read back from JSBSim, so it carries that 3e-10 m/s too.
 - JSBSim's Dryden turbulence (``atmosphere/turb-type`` 3 Milspec or 4 Tustin), its

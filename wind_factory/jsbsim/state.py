@@ -1,7 +1,7 @@
 """Frozen-state evaluation with the reset discipline: impose a full state (attitude,
 velocity, rates, position, wind, commands) and read JSBSim's six body accelerations, the
 result depending on that state alone, never on the cases evaluated before (see
-``shared/notes/jsbsim-facts.md``, "State leaks").
+docs/jsbsim-behaviour.md §3).
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """Aerodynamic forces and moments: the paper's Eqs. 11, 17, 19-21, 24 and the moment
-coefficients it needs but does not give (errata item 2). Pure functions, SI, radians,
+coefficients it needs but does not give (docs/paper-departures.md §2). Pure functions, SI, radians,
 unit in every argument's name, vectorised over leading axes."""
 
 from __future__ import annotations

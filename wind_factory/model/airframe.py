@@ -46,7 +46,7 @@ class MassProperties:
 
     def gammas(self) -> tuple[float, float, float, float, float, float]:
         """Gamma_1..Gamma_6 of Eqs. 4 and 6, derived from Euler's equations with
-        J = [[Ixx, -Ixz], [-Ixz, Izz]] (errata item 7: Gamma_5 is
+        J = [[Ixx, -Ixz], [-Ixz, Izz]] (docs/paper-departures.md §7: Gamma_5 is
         ((Ixx - Iyy) Ixx + Ixz^2) / G, not as printed in Table 1)."""
         Ixx, Iyy, Izz, Ixz = self.Ixx_kgm2, self.Iyy_kgm2, self.Izz_kgm2, self.Ixz_kgm2
         G = Ixx * Izz - Ixz ** 2
@@ -197,7 +197,7 @@ class Airframe:
 
     @property
     def k_induced(self) -> float:
-        """k = 1 / (pi AR e) (Eq. 24 corrected, errata item 6)."""
+        """k = 1 / (pi AR e) (Eq. 24 corrected, docs/paper-departures.md §6)."""
         return 1.0 / (math.pi * self.geometry.aspect_ratio * self.aero.oswald_e)
 
 

@@ -113,7 +113,7 @@ SEA_LEVEL_PRESSURE_PA = 2116.228 * _JSBSIM_PA_PER_PSF  # = 101325.5447... Pa
 """Sea-level pressure P0' [Pa]: JSBSim's 2116.228 psf, **not** US76's 101 325 Pa.
 
 JSBSim 1.3.3 initialises its standard atmosphere with P0 = 2116.228 psf (measured, see
-shared/notes/jsbsim-facts.md, section "Earth, gravity, atmosphere", and its
+docs/jsbsim-behaviour.md §7, and its
 ``FGStandardAtmosphere::InitModel``); with JSBSim's own factor 47.880259 Pa/psf that
 is 101 325.545 Pa. The same number here keeps this model and JSBSim in agreement to
 ~1e-9 relative, which the project's cross-checks of JSBSim trims rely on. The offset

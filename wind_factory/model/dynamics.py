@@ -1,5 +1,5 @@
 """The 6-DOF equations of motion with a steady wind (the paper's Eqs. 1-24, with the wind
-rotated into body axes correctly, errata item 1). A pure function of state, controls,
+rotated into body axes correctly, docs/paper-departures.md §1). A pure function of state, controls,
 wind and airframe; SI units, radians; vectorised over leading axes.
 
 State x (12): u, v, w [m/s] (earth-relative velocity, body axes), p, q, r [rad/s],

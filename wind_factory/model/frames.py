@@ -27,7 +27,7 @@ def R_theta(theta):
 
 
 def R_psi(psi):
-    """Yaw rotation (not printed in the paper; errata item 1)."""
+    """Yaw rotation (not printed in the paper; docs/paper-departures.md §1)."""
     c, s = np.cos(psi), np.sin(psi)
     o, z = np.ones_like(c), np.zeros_like(c)
     return np.stack([np.stack([c, s, z], -1), np.stack([-s, c, z], -1), np.stack([z, z, o], -1)], -2)
@@ -91,7 +91,7 @@ def air_relative_body(v_b, wind_ned, phi, theta, psi, *, literal_paper: bool = F
 
     Correct form (default): ``v_air_b = v_b - C_bn @ w_ned``. With ``literal_paper=True``
     the paper's Eqs. 18/22/23 as printed: NED wind components subtracted from body
-    components (``u - W_n``, ...), right only when phi = theta = psi = 0 (errata item 1).
+    components (``u - W_n``, ...), right only when phi = theta = psi = 0 (docs/paper-departures.md §1).
     """
     v_b = np.asarray(v_b, dtype=float)
     wind_ned = np.asarray(wind_ned, dtype=float)

@@ -2,11 +2,11 @@
 
 - ``"slsqp"``: the paper's way (Eqs. 25-27): minimise C = Q'HQ with SLSQP under the bounds
   of Eq. 27. Departures from the printed equations, and why:
-  * Q holds the six body accelerations (errata 2 adds pdot, qdot, rdot). p, q, r, V, gamma
+  * Q holds the six body accelerations (docs/paper-departures.md §2 adds pdot, qdot, rdot). p, q, r, V, gamma
     and the ground track are not penalised but held exactly by the parametrisation
     (`equations`): p = q = r = 0, and the ground velocity is fixed by (V, gamma, track,
     wind). alpha-dot and beta-dot vanish with the accelerations, so they add nothing.
-  * The phi term of Q is dropped in sideslip mode (errata 3: bank must be free there);
+  * The phi term of Q is dropped in sideslip mode (docs/paper-departures.md §3: bank must be free there);
     in crab mode phi = 0 is imposed and the heading is free instead.
   * H is diagonal with 1/g0^2 on the translational terms (dimensionless cost) rather than
     the identity: it changes nothing at a true trim (C = 0), only the conditioning.

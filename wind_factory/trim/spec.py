@@ -2,7 +2,7 @@
 back (`TrimResult`).
 
 SI units and radians throughout. Wind is NED, the velocity of the air mass ("blowing
-toward"). The flight-path angle is **ground-referenced** (errata item 5).
+toward"). The flight-path angle is **ground-referenced** (docs/paper-departures.md §5).
 """
 
 from __future__ import annotations
