@@ -131,7 +131,7 @@ ALTS_ISOTHERMAL_M = np.linspace(11100.0, 20000.0, 10)
 
 @pytest.fixture(scope="module")
 def jsbsim_fdm(tmp_path_factory):
-    jsbsim = pytest.importorskip("jsbsim")
+    import jsbsim  # a dependency (pyproject): imported, not skipped when absent
     old = os.environ.get("JSBSIM_DEBUG")
     os.environ["JSBSIM_DEBUG"] = "0"          # no banner from the constructor
     try:

@@ -173,7 +173,6 @@ def test_run_outputs(run_dir, trims):
 
 
 def test_run_figures(run_dir):
-    pytest.importorskip("matplotlib")
     for name in ("fig4_mse.png", "fig5_estimated_vs_actual.png", "scatter_pred_vs_true.png"):
         data = (run_dir / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n"

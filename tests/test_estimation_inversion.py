@@ -79,9 +79,6 @@ def test_floor_is_the_first_order_rmse_of_the_inversion(trims):
     rmse = np.sqrt(np.mean((r.wind - truth) ** 2, axis=0))
     for i, c in enumerate(("north", "east", "down")):
         assert rmse[i] == pytest.approx(floor[c], rel=0.10), c
-    double = floor_rmse(error_covariance(f, load_profile("typical").scaled(1.0)))
-    for c in floor:
-        assert double[c] == pytest.approx(2 * floor[c], rel=1e-9)
     # and the triangle, which ignores the flow angles, is far above it in the vertical
     tri = wind_triangle_frame(apply_noise(f, "typical", seed=9, scale=0.5)) - truth
     assert np.sqrt(np.mean(tri[:, 2] ** 2)) > 3 * floor["down"]

@@ -58,7 +58,8 @@ def test_report_shape_and_figures(run):
 def test_exact_methods_at_scale_zero_and_agreement_with_the_run(run):
     """At scale 0 the inversion and the ideal triangle return the trimmed wind; at scale 1
     with the run's noise seed the test draw is the one wf-train-cnn evaluated on, so the
-    CNN's and the triangle's RMSE must equal metrics.json's."""
+    CNN's and the triangle's RMSE must equal metrics.json's; the floor is the inversion's
+    Monte-Carlo RMSE to first order."""
     _, out, rep = run
     r = json.loads((rep / "report.json").read_text())
     res = {(x["method"], x["noise_scale"]): x for x in r["results"]}
@@ -69,7 +70,13 @@ def test_exact_methods_at_scale_zero_and_agreement_with_the_run(run):
         ref = metrics["test"] if key is None else metrics["baselines"][key]["test"]
         for c in ("north", "east", "down"):
             assert res[(m, 1.0)]["rmse_mps"][c] == pytest.approx(ref["rmse_mps"][c], rel=1e-6, abs=1e-6), (m, c)
-    assert r["floor"][1]["rmse_mps"]["down"] == pytest.approx(metrics["floor"]["rmse_mps"]["down"], rel=1e-9)
+    # the floor against an independent Monte-Carlo figure: the model inversion is the estimator
+    # the first-order floor describes, and on these 196 test rows its measured RMSE agrees
+    # within 20 % (RMSE sampling error ~5 % at n = 196, three of them, plus second-order
+    # terms; measured at this commit: N/E/D floor 0.409/0.410/0.146, inversion 0.369/0.405/0.155)
+    for c in ("north", "east", "down"):
+        assert r["floor"][1]["rmse_mps"][c] == pytest.approx(res[("model_inversion", 1.0)]["rmse_mps"][c],
+                                                             rel=0.2), c
 
 
 def _one_line(capsys) -> str:

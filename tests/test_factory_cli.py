@@ -72,10 +72,9 @@ def test_cli_builds_and_summarises(tmp_path, monkeypatch, capsys):
     assert set(df["backend"]) == {"inhouse"} and set(df["fidelity"]) == {"paper"}
     m = ds.read_metadata(path)
     assert m["sampling"]["wind_h_max_mps"] == 6.0 and m["sampling"]["track_mode"] == "uniform"
-    paper = REPO_ROOT / "aircraft" / "maraal_paper" / "maraal_paper.xml"
-    if paper.is_file():
-        assert m["aircraft"]["paper_variant"] == "maraal_paper"
-        assert m["aircraft"]["paper_variant_sha256"] == hashlib.sha256(paper.read_bytes()).hexdigest()
+    paper = REPO_ROOT / "aircraft" / "maraal_paper" / "maraal_paper.xml"   # tracked: it must exist
+    assert m["aircraft"]["paper_variant"] == "maraal_paper"
+    assert m["aircraft"]["paper_variant_sha256"] == hashlib.sha256(paper.read_bytes()).hexdigest()
     assert str(path.relative_to(tmp_path)) in out and "trims/s" in out and "converged" in out
     assert "[  4.0,   6.0)" in out
 

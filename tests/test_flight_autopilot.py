@@ -13,6 +13,7 @@ import numpy as np
 import polars as pl
 import pytest
 
+from wind_factory.errors import FlightFailed
 from wind_factory.flight.autopilot import DesignTargets, Linearization
 from wind_factory.flight.mission import build_mission, default_mission
 from wind_factory.flight.simulate import FlightConfig, Simulator
@@ -83,7 +84,8 @@ def test_wrong_rudder_sign_loses_beta(sim):
         try:
             df, _ = Flipped().fly(FlightConfig(mission=mission, wind_ned_mps=(4.0, 0.0, 0.0)))
             bad = np.degrees(df["true_beta_rad"].abs().max())
-        except Exception:   # diverging counts as failing too
+        except FlightFailed as exc:   # the simulator's own report of a diverged flight counts too
+            assert "diverged" in str(exc)
             bad = math.inf
     finally:
         fsim.design_gains = orig

@@ -36,7 +36,15 @@ def test_report_sections(paths, tmp_path, capsys):
     rep = json.loads((out / "report.json").read_text())
     assert {(s["model"], s["test"]) for s in rep["scores"]} == {
         (m, t) for m in rb.MODELS for t in ("in_domain", *rb.TESTS)}
-    assert len(rep["goals"]) == 3 and all(isinstance(g["met"], bool) for g in rep["goals"])
+    # each goal's value is the ratio of the scores it names, and met says value <= target
+    sc = {(s["model"], s["test"]): s["rmse_mps"]["all"] for s in rep["scores"]}
+    full, ind = sc[("randomised", "jsbsim_full")], sc[("randomised", "in_domain")]
+    expect = [full, full / ind, ind / sc[("nominal", "in_domain")]]
+    assert [g["value"] for g in rep["goals"]] == pytest.approx(expect, rel=1e-12)
+    assert [g["target"] for g in rep["goals"]] == [rb.GOAL_RMSE_MPS, rb.GOAL_RATIO_TO_IN_DOMAIN,
+                                                   rb.GOAL_IN_DOMAIN_COST]
+    met = [v <= g["target"] for v, g in zip(expect, rep["goals"], strict=True)]
+    assert [g["met"] for g in rep["goals"]] == met
     # the held-out set draws every parameter of the file: one sensitivity row each, per model
     from wind_factory.model.airframe import load_airframe
     from wind_factory.randomise import load_randomise
@@ -56,6 +64,23 @@ def test_rmse_is_the_hand_formula():
     p = np.array([[1.0, 0, 0], [1, 0, 0], [0, 2, 0], [0, 0, 0]])
     r = rb.rmse(y, p)
     assert r == {"north": np.sqrt(0.5), "east": 1.0, "down": 0.0, "all": np.sqrt(6 / 12)}
+
+
+def _report_with(all_rmse: dict) -> rb.RobustnessReport:
+    scores = [rb.Score(m, "paper", t, 10, {"north": v, "east": v, "down": v, "all": v})
+              for (m, t), v in all_rmse.items()]
+    return rb.RobustnessReport(datasets=[], runs=[], scores=scores, goals=[], sensitivity=[], inversion=[])
+
+
+def test_goals_can_be_met_and_missed():
+    """Hand-made scores on either side of each target: the goals read met, then missed."""
+    good = rb.goals_for(_report_with({("randomised", "in_domain"): 0.30, ("randomised", "jsbsim_full"): 0.40,
+                                      ("nominal", "in_domain"): 0.20}), "paper")
+    assert [g.met for g in good] == [True, True, True]
+    assert [g.value for g in good] == pytest.approx([0.40, 0.40 / 0.30, 1.5])
+    bad = rb.goals_for(_report_with({("randomised", "in_domain"): 0.30, ("randomised", "jsbsim_full"): 0.60,
+                                     ("nominal", "in_domain"): 0.10}), "paper")
+    assert [g.met for g in bad] == [False, False, False]
 
 
 def test_bad_input_one_line_exit_2(paths, tmp_path, capsys):
