@@ -26,7 +26,7 @@ from wind_factory.estimation import (
     wind_triangle_frame,
     wind_triangle_ideal_frame,
 )
-from wind_factory.estimation.inversion import MEASURABLE, trusted_columns
+from wind_factory.estimation.inversion import MEASURABLE, model_for_rows
 from wind_factory.sensors import load_profile
 
 __all__ = ["MeanBaseline", "OLSBaseline", "CLASSICAL_METHODS", "classical_predictions", "inversion_columns",
@@ -123,7 +123,8 @@ def floor_metrics(truth_frame, profile, *, input_columns=None, scale: float = 1.
         cov = error_covariance(truth_frame, load_profile(profile).scaled(scale), columns=use)
     except Exception as exc:
         return {"unavailable": " ".join(str(exc).split())[:200] or type(exc).__name__}
-    trusted, why = trusted_columns(truth_frame, use)
+    chosen = model_for_rows(truth_frame, columns=use)
+    trusted, why = chosen.columns, chosen.note
     out = {"rmse_mps": floor_rmse(cov), "noise_scale": float(scale), "measurements": trusted + list(_WIND_STEP)}
     notes = [n for n in (note, why) if n]
     if notes:

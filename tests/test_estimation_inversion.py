@@ -116,3 +116,54 @@ def test_full_level_rows_are_inverted_with_the_full_levels_thrust_law(trims):
     assert airframe_for_rows("maraal", trims).thrust.propeller_fraction == 0.0
     assert "throttle" in trusted_columns(full, None, af)[0]
     assert "throttle" not in trusted_columns(full, None, load_airframe("maraal"))[0]
+
+
+@pytest.fixture(scope="module")
+def propeller_trims():
+    """In-house trims flown with the full level's propeller thrust law and labelled
+    'full': rows whose thrust law the full level has, with the inversion exact on them."""
+    from dataclasses import replace
+
+    solver = make_solver(backend="inhouse", method="batched")
+    solver.airframe = replace(load_airframe("maraal", fidelity="paper"),
+                              thrust=load_airframe("maraal", fidelity="full").thrust)
+    specs = sample_specs(SamplingConfig(track_mode="uniform", lateral="sideslip"), 3, range(1500))
+    rows = []
+    for i, r in enumerate(solver.solve_many(specs)):
+        row = r.as_row()
+        row.update(sample_id=i, aircraft="maraal", backend="inhouse", fidelity="full")
+        rows.append(row)
+    return ds.frame_from_rows(rows).filter(pl.col("converged"))
+
+
+def test_floor_and_inversion_share_the_model_per_fidelity(trims, propeller_trims):
+    """One choice (`model_for_rows`) for both: paper rows get the paper thrust law with the
+    throttle, full rows the propeller with the throttle; the inversion reports the columns
+    the choice made."""
+    from wind_factory.estimation.inversion import model_for_rows
+
+    for frame, fraction in ((trims, 0.0), (propeller_trims, 1.0)):
+        chosen = model_for_rows(frame)
+        assert chosen.airframe.thrust.propeller_fraction == fraction and "throttle" in chosen.columns
+        r = model_inversion(frame.head(50), load_profile("typical"))
+        assert r.columns == chosen.columns
+        assert np.max(np.abs(r.wind - frame.head(50).select(WIND).to_numpy())) < 1e-6
+
+
+def test_floor_on_full_level_rows_is_the_inversions_rmse(propeller_trims):
+    """On full-level rows the floor is the first-order RMSE of the inversion that runs there
+    (Monte-Carlo, 1500 rows, 10 % as above; measured at this commit N/E/D floor
+    0.192/0.187/0.097, inversion 0.195/0.182/0.094 m/s). The floor of the paper airframe
+    without the throttle (the choice before) misses the down component by more than 10 %
+    (0.110), so the check tells the two apart."""
+    f = propeller_trims
+    truth = f.select(WIND).to_numpy()
+    prof = load_profile("typical").scaled(0.5)
+    r = model_inversion(apply_noise(f, "typical", seed=9, scale=0.5), prof)
+    assert r.converged.all()
+    rmse = np.sqrt(np.mean((r.wind - truth) ** 2, axis=0))
+    floor = floor_rmse(error_covariance(f, prof))
+    for i, c in enumerate(("north", "east", "down")):
+        assert rmse[i] == pytest.approx(floor[c], rel=0.10), c
+    before = floor_rmse(error_covariance(f, prof, airframe=load_airframe("maraal", fidelity="paper")))
+    assert before["down"] != pytest.approx(rmse[2], rel=0.10)

@@ -18,20 +18,25 @@ prior distribution (a network trained on it) can. `floor_rmse` averages the diag
 over rows: the RMSE floor per component. Every sigma scales with the noise scale, so the
 floor does too (exactly, at first order). A test compares it with the Monte-Carlo RMSE of
 `model_inversion`.
+
+The model and the inputs per fidelity are the inversion's (`inversion.model_for_rows`): the
+paper level's airframe with the throttle on paper-level rows; on full-level rows the
+full level's propeller thrust law with the throttle. The rest of the full level (its stall,
+the rotating Earth) is model error the floor does not see.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..model.airframe import Airframe, load_airframe
+from ..model.airframe import Airframe
 from .inversion import (
     MEASURABLE,
     UNKNOWNS,
     constraint_jacobian,
     feasible_directions,
     measurement_sigmas,
-    trusted_columns,
+    model_for_rows,
 )
 from .triangle import air_velocity_ned
 
@@ -57,18 +62,16 @@ def error_covariance(frame, profile, *, airframe: Airframe | str | None = None, 
     """(N, 3, 3) first-order covariance of the wind estimate of each row of ``frame`` (the
     noise-free truth: the Jacobians are taken at the true state) under ``profile``, when
     the measurements are ``columns`` (default: every measurable column, the heading and the
-    GNSS velocity: the autopilot's set; `inversion.trusted_columns` may leave the throttle
-    out, as the inversion does)."""
+    GNSS velocity: the autopilot's set). The airframe, its thrust law and the columns used
+    are `inversion.model_for_rows`'s choice, the model inversion's own: on full-level rows
+    the full level's propeller, with the throttle measured."""
     from ..sensors import load_profile
 
     profile = load_profile(profile)
-    if airframe is None:
-        airframe = frame.get_column("aircraft")[0] if "aircraft" in frame.columns else "maraal"
-    if isinstance(airframe, str):
-        airframe = load_airframe(airframe, fidelity="paper")
+    chosen = model_for_rows(frame, airframe=airframe, columns=columns)
+    airframe, use = chosen.airframe, chosen.columns
     s = frame.select(list(UNKNOWNS)).cast(float).to_numpy()
     psi = frame.get_column("psi_rad").cast(float).to_numpy()
-    use, _ = trusted_columns(frame, columns)
     sig = measurement_sigmas(profile, {c: s[:, UNKNOWNS.index(c)] for c in MEASURABLE}, use)
     w = np.where(np.isfinite(sig) & (sig > 0), 1.0 / np.where(np.isfinite(sig) & (sig > 0), sig, 1.0) ** 2, 0.0)
     N = feasible_directions(constraint_jacobian(airframe, s))

@@ -232,6 +232,33 @@ def trusted_columns(frame, columns=None, airframe: Airframe | None = None) -> tu
     return use, note
 
 
+@dataclass(frozen=True)
+class RowsModel:
+    """The in-house model a frame's rows are read with and the measured columns it uses:
+    the one choice that `model_inversion` and `floor.error_covariance` share, so that the
+    floor describes the inversion that runs (same airframe, same thrust law, same inputs)."""
+    airframe: Airframe
+    columns: list[str]
+    note: str | None       # why a column was left out (`trusted_columns`)
+
+
+def model_for_rows(frame, *, airframe: Airframe | str | None = None, columns=None) -> RowsModel:
+    """The model and inputs for ``frame``'s rows. ``airframe``: an `Airframe` (used as
+    given) or a name (default: the frame's one ``aircraft``, else Maraal), which gets the
+    thrust law of the rows' fidelity (`airframe_for_rows`: at the full level the propeller,
+    and then the throttle is a measurement); ``columns``: the measurable columns allowed
+    (default all the frame has), less those the model cannot use (`trusted_columns`)."""
+    if airframe is None:
+        names = frame.get_column("aircraft").unique().to_list() if "aircraft" in frame.columns else ["maraal"]
+        if len(names) != 1:
+            raise ValueError(f"the in-house model needs one aircraft per call, the frame has {names}")
+        airframe = names[0]
+    if isinstance(airframe, str):
+        airframe = airframe_for_rows(airframe, frame)
+    use, note = trusted_columns(frame, columns, airframe)
+    return RowsModel(airframe=airframe, columns=use, note=note)
+
+
 def measurement_sigmas(profile, values: dict, columns) -> np.ndarray:
     """(N, 10) standard deviations of each row's measured unknowns under ``profile`` (every
     row its own flight: `NoiseProfile.total_sigma`); ``inf`` where a column is not among
@@ -249,25 +276,18 @@ def model_inversion(frame, profile, *, airframe: Airframe | str | None = None, c
     """`invert` on a polars frame with the dataset's column names (noisy, as measured).
     ``profile``: the noise the weights assume (a `wind_factory.sensors.NoiseProfile`; a
     profile without noise gets the ``typical`` weights, which changes nothing on
-    noise-free data); ``airframe``: an `Airframe` or name (default: the frame's
-    ``aircraft`` column, or Maraal); ``columns``: which measurable columns to use
-    (default: all the frame has; `trusted_columns` may leave the throttle out)."""
+    noise-free data); ``airframe`` and ``columns``: as `model_for_rows` (which chooses the
+    model and inputs, the floor's choice too)."""
     from ..sensors import load_profile
 
     profile = load_profile(profile)
     if profile.is_zero():
         profile = load_profile("typical")
-    if airframe is None:
-        names = frame.get_column("aircraft").unique().to_list() if "aircraft" in frame.columns else ["maraal"]
-        if len(names) != 1:
-            raise ValueError(f"model inversion needs one aircraft per call, the frame has {names}")
-        airframe = names[0]
-    if isinstance(airframe, str):
-        airframe = airframe_for_rows(airframe, frame)
     missing = [c for c in WIND_COLUMNS if c not in frame.columns]
     if missing:
         raise ValueError(f"missing column(s) for the model inversion: {', '.join(missing)}")
-    use, note = trusted_columns(frame, columns, airframe)
+    chosen = model_for_rows(frame, airframe=airframe, columns=columns)
+    airframe, use, note = chosen.airframe, chosen.columns, chosen.note
     values = {c: frame.get_column(c).cast(float).to_numpy() for c in use}
     n = frame.height
     z = np.full((n, len(UNKNOWNS)), np.nan)
