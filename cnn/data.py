@@ -36,6 +36,8 @@ __all__ = [
     "split_by_sample_id",
     "write_split",
     "read_split",
+    "content_sha256",
+    "draws_sha256",
 ]
 
 #: The dataset factory's columns and their types: `wind_factory.dataset.SCHEMA` itself (the
@@ -285,3 +287,42 @@ def read_split(path: str | Path) -> Split:
     return Split(np.asarray(d["train"], dtype=np.int64), np.asarray(d["val"], dtype=np.int64),
                  np.asarray(d["test"], dtype=np.int64), seed=int(d["seed"]),
                  test_fraction=float(d["test_fraction"]), val_fraction=float(d["val_fraction_of_rest"]))
+
+
+def content_sha256(df: pl.DataFrame, input_columns: Sequence[str]) -> str:
+    """sha256 of what a model learns from a trim frame: ``sample_id``, the wind and
+    ``input_columns`` (each as float64 bytes under its name, columns in sorted order), rows
+    sorted by all of them, so that the hash depends on the rows' content only (not on row
+    order, file format, timing columns or creation time). `cnn.train` records it for the
+    rows it trained on; `evaluation.report` compares it to tell the training data from a
+    held-out dataset."""
+    import hashlib
+
+    cols = sorted({ID_COLUMN, *OUTPUT_COLUMNS, *input_columns})
+    frame = df.select([pl.col(c).cast(pl.Float64) for c in cols]).sort(cols)
+    h = hashlib.sha256()
+    for c in cols:
+        h.update(c.encode() + b"\0")
+        h.update(np.ascontiguousarray(frame.get_column(c).to_numpy(), dtype="<f8").tobytes())
+    return h.hexdigest()
+
+
+#: the dataset metadata that fixes which sample a ``sample_id`` is (`draws_sha256`)
+DRAW_KEYS = ("seed", "sampling", "aircraft", "backend", "fidelity", "randomise", "lateral_mode")
+
+
+def draws_sha256(path: str | Path) -> str | None:
+    """sha256 of the factory metadata that decides what sample ``i`` is (`DRAW_KEYS`: the
+    seed, the sampling ranges, the airframe, backend, level and randomisation): two datasets
+    with the same value hold the same sample under the same ``sample_id`` (sample i depends
+    only on seed and i), whatever their sizes. None for a file without factory metadata."""
+    import hashlib
+
+    from wind_factory.dataset import read_metadata
+
+    try:
+        meta = read_metadata(path)
+    except (ValueError, OSError):
+        return None
+    key = {k: meta.get(k) for k in DRAW_KEYS}
+    return hashlib.sha256(json.dumps(key, sort_keys=True, default=str).encode()).hexdigest()

@@ -49,7 +49,7 @@ import torch
 from cnn.baselines import CLASSICAL_METHODS, MeanBaseline, OLSBaseline, classical_predictions, floor_metrics
 from cnn.checkpoint import save_checkpoint
 from cnn.columns import COMPONENTS, ID_COLUMN, OUTPUT_COLUMNS
-from cnn.data import load_trim_frame, split_by_sample_id, write_split
+from cnn.data import content_sha256, draws_sha256, load_trim_frame, split_by_sample_id, write_split
 from cnn.framing import build_estimator, features_np, from_frame_np, to_frame_np
 from cnn.inputs import (
     DEFAULT_INPUT_SET,
@@ -307,6 +307,8 @@ def run(cfg: TrainConfig) -> dict[str, Any]:
     filters = {"aircraft": cfg.aircraft, "backend": cfg.backend, "fidelity": cfg.fidelity,
                "lateral_mode": cfg.lateral_mode}
     df, info = load_trim_frame(cfg.data, input_columns=iset.columns, filters=filters, optional=EXTRA_COLUMNS)
+    data_sha256, data_draws = content_sha256(df, iset.columns), draws_sha256(cfg.data)
+    used_filters = {k: v for k, v in filters.items() if v is not None}
     notes = list(info["notes"])
     untouched = unperturbed_inputs(df, profile, iset.columns)
     if untouched:
@@ -388,7 +390,8 @@ def run(cfg: TrainConfig) -> dict[str, Any]:
         "model": {"arch": cfg.arch, "class": type(model).__name__, "model_args": model.config.to_dict(),
                   "n_parameters": int(n_params)},
         "train": {k: v for k, v in asdict(cfg).items() if k not in ("data", "out", "progress")},
-        "data": {"path": str(cfg.data), "rows_read": info["n_rows_read"],
+        "data": {"path": str(cfg.data), "content_sha256": data_sha256, "draws_sha256": data_draws,
+                 "filters": used_filters, "rows_read": info["n_rows_read"],
                  "rows_not_converged": info["n_not_converged"], "rows_filtered_out": info["n_filtered_out"],
                  "rows_non_finite": info["n_non_finite"], "rows_used": int(df.height), "notes": notes},
         "split": {"by": "sample_id", "seed": cfg.seed, "samples_train": int(split.train_ids.size),
@@ -405,8 +408,10 @@ def run(cfg: TrainConfig) -> dict[str, Any]:
     if cfg.export:
         from cnn.export import export_onnx, export_torchscript, model_metadata
 
-        meta = model_metadata(model, {"trained_on": str(cfg.data), "seed": cfg.seed, "inputs": iset.name,
-                                      "noise": profile.name})
+        meta = model_metadata(model, {"trained_on": str(cfg.data), "trained_on_sha256": data_sha256,
+                                      "trained_on_draws_sha256": data_draws,
+                                      "trained_on_filters": used_filters,
+                                      "seed": cfg.seed, "inputs": iset.name, "noise": profile.name})
         for fname, fn in (("model.onnx", export_onnx), ("model.pt", export_torchscript)):
             try:
                 fn(model, out / fname, metadata=meta)

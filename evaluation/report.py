@@ -5,9 +5,17 @@ floor.
     python scripts/evaluate_estimators.py --data D --model RUN/model.onnx --noise typical \\
         --noise-scale 0 0.5 1 2 --out DIR [--noise-seed S] [--split RUN/split.json]
 
-- test rows: the ``test`` ids of the run's ``split.json`` (default: beside the model); the
-  training mean and OLS are fitted on its ``train`` ids (OLS on the noisy training rows of
-  the same scale, on the model's own features and frame when the model has one);
+- test rows (`choose_rows`): on the run's own training data (the model's recorded content
+  sha256 of the rows it trained on equals the data's, `cnn.data.content_sha256`) the
+  ``test`` ids of the run's ``split.json`` (default: beside the model); on any other
+  dataset, or with ``--all-rows``, every row is held out and scored, less, when the data
+  draws its samples like the training data (`cnn.data.draws_sha256`: same seed, ranges and
+  airframe, so a shared ``sample_id`` is the same sample), the run's training and
+  validation samples. A run without a recorded hash gets the split's test ids. The report
+  (``data.rows_scored``) says which rows and why. The training mean and OLS are fitted on
+  the split's ``train`` ids where the data holds the training samples (OLS on the noisy
+  training rows of the same scale, on the model's own features and frame when the model
+  has one), else they are unavailable;
 - noise: the profile at each scale, one fixed draw per scale (seed ``--noise-seed``, label
   ``"test"``: the draw `wf-train-cnn` evaluates with, at scale 1); the classical estimators
   get the same noisy rows; the inversion weights with the scaled profile;
@@ -122,9 +130,65 @@ def _max_ratio(sectors: list[dict], overall: dict[str, float]) -> dict[str, floa
     return out
 
 
+@dataclass
+class RowChoice:
+    """Which rows are scored (``test``) and which fit the baselines (``train``; none on a
+    held-out dataset without the training samples), and why."""
+    held_out: bool
+    which: str
+    reason: str
+    test: np.ndarray
+    train: np.ndarray
+
+    def describe(self) -> dict[str, Any]:
+        return {"held_out": self.held_out, "which": self.which, "reason": self.reason,
+                "n": int(self.test.sum())}
+
+
+def choose_rows(df: pl.DataFrame, split, meta: dict, data: str | Path, columns: Sequence[str], *,
+                all_rows: bool = False) -> RowChoice:
+    """The rows to score (module docstring): the split's test ids on the run's own training
+    data, every row of a held-out dataset."""
+    from cnn.data import content_sha256, draws_sha256
+
+    m_tr, m_va, m_te = split.masks(df.get_column(ID_COLUMN).to_numpy())
+    split_ids = "the split's test ids"
+    recorded = meta.get("trained_on_sha256")
+    if not all_rows and recorded is None:
+        return RowChoice(False, split_ids, "the run records no content hash of its training data "
+                         "(trained before it was recorded): the split's test ids", m_te, m_tr)
+    if not all_rows:
+        trained = df
+        for k, v in (meta.get("trained_on_filters") or {}).items():
+            if k in trained.columns:
+                trained = trained.filter(pl.col(k).cast(pl.String) == v)
+        sha = content_sha256(trained, columns)
+        if sha == recorded:
+            return RowChoice(False, split_ids, f"the data is the run's training data (content sha256 "
+                             f"{sha[:12]}): its split's test rows, never trained on", m_te, m_tr)
+        reason = (f"the data is not the run's training data (content sha256 {sha[:12]}, the run's "
+                  f"{recorded[:12]}): every row is held out")
+    else:
+        reason = "--all-rows: every row is held out"
+    everything = np.ones(df.height, dtype=bool)
+    draws = meta.get("trained_on_draws_sha256")
+    if draws is None or draws_sha256(data) != draws:
+        return RowChoice(True, "all rows", reason, everything, np.zeros(df.height, dtype=bool))
+    seen = m_tr | m_va
+    if all_rows:
+        return RowChoice(True, "all rows", f"{reason} (as asked: {int(seen.sum())} of them are samples the "
+                         f"run trained or validated on, the data drawing its samples like the training data)",
+                         everything, m_tr)
+    return RowChoice(True, "all rows less the run's training and validation samples",
+                     f"{reason}; the data draws its samples like the training data (same seed, ranges and "
+                     f"airframe), so the {int(seen.sum())} rows with the run's training or validation "
+                     f"sample_ids are those samples and are left out", ~seen, m_tr)
+
+
 def evaluate(data: str | Path, model_path: str | Path, *, noise: str = "typical",
              scales: Sequence[float] = (0.0, 0.5, 1.0, 2.0), noise_seed: int = 0,
-             split_path: str | Path | None = None, sector_deg: float = 60.0) -> tuple[Report, dict]:
+             split_path: str | Path | None = None, sector_deg: float = 60.0,
+             all_rows: bool = False) -> tuple[Report, dict]:
     """Run every method at every scale; returns the report and the arrays the figures need."""
     model_path = Path(model_path)
     if not model_path.is_file():
@@ -141,10 +205,10 @@ def evaluate(data: str | Path, model_path: str | Path, *, noise: str = "typical"
         raise DataError(f"{model_path}: cannot load model ({' '.join(str(exc).split())[:200]})") from None
     columns = em.input_columns
     df, info = load_trim_frame(data, input_columns=columns, optional=EXTRA_COLUMNS)
-    ids = df.get_column(ID_COLUMN).to_numpy()
-    m_tr, _, m_te = split.masks(ids)
+    rows = choose_rows(df, split, em.metadata, data, columns, all_rows=all_rows)
+    m_tr, m_te = rows.train, rows.test
     if not m_te.any():
-        raise DataError(f"{data}: none of the split's test sample_ids are in the data (another dataset?)")
+        raise DataError(f"{data}: no row to score ({rows.reason})")
     train, test = df.filter(pl.Series(m_tr)), df.filter(pl.Series(m_te))
     y_tr, y_te = train.select(OUTPUT_COLUMNS).to_numpy(), test.select(OUTPUT_COLUMNS).to_numpy()
     notes = list(info["notes"])
@@ -156,7 +220,12 @@ def evaluate(data: str | Path, model_path: str | Path, *, noise: str = "typical"
     timing: dict[str, Any] = {}
     heading = test.get_column("psi_rad").to_numpy() if "psi_rad" in test.columns else None
     errors_by_scale: dict[float, dict[str, np.ndarray]] = {}
-    mean = MeanBaseline().fit(np.zeros((train.height, 1)), y_tr)
+    fit_baselines = train.height > 0
+    if fit_baselines:
+        mean = MeanBaseline().fit(np.zeros((train.height, 1)), y_tr)
+    else:
+        for m in ("ols", "train_mean"):
+            unavailable[m] = "fitted on the run's training rows, which this held-out data does not hold"
     for s in scales:
         s = float(s)
         noisy = apply_noise(test, profile, derive_seed(noise_seed, "test"), scale=s) if s else test
@@ -175,9 +244,10 @@ def evaluate(data: str | Path, model_path: str | Path, *, noise: str = "typical"
             uses[m] = classical["uses"][m]
         if classical.get("model_inversion_note") and classical["model_inversion_note"] not in notes:
             notes.append(f"model_inversion: {classical['model_inversion_note']}")
-        ols = OLSBaseline().fit(feats(x_tr), to_frame(x_tr, y_tr))
-        preds["ols"] = from_frame(x_te, ols.predict(feats(x_te)))
-        preds["train_mean"] = mean.predict(x_te)
+        if fit_baselines:
+            ols = OLSBaseline().fit(feats(x_tr), to_frame(x_tr, y_tr))
+            preds["ols"] = from_frame(x_te, ols.predict(feats(x_te)))
+            preds["train_mean"] = mean.predict(x_te)
         errors_by_scale[s] = {}
         for m in METHODS:
             if m not in preds:
@@ -197,7 +267,7 @@ def evaluate(data: str | Path, model_path: str | Path, *, noise: str = "typical"
         noise=profile.name, results=results, floor=floors, heading_sectors=sectors, unavailable=unavailable,
         uses=uses,
         data={"path": str(data), "rows_used": int(df.height), "n_test": int(test.height),
-              "n_train": int(train.height), "split": str(split_path),
+              "n_train": int(train.height), "split": str(split_path), "rows_scored": rows.describe(),
               "lateral_mode": sorted(set(test.get_column("lateral_mode").to_list())) if "lateral_mode" in test.columns else None,
               "backend": sorted(set(test.get_column("backend").to_list())) if "backend" in test.columns else None},
         model={"path": str(model_path), "input_columns": columns, "frame": meta.get("frame", "ned"),
@@ -218,7 +288,8 @@ def markdown(report: Report) -> str:
     lines = [f"# Wind estimators on {report.data['path']}", "",
              f"Model `{report.model['path']}` ({report.model['inputs'] or '?'} inputs, {report.model['frame']} "
              f"frame, trained with noise `{report.model['trained_noise']}`); test rows {report.data['n_test']} "
-             f"(split {report.data['split']}); lateral mode {report.data['lateral_mode']}, backend "
+             f"(split {report.data['split']}; {report.data['rows_scored']['which']}: "
+             f"{report.data['rows_scored']['reason']}); lateral mode {report.data['lateral_mode']}, backend "
              f"{report.data['backend']}.", "",
              f"Noise profile `{report.noise}` (seed {report.noise_profile['seed']}), scales {scales}. "
              f"RMSE in m/s per component (north / east / down / all).", "",
@@ -284,7 +355,8 @@ def write(report: Report, arrays: dict, out: str | Path) -> list[Path]:
 def main(argv: Sequence[str] | None = None) -> int:
     p = Parser(prog=PROG, description="Every wind estimator on the same test rows and the same noisy inputs, "
                                       "at several noise scales, with the error-propagation floor.")
-    p.add_argument("--data", required=True, help="trim table (.parquet or .csv) the model was trained on")
+    p.add_argument("--data", required=True, help="trim table (.parquet or .csv): the run's training data (its split's "
+                                                  "test rows are scored) or a held-out dataset (every row)")
     p.add_argument("--model", required=True, help="exported model (RUN/model.onnx or RUN/model.pt)")
     p.add_argument("--noise", default="typical", metavar="NAME|FILE",
                    help="noise profile (none, typical, conservative, or a TOML file; default typical)")
@@ -293,6 +365,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--noise-seed", type=int, default=0, metavar="S",
                    help="noise seed (default 0; a run's test draw uses its --noise-seed, default its --seed)")
     p.add_argument("--split", default=None, help="split.json (default: beside the model)")
+    p.add_argument("--all-rows", action="store_true",
+                   help="score every row as held out (default: decided by the run's training-data hash)")
     p.add_argument("--sector-deg", type=float, default=60.0, help="heading sector width [deg] (default 60)")
     p.add_argument("--out", required=True, help="report folder")
     a = p.parse_args(argv)
@@ -301,7 +375,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         report, arrays = evaluate(a.data, a.model, noise=a.noise, scales=a.noise_scale, noise_seed=a.noise_seed,
-                                  split_path=a.split, sector_deg=a.sector_deg)
+                                  split_path=a.split, sector_deg=a.sector_deg, all_rows=a.all_rows)
         files = write(report, arrays, a.out)
     except (InputError, OSError) as exc:
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)

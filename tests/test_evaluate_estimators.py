@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import polars as pl
 import pytest
 
@@ -123,3 +124,87 @@ def test_goal_table_classifies_and_can_say_missed(run, tmp_path):
     p = tmp_path / "report.json"
     p.write_text(json.dumps(r))
     assert all("MISSED" in line for line in check(p))
+
+
+def _rows_scored(rep_dir: Path) -> tuple[dict, dict]:
+    r = json.loads((rep_dir / "report.json").read_text())
+    return r["data"]["rows_scored"], {(x["method"], x["noise_scale"]): x for x in r["results"]}
+
+
+def test_training_data_scores_the_split_test_rows(run):
+    """On the data the run trained on (its content hash matches) only the split's test ids
+    are scored, as many as wf-train-cnn tested on."""
+    _, out, rep = run
+    rows, _ = _rows_scored(rep)
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert rows["held_out"] is False and rows["which"] == "the split's test ids"
+    assert rows["n"] == metrics["n_test"] and "training data" in rows["reason"]
+    assert metrics["data"]["content_sha256"] in json.dumps(metrics)
+
+
+def test_held_out_data_scores_every_row(run, tmp_path):
+    """Another dataset (other seed, same sample_ids 0..299: the old rule scored only the
+    ids that happen to be test ids) is held out: every converged row is scored, and the
+    CNN's noise-free RMSE equals the exported model's on all of them (computed here
+    independently, 1e-9); the baselines fitted on training rows are unavailable."""
+    from cnn.export import load_exported
+
+    _, out, _ = run
+    specs = sample_specs(SamplingConfig(track_mode="uniform", lateral="crab"), 3, range(300))
+    rows = []
+    for i, r in enumerate(make_solver(backend="inhouse", method="batched").solve_many(specs)):
+        row = r.as_row()
+        row.update(sample_id=i, aircraft="maraal", backend="inhouse", fidelity="paper")
+        rows.append(row)
+    other = tmp_path / "other.parquet"
+    frame = ds.frame_from_rows(rows)
+    frame.write_parquet(other)
+    rep = tmp_path / "rep"
+    assert main(["--data", str(other), "--model", str(out / "model.onnx"), "--noise", "typical",
+                 "--noise-scale", "0", "--out", str(rep)]) == 0
+    scored, res = _rows_scored(rep)
+    ok = frame.filter(pl.col("converged"))
+    assert scored["held_out"] is True and scored["which"] == "all rows" and scored["n"] == ok.height
+    assert "not the run's training data" in scored["reason"]
+    em = load_exported(out / "model.onnx")
+    pred = em.predict(ok.select(em.input_columns).to_numpy().astype(np.float32)).astype(float)
+    err = pred - ok.select(["wind_n_mps", "wind_e_mps", "wind_d_mps"]).to_numpy()
+    down = float(np.sqrt(np.mean(err[:, 2] ** 2)))
+    assert res[("cnn", 0.0)]["rmse_mps"]["down"] == pytest.approx(down, rel=1e-9)
+    r = json.loads((rep / "report.json").read_text())
+    assert {"ols", "train_mean"} <= set(r["unavailable"]) and ("ols", 0.0) not in res
+    assert "all rows" in (rep / "report.md").read_text()
+
+
+def test_all_rows_flag_on_the_training_data(run, tmp_path):
+    data, out, _ = run
+    rep = tmp_path / "rep"
+    assert main(["--data", str(data), "--model", str(out / "model.onnx"), "--noise", "typical",
+                 "--noise-scale", "0", "--all-rows", "--out", str(rep)]) == 0
+    scored, _ = _rows_scored(rep)
+    n_ok = pl.read_parquet(data).filter(pl.col("converged")).height
+    assert scored["held_out"] is True and scored["n"] == n_ok and scored["reason"].startswith("--all-rows")
+
+
+def test_same_draws_leave_the_training_samples_out(tmp_path):
+    """A larger dataset of the same seed and ranges holds the training samples under the same
+    sample_ids (sample i depends only on seed and i): its hash differs, and the rows of the
+    run's training and validation ids are left out, exactly those."""
+    from wind_factory.factory import BuildConfig, build_dataset
+
+    small, big = tmp_path / "small.parquet", tmp_path / "big.parquet"
+    for path, n in ((small, 200), (big, 260)):
+        cfg = BuildConfig(workers=1, samples=n, backend="inhouse", sampling={"lateral": "crab"})
+        build_dataset(cfg, path, progress=False)
+    out = tmp_path / "run"
+    assert train_main(["--data", str(small), "--out", str(out), "--epochs", "1", "--no-progress",
+                       "--no-figures", "--inputs", "autopilot"]) == 0
+    rep = tmp_path / "rep"
+    assert main(["--data", str(big), "--model", str(out / "model.onnx"), "--noise", "none",
+                 "--noise-scale", "0", "--out", str(rep)]) == 0
+    scored, _ = _rows_scored(rep)
+    split = json.loads((out / "split.json").read_text())
+    seen = set(split["train"]) | set(split["val"])
+    ids = pl.read_parquet(big).filter(pl.col("converged"))["sample_id"].to_list()
+    assert scored["held_out"] is True and scored["which"].startswith("all rows less")
+    assert scored["n"] == sum(i not in seen for i in ids) and scored["n"] < len(ids)
