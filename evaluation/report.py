@@ -355,8 +355,9 @@ def write(report: Report, arrays: dict, out: str | Path) -> list[Path]:
 def main(argv: Sequence[str] | None = None) -> int:
     p = Parser(prog=PROG, description="Every wind estimator on the same test rows and the same noisy inputs, "
                                       "at several noise scales, with the error-propagation floor.")
-    p.add_argument("--data", required=True, help="trim table (.parquet or .csv): the run's training data (its split's "
-                                                  "test rows are scored) or a held-out dataset (every row)")
+    p.add_argument("--data", required=True,
+                   help="trim table (.parquet or .csv): the run's training data (its split's test rows are "
+                        "scored) or a held-out dataset (every row)")
     p.add_argument("--model", required=True, help="exported model (RUN/model.onnx or RUN/model.pt)")
     p.add_argument("--noise", default="typical", metavar="NAME|FILE",
                    help="noise profile (none, typical, conservative, or a TOML file; default typical)")
