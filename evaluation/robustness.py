@@ -3,7 +3,8 @@ across models.
 
     wf-robustness --train-randomised R.parquet --train-nominal N.parquet \\
         --jsbsim-full J.parquet --held-out H.parquet --neighbour B.parquet \\
-        [--inputs paper autopilot] [--epochs 100] [--seed 0] --out reports/robustness
+        [--out-of-support O.parquet] [--inputs paper autopilot] [--epochs 100] [--seed 0] \\
+        [--results results/robustness.json] [--strict] --out reports/robustness
 
 For each input set (`cnn.inputs`: ``paper`` and ``autopilot``) two CNNs are trained the
 same way (`cnn.train.run`, Table-2 network, split by ``sample_id``, no noise): one on the
@@ -14,7 +15,12 @@ beside it. Each is scored, per component (north, east, down, all pooled), on
 - ``jsbsim_full``: JSBSim at the full level, nominal airframe (another seed: disjoint);
 - ``held_out``: held-out randomised in-house draws (another seed: other samples and other
   airframes);
-- ``neighbour``: a neighbour airframe on JSBSim full (Maraal +15 % mass, CG moved).
+- ``neighbour``: a neighbour airframe on JSBSim full (Maraal +15 % mass, CG moved);
+- ``out_of_support`` (optional): an airframe beyond the randomisation's support on JSBSim
+  full (`wind_factory.randomise.support`: every parameter past its support's upper edge by
+  half its width, clipped to its physical range; ``aircraft/maraal/out_of_support.toml``),
+  reported beside the in-support sets with the model inversion on the nominal model, with
+  and without sensor noise (`evaluation.support`).
 
 Nothing is tuned on any of these (the epochs, network and split are `cnn.train`'s defaults;
 the training data's own validation split picks the best epoch). Then:
@@ -32,7 +38,9 @@ the training data's own validation split picks the best epoch). Then:
   family's full-level member (throttle used).
 
 Writes ``report.json`` (`RobustnessReport` as a dict) and ``report.md``; the runs under
-``OUT/runs/``. ``--skip-training`` reuses runs already there.
+``OUT/runs/``. ``--skip-training`` reuses runs already there. ``--results`` also writes the
+small result file (`results_dict`: datasets, scores, goals, the support section, the
+inversion) for ``results/``; ``--strict`` exits 1 when a goal is missed.
 """
 from __future__ import annotations
 
@@ -141,6 +149,7 @@ class RobustnessReport:
     sensitivity: list[Sensitivity]
     inversion: list[InversionScore]
     notes: list[str] = field(default_factory=list)
+    support: list = field(default_factory=list)     # `evaluation.support.SupportScore`s
 
     def score(self, model: str, inputs: str, test: str) -> Score:
         return next(s for s in self.scores if (s.model, s.inputs, s.test) == (model, inputs, test))
@@ -267,9 +276,12 @@ def goals_for(rep: RobustnessReport, inputs: str) -> list[Goal]:
 
 def build_report(paths: dict[str, str], inputs: Sequence[str], out: Path, *, epochs: int, seed: int,
                  skip_training: bool = False) -> RobustnessReport:
+    from .support import support_scores
+
     datasets = [_info(role, p) for role, p in paths.items()]
-    frames = {t: _converged(paths[t]) for t in TESTS}
-    runs, scores, sens = [], [], []
+    tests = [*TESTS, *(["out_of_support"] if paths.get("out_of_support") else [])]
+    frames = {t: _converged(paths[t]) for t in tests}
+    runs, scores, sens, predictors = [], [], [], {}
     for iset in inputs:
         for model in MODELS:
             run = _train(model, iset, paths[f"train_{model}"], out, epochs, seed, skip_training)
@@ -277,7 +289,8 @@ def build_report(paths: dict[str, str], inputs: Sequence[str], out: Path, *, epo
             m = json.loads((Path(run.path) / "metrics.json").read_text())
             scores.append(Score(model, iset, "in_domain", m["n_test"],
                                 {k: float(v) for k, v in m["test"]["rmse_mps"].items()}))
-            for t in TESTS:
+            predictors[(model, iset)] = lambda f, run=run: _predict(run, f)
+            for t in tests:
                 f = frames[t]
                 p = _predict(run, f)
                 y = f.select(list(WIND)).to_numpy()
@@ -288,6 +301,8 @@ def build_report(paths: dict[str, str], inputs: Sequence[str], out: Path, *, epo
                            inversion=inversion_scores(frames["jsbsim_full"], "jsbsim_full"))
     for iset in inputs:
         rep.goals += goals_for(rep, iset)
+    if "out_of_support" in frames:
+        rep.support = support_scores(frames, predictors)
     rep.notes.append("Train and test disjoint: in_domain is each run's own test split (by sample_id); "
                      "the other test sets are other seeds (other samples, other airframe draws). "
                      "Nothing tuned on any test set (cnn.train defaults; best epoch on the training "
@@ -337,8 +352,20 @@ def to_markdown(rep: RobustnessReport) -> str:
         r = i.rmse_mps
         lines.append(f"| {i.thrust_law} | {'yes' if i.uses_throttle else 'no'} | {i.converged}/{i.n} | " +
                      " | ".join(_f(r[c]) for c in (*COMPONENTS, "all")) + " |")
+    from .support import markdown as support_markdown
+
+    lines += ["", *support_markdown(rep.support, _f)]
     lines += ["", *[f"- {n}" for n in rep.notes], ""]
     return "\n".join(lines)
+
+
+def results_dict(rep: RobustnessReport, command: str | None = None) -> dict:
+    """The small result file: what README's robustness figures are checked against."""
+    d = asdict(rep)
+    keep = ("role", "rows", "converged", "backend", "fidelity", "seed", "randomise_description")
+    return {"command": command, "datasets": [{k: x[k] for k in keep} for x in d["datasets"]],
+            "epochs": sorted({r["epochs"] for r in d["runs"]}), "scores": d["scores"], "goals": d["goals"],
+            "support": d["support"], "inversion": d["inversion"]}
 
 
 def write_report(rep: RobustnessReport, out: Path) -> None:
@@ -358,6 +385,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                        ("neighbour", "test data of a neighbour airframe (e.g. JSBSim full, "
                                      "--randomise aircraft/maraal/neighbour.toml)")):
         ap.add_argument(f"--{role}", required=True, metavar="PATH", help=what)
+    ap.add_argument("--out-of-support", default=None, metavar="PATH",
+                    help="test data of the out-of-support airframe (JSBSim full, --randomise "
+                         "aircraft/maraal/out_of_support.toml); optional")
+    ap.add_argument("--results", default=None, metavar="PATH", help="also write the small result file here")
+    ap.add_argument("--strict", action="store_true", help="exit 1 when a goal is missed")
     ap.add_argument("--inputs", nargs="+", default=["paper", "autopilot"], choices=sorted(INPUT_SETS),
                     help="input sets (default: paper autopilot)")
     ap.add_argument("--epochs", type=int, default=100, help="training epochs (default 100, cnn.train's)")
@@ -370,6 +402,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     paths = {"train_randomised": args.train_randomised, "train_nominal": args.train_nominal,
              "jsbsim_full": args.jsbsim_full, "held_out": args.held_out, "neighbour": args.neighbour}
+    if args.out_of_support:
+        paths["out_of_support"] = args.out_of_support
     out = Path(args.out)
     try:
         for role, p in paths.items():
@@ -380,8 +414,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{PROG}: error: {e}", file=sys.stderr)
         return 2
     write_report(rep, out)
+    if args.results:
+        command = "python scripts/robustness.py " + " ".join(sys.argv[1:] if argv is None else argv)
+        res = Path(args.results)
+        res.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(res, json.dumps(results_dict(rep, command), indent=1) + "\n")
     print(to_markdown(rep))
     print(f"{PROG}: wrote {out / 'report.json'}, {out / 'report.md'}")
+    missed = [g for g in rep.goals if not g.met]
+    if args.strict and missed:
+        print(f"{PROG}: {len(missed)} goal(s) missed", file=sys.stderr)
+        return 1
     return 0
 
 

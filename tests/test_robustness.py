@@ -12,6 +12,7 @@ from wind_factory.factory.aircraft import REPO_ROOT
 
 RAND = str(REPO_ROOT / "aircraft" / "maraal" / "randomise.toml")
 NEIGHBOUR = str(REPO_ROOT / "aircraft" / "maraal" / "neighbour.toml")
+OUT_OF_SUPPORT = str(REPO_ROOT / "aircraft" / "maraal" / "out_of_support.toml")
 
 
 @pytest.fixture(scope="module")
@@ -21,7 +22,9 @@ def paths(tmp_path_factory):
              "train_nominal": dict(samples=120, backend="inhouse"),
              "jsbsim_full": dict(samples=20, seed=2, backend="jsbsim", fidelity="full"),
              "held_out": dict(samples=60, seed=1, backend="inhouse", randomise=RAND),
-             "neighbour": dict(samples=20, seed=3, backend="jsbsim", fidelity="full", randomise=NEIGHBOUR)}
+             "neighbour": dict(samples=20, seed=3, backend="jsbsim", fidelity="full", randomise=NEIGHBOUR),
+             "out_of_support": dict(samples=30, seed=4, backend="jsbsim", fidelity="full",
+                                    randomise=OUT_OF_SUPPORT)}
     out = {}
     for role, kw in specs.items():
         out[role] = str(d / f"{role}.parquet")
@@ -35,7 +38,7 @@ def test_report_sections(paths, tmp_path, capsys):
     assert rb.main(args + ["--inputs", "paper", "--epochs", "1", "--out", str(out)]) == 0
     rep = json.loads((out / "report.json").read_text())
     assert {(s["model"], s["test"]) for s in rep["scores"]} == {
-        (m, t) for m in rb.MODELS for t in ("in_domain", *rb.TESTS)}
+        (m, t) for m in rb.MODELS for t in ("in_domain", *rb.TESTS, "out_of_support")}
     # each goal's value is the ratio of the scores it names, and met says value <= target
     sc = {(s["model"], s["test"]): s["rmse_mps"]["all"] for s in rep["scores"]}
     full, ind = sc[("randomised", "jsbsim_full")], sc[("randomised", "in_domain")]
@@ -51,7 +54,22 @@ def test_report_sections(paths, tmp_path, capsys):
     drawn = set(load_randomise(RAND, load_airframe("maraal")).paths)
     assert {s["parameter"] for s in rep["sensitivity"]} == drawn and len(rep["sensitivity"]) == 2 * len(drawn)
     assert {i["uses_throttle"] for i in rep["inversion"]} == {False, True}
-    assert [d["randomise_sha256"] is not None for d in rep["datasets"]] == [True, False, False, True, True]
+    randomised = [d["randomise_sha256"] is not None for d in rep["datasets"]]
+    assert randomised == [True, False, False, True, True, True]
+    # in and out of support side by side: both CNNs and the inversion on the nominal model, with and
+    # without noise; the nominal model is right on JSBSim full (the inversion to 1e-2 m/s noise-free,
+    # README: 2.0e-3) and wrong out of support (measured on 72 such rows: 1.2 / 0.36 / 1.9 m/s)
+    sup = rep["support"]
+    assert {(s["test"], s["in_support"]) for s in sup} == {("jsbsim_full", True), ("neighbour", True),
+                                                           ("out_of_support", False)}
+    assert {(s["method"], s["noise"]) for s in sup if s["test"] == "out_of_support"} == {
+        (m, n) for m in ("cnn randomised", "cnn nominal", "model inversion (nominal model)")
+        for n in ("none", "typical")}
+    inv = {(s["test"], s["noise"]): s for s in sup if s["method"].startswith("model inversion")}
+    assert inv[("jsbsim_full", "none")]["rmse_mps"]["all"] < 1e-2
+    in_support = inv[("jsbsim_full", "none")]["rmse_mps"]["all"]
+    assert inv[("out_of_support", "none")]["rmse_mps"]["all"] > 10 * in_support
+    assert "## In support and out of support" in (out / "report.md").read_text()
     md = (out / "report.md").read_text()
     assert "## Goals" in md and "propeller-fraction" in md
     # reuse of the runs
