@@ -121,9 +121,28 @@ def test_goal_table_classifies_and_can_say_missed(run, tmp_path):
             x["rmse_mps"] = {k: 10 * v for k, v in next(
                 y for y in r["results"] if y["method"] == "wind_triangle" and y["noise_scale"] == x["noise_scale"]
             )["rmse_mps"].items()}
-    p = tmp_path / "report.json"
+    p = tmp_path / "bad" / "report.json"
+    p.parent.mkdir()
     p.write_text(json.dumps(r))
     assert all("MISSED" in line for line in check(p))
+    # --strict: exit 1 on a missed goal (after writing the table), 0 when every goal is met
+    from evaluation.goals import main as goals_main
+
+    out = tmp_path / "goals.json"
+    assert goals_main([str(p), "--json", str(out)]) == 0
+    assert goals_main([str(p), "--strict", "--json", str(out)]) == 1
+    table = json.loads(out.read_text())
+    assert [g["met"] for g in table["lines"]] == [False] * 4 and table["reports"][0]["report"] == "bad"
+    floor = {f["noise_scale"]: f["rmse_mps"] for f in r["floor"]}
+    tri = {x["noise_scale"]: x["rmse_mps"] for x in r["results"] if x["method"] == "wind_triangle"}
+    for x in r["results"]:                   # a CNN at half the floor and a quarter of the triangle meets all
+        if x["method"] == "cnn" and x["noise_scale"] in floor:
+            s = x["noise_scale"]
+            x["rmse_mps"] = {k: min(0.5 * floor[s][k], 0.25 * tri[s][k]) for k in floor[s]}
+    good = tmp_path / "good" / "report.json"
+    good.parent.mkdir()
+    good.write_text(json.dumps(r))
+    assert goals_main([str(good), "--strict"]) == 0 and all("MET" in line for line in check(good))
 
 
 def _rows_scored(rep_dir: Path) -> tuple[dict, dict]:

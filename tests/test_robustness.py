@@ -72,9 +72,15 @@ def test_report_sections(paths, tmp_path, capsys):
     assert "## In support and out of support" in (out / "report.md").read_text()
     md = (out / "report.md").read_text()
     assert "## Goals" in md and "propeller-fraction" in md
-    # reuse of the runs
-    assert rb.main(args + ["--inputs", "paper", "--epochs", "1", "--out", str(out), "--skip-training"]) == 0
+    # reuse of the runs; --strict exits 1 exactly when a goal is missed; --results: the small file
+    res = tmp_path / "results.json"
+    rc = rb.main(args + ["--inputs", "paper", "--epochs", "1", "--out", str(out), "--skip-training",
+                         "--strict", "--results", str(res)])
+    assert rc == (1 if not all(met) else 0)
     assert json.loads((out / "report.json").read_text())["scores"] == rep["scores"]
+    small = json.loads(res.read_text())
+    assert small["scores"] == rep["scores"] and small["goals"] == rep["goals"] and small["support"] == sup
+    assert small["command"].startswith("python scripts/robustness.py") and small["epochs"] == [1]
 
 
 def test_rmse_is_the_hand_formula():
