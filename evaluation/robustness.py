@@ -306,7 +306,8 @@ def build_report(paths: dict[str, str], inputs: Sequence[str], out: Path, *, epo
     rep.notes.append("Train and test disjoint: in_domain is each run's own test split (by sample_id); "
                      "the other test sets are other seeds (other samples, other airframe draws). "
                      "Nothing tuned on any test set (cnn.train defaults; best epoch on the training "
-                     "data's validation split). Noise-free inputs.")
+                     "data's validation split). Noise-free inputs, except the support section's "
+                     "'typical' rows (the CNNs here are trained noise-free).")
     return rep
 
 
