@@ -110,7 +110,7 @@ def test_rmse_is_never_below_mae():
             assert m["rmse_mps"][c] >= m["mae_mps"][c]
     e = np.full((10, 3), 2.5)  # equality for constant |error|
     assert rmse(e) == pytest.approx(mae(e))
-    # the paper's Table 3 as printed violates it in every row (errata item 9)
+    # the paper's Table 3 as printed violates it in every row (docs/paper-departures.md §9)
     assert all(PAPER_TABLE3["mae_mps"][c] > PAPER_TABLE3["rmse_mps"][c] for c in (*COMPONENTS, "all"))
 
 
@@ -175,7 +175,6 @@ def test_run_outputs(run_dir, trims):
 
 
 def test_run_figures(run_dir):
-    pytest.importorskip("matplotlib")
     for name in ("fig4_mse.png", "fig5_estimated_vs_actual.png", "scatter_pred_vs_true.png"):
         data = (run_dir / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n"

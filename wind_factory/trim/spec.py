@@ -2,9 +2,9 @@
 back (`TrimResult`).
 
 SI units and radians throughout. Wind is NED, the velocity of the air mass ("blowing
-toward"). The flight-path angle of a straight trim is **ground-referenced**; that of a
-turn (lateral mode 'coordinated') is air-relative (`TrimSpec.gamma_air_rad`), the ground
-one resulting (`wind_factory.trim.turning`).
+toward"). The flight-path angle of a straight trim is **ground-referenced**
+(docs/paper-departures.md §5); that of a turn (lateral mode 'coordinated') is air-relative
+(`TrimSpec.gamma_air_rad`), the ground one resulting (`wind_factory.trim.turning`).
 """
 
 from __future__ import annotations
