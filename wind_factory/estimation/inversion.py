@@ -36,7 +36,7 @@ import numpy as np
 
 from ..model import atmosphere
 from ..model.airframe import Airframe, load_airframe
-from ..model.dynamics import body_accelerations_components
+from ..model.dynamics import BodyState, Controls, body_accelerations_components
 from .triangle import air_velocity_ned
 
 #: The unknowns of the fit, in order (column names of the trim dataset).
@@ -72,11 +72,10 @@ def trim_residual(airframe: Airframe, s: np.ndarray, rho: np.ndarray | None = No
     `dynamics.derivatives` at earth-relative states in wind."""
     V, al, be, phi, th, h, de, da, dr, dt = s.T
     cb = np.cos(be)
-    acc = body_accelerations_components(
-        airframe, u_b_mps=V * np.cos(al) * cb, v_b_mps=V * np.sin(be), w_b_mps=V * np.sin(al) * cb,
-        p_radps=0.0, q_radps=0.0, r_radps=0.0, phi_rad=phi, theta_rad=th, psi_rad=0.0, altitude_m=h,
-        elevator_rad=de, aileron_rad=da, rudder_rad=dr, throttle=dt, wind_n_mps=0.0, wind_e_mps=0.0,
-        wind_d_mps=0.0, literal_paper_wind=True, rho_kgpm3=rho)
+    state = BodyState(V * np.cos(al) * cb, V * np.sin(be), V * np.sin(al) * cb, 0.0, 0.0, 0.0,
+                      phi, th, 0.0, h)
+    acc = body_accelerations_components(airframe, state, Controls(de, da, dr, dt), (0.0, 0.0, 0.0),
+                                        literal_paper_wind=True, rho_kgpm3=rho)
     return np.stack(acc[:6], -1)
 
 

@@ -17,6 +17,8 @@ iteration, which contracts by ~1e-2 per pass for Maraal.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from . import atmosphere
@@ -43,46 +45,60 @@ def gravity_mps2(airframe: Airframe, altitude_m):
     return airframe.planet.gravity(altitude_m)
 
 
-def body_accelerations_components(airframe: Airframe, *, u_b_mps, v_b_mps, w_b_mps, p_radps,
-                                  q_radps, r_radps, phi_rad, theta_rad, psi_rad, altitude_m,
-                                  elevator_rad, aileron_rad, rudder_rad, throttle, wind_n_mps,
-                                  wind_e_mps, wind_d_mps, alphadot_radps=0.0, betadot_radps=0.0,
-                                  literal_paper_wind: bool = False, rho_kgpm3=None):
-    """Eqs. 1-6 component by component (arrays or floats): returns
-    (udot, vdot, wdot [m/s^2], pdot, qdot, rdot [rad/s^2], alphadot, betadot [rad/s]),
-    where the last two are the rates implied by these accelerations (given the alpha-dot
-    and beta-dot that enter the forces). (u, v, w)_b: earth-relative velocity in body axes;
-    wind NED, the direction the air moves. ``rho_kgpm3``: the US76 density at
-    ``altitude_m``, when the caller has it already."""
-    u, v, w = u_b_mps, v_b_mps, w_b_mps
-    p, q, r = p_radps, q_radps, r_radps
-    phi, theta, psi = phi_rad, theta_rad, psi_rad
+@dataclass(frozen=True, slots=True)
+class BodyState:
+    """What the body accelerations depend on of the state (floats or arrays that
+    broadcast): earth-relative velocity in body axes, body rates, attitude, altitude."""
+    u_b_mps: float | np.ndarray
+    v_b_mps: float | np.ndarray
+    w_b_mps: float | np.ndarray
+    p_radps: float | np.ndarray
+    q_radps: float | np.ndarray
+    r_radps: float | np.ndarray
+    phi_rad: float | np.ndarray
+    theta_rad: float | np.ndarray
+    psi_rad: float | np.ndarray
+    altitude_m: float | np.ndarray
+
+
+@dataclass(frozen=True, slots=True)
+class Controls:
+    """Surface deflections [rad] and throttle [0-1] (floats or arrays that broadcast)."""
+    elevator_rad: float | np.ndarray
+    aileron_rad: float | np.ndarray
+    rudder_rad: float | np.ndarray
+    throttle: float | np.ndarray
+
+
+def _air_relative(s: BodyState, wind_ned_mps, literal_paper_wind: bool):
+    """The air-relative velocity in body axes (ua, va, wa): the wind rotated into body axes
+    (or, ``literal_paper_wind``, subtracted component by component as the paper writes it)."""
+    wind_n, wind_e, wind_d = wind_ned_mps
     if literal_paper_wind:
-        ua, va, wa = u - wind_n_mps, v - wind_e_mps, w - wind_d_mps
-    else:
-        wx, wy, wz = ned_to_body_components(wind_n_mps, wind_e_mps, wind_d_mps, phi, theta, psi)
-        ua, va, wa = u - wx, v - wy, w - wz
-    x = ops(ua, va, wa)
-    mUW = ua * ua + wa * wa
-    Vt = x.sqrt(mUW + va * va)
-    alpha = x.atan2(wa, ua)
-    beta = x.atan2(va, x.sqrt(mUW))
-    if rho_kgpm3 is None:
-        rho_kgpm3 = atmosphere.density_kgpm3(altitude_m)
-    Fx, Fy, Fz, l, M, n = forces_moments_components(
+        return s.u_b_mps - wind_n, s.v_b_mps - wind_e, s.w_b_mps - wind_d
+    wx, wy, wz = ned_to_body_components(wind_n, wind_e, wind_d, s.phi_rad, s.theta_rad, s.psi_rad)
+    return s.u_b_mps - wx, s.v_b_mps - wy, s.w_b_mps - wz
+
+
+def _body_forces_moments(airframe: Airframe, s: BodyState, c: Controls, Vt, alpha, beta, rho_kgpm3,
+                         alphadot_radps, betadot_radps):
+    """The total force (Fx, Fy, Fz) [N] and moment (L_roll, M, n) [N m] in body axes about the
+    CG: aerodynamics (with the arms of a CG off the reference point), thrust, gravity."""
+    Fx, Fy, Fz, L_roll, M, n = forces_moments_components(
         airframe, rho_kgpm3=rho_kgpm3, airspeed_mps=Vt, alpha_rad=alpha, beta_rad=beta,
-        p_radps=p, q_radps=q, r_radps=r, alphadot_radps=alphadot_radps,
-        betadot_radps=betadot_radps, elevator_rad=elevator_rad, aileron_rad=aileron_rad,
-        rudder_rad=rudder_rad)
+        p_radps=s.p_radps, q_radps=s.q_radps, r_radps=s.r_radps, alphadot_radps=alphadot_radps,
+        betadot_radps=betadot_radps, elevator_rad=c.elevator_rad, aileron_rad=c.aileron_rad,
+        rudder_rad=c.rudder_rad)
     m = airframe.mass.m_kg
-    g = gravity_mps2(airframe, altitude_m)
+    g = gravity_mps2(airframe, s.altitude_m)
     # Eq. 13: gravity in body axes, R_phi R_theta (0, 0, m g); Eq. 16: thrust along x
+    theta, phi = s.theta_rad, s.phi_rad
     x = ops(theta, phi)
     ct = x.cos(theta)
-    T = thrust_N(airframe, throttle, Vt, rho_kgpm3)
+    T = thrust_N(airframe, c.throttle, Vt, rho_kgpm3)
     ra, rt = airframe.aero_arm_b_m, airframe.thrust_arm_b_m
     if any(ra):   # moment of the aerodynamic force about a CG off the reference point
-        l = l + ra[1] * Fz - ra[2] * Fy
+        L_roll = L_roll + ra[1] * Fz - ra[2] * Fy
         M = M + ra[2] * Fx - ra[0] * Fz
         n = n + ra[0] * Fy - ra[1] * Fx
     if any(rt):   # thrust (T, 0, 0) applied off the CG
@@ -91,14 +107,47 @@ def body_accelerations_components(airframe: Airframe, *, u_b_mps, v_b_mps, w_b_m
     Fx = Fx - m * g * x.sin(theta) + T
     Fy = Fy + m * g * x.sin(phi) * ct
     Fz = Fz + m * g * x.cos(phi) * ct
+    return Fx, Fy, Fz, L_roll, M, n
+
+
+def _rigid_body(airframe: Airframe, s: BodyState, Fx, Fy, Fz, L_roll, M, n):
+    """Eqs. 1-6: (udot, vdot, wdot, pdot, qdot, rdot) from the force and moment."""
+    u, v, w = s.u_b_mps, s.v_b_mps, s.w_b_mps
+    p, q, r = s.p_radps, s.q_radps, s.r_radps
+    m = airframe.mass.m_kg
     udot = r * v - q * w + Fx / m          # Eq. 1
     vdot = p * w - r * u + Fy / m          # Eq. 2
     wdot = q * u - p * v + Fz / m          # Eq. 3
     G1, G2, G3, G4, G5, G6 = airframe.mass.gammas()
     mp = airframe.mass
-    pdot = G1 * p * q - G2 * q * r + G3 * l + G4 * n                                   # Eq. 4
+    pdot = G1 * p * q - G2 * q * r + G3 * L_roll + G4 * n                                   # Eq. 4
     qdot = (M - p * r * (mp.Ixx_kgm2 - mp.Izz_kgm2) - mp.Ixz_kgm2 * (p * p - r * r)) / mp.Iyy_kgm2  # Eq. 5
-    rdot = G5 * p * q - G1 * q * r + G4 * l + G6 * n                                   # Eq. 6
+    rdot = G5 * p * q - G1 * q * r + G4 * L_roll + G6 * n                                   # Eq. 6
+    return udot, vdot, wdot, pdot, qdot, rdot
+
+
+def body_accelerations_components(airframe: Airframe, state: BodyState, controls: Controls, wind_ned_mps,
+                                  *, alphadot_radps=0.0, betadot_radps=0.0,
+                                  literal_paper_wind: bool = False, rho_kgpm3=None):
+    """Eqs. 1-6 component by component (arrays or floats): returns
+    (udot, vdot, wdot [m/s^2], pdot, qdot, rdot [rad/s^2], alphadot, betadot [rad/s]),
+    where the last two are the rates implied by these accelerations (given the alpha-dot
+    and beta-dot that enter the forces). ``state.(u, v, w)_b``: earth-relative velocity in
+    body axes; ``wind_ned_mps``: its components (W_n, W_e, W_d), each a float or an array,
+    the direction the air moves. ``rho_kgpm3``: the US76 density at ``state.altitude_m``,
+    when the caller has it already."""
+    ua, va, wa = _air_relative(state, wind_ned_mps, literal_paper_wind)
+    x = ops(ua, va, wa)
+    mUW = ua * ua + wa * wa
+    Vt = x.sqrt(mUW + va * va)
+    alpha = x.atan2(wa, ua)
+    beta = x.atan2(va, x.sqrt(mUW))
+    if rho_kgpm3 is None:
+        rho_kgpm3 = atmosphere.density_kgpm3(state.altitude_m)
+    loads = _body_forces_moments(airframe, state, controls, Vt, alpha, beta, rho_kgpm3,
+                                 alphadot_radps, betadot_radps)
+    udot, vdot, wdot, pdot, qdot, rdot = _rigid_body(airframe, state, *loads)
+    # the alpha-dot and beta-dot these accelerations imply
     new_adot = (ua * wdot - wa * udot) / mUW
     Vtdot = (ua * udot + va * vdot + wa * wdot) / Vt
     new_bdot = (vdot * Vt - va * Vtdot) / (Vt * x.sqrt(mUW))
@@ -112,25 +161,28 @@ def derivatives(state, controls, wind, airframe: Airframe, *, literal_paper_wind
     x = np.asarray(state, dtype=float)
     ctrl = np.asarray(controls, dtype=float)
     wind = np.asarray(wind, dtype=float)
-    kw = dict(u_b_mps=x[..., U], v_b_mps=x[..., V_], w_b_mps=x[..., W], p_radps=x[..., P_],
-              q_radps=x[..., Q], r_radps=x[..., R], phi_rad=x[..., PHI], theta_rad=x[..., THETA],
-              psi_rad=x[..., PSI], altitude_m=-x[..., D], elevator_rad=ctrl[..., 0],
-              aileron_rad=ctrl[..., 1], rudder_rad=ctrl[..., 2], throttle=ctrl[..., 3],
-              wind_n_mps=wind[..., 0], wind_e_mps=wind[..., 1], wind_d_mps=wind[..., 2],
-              literal_paper_wind=literal_paper_wind)
+    state_b = BodyState(x[..., U], x[..., V_], x[..., W], x[..., P_], x[..., Q], x[..., R],
+                        x[..., PHI], x[..., THETA], x[..., PSI], -x[..., D])
+    ctl = Controls(ctrl[..., 0], ctrl[..., 1], ctrl[..., 2], ctrl[..., 3])
+    wind_c = (wind[..., 0], wind[..., 1], wind[..., 2])
+
+    def accelerations(adot, bdot):
+        return body_accelerations_components(airframe, state_b, ctl, wind_c, alphadot_radps=adot,
+                                             betadot_radps=bdot, literal_paper_wind=literal_paper_wind)
+
     adot = bdot = 0.0
     for _ in range(alphadot_iterations):
-        out = body_accelerations_components(airframe, alphadot_radps=adot, betadot_radps=bdot, **kw)
+        out = accelerations(adot, bdot)
         done = np.all(np.abs(out[6] - adot) <= 1e-15 * (1 + np.abs(out[6]))) and \
             np.all(np.abs(out[7] - bdot) <= 1e-15 * (1 + np.abs(out[7])))
         adot, bdot = out[6], out[7]
         if done:
             break
-    out = body_accelerations_components(airframe, alphadot_radps=adot, betadot_radps=bdot, **kw)
+    out = accelerations(adot, bdot)
     if alphadot_iterations == 0:
         out = out[:6] + (np.zeros_like(out[6]), np.zeros_like(out[7]))
-    phi, theta, psi = kw["phi_rad"], kw["theta_rad"], kw["psi_rad"]
-    phidot, thetadot, psidot = euler_rates(kw["p_radps"], kw["q_radps"], kw["r_radps"], phi, theta)
+    phi, theta, psi = state_b.phi_rad, state_b.theta_rad, state_b.psi_rad
+    phidot, thetadot, psidot = euler_rates(state_b.p_radps, state_b.q_radps, state_b.r_radps, phi, theta)
     pos_dot = body_to_ned(x[..., 0:3], phi, theta, psi)
     shape = np.broadcast_shapes(x.shape[:-1], ctrl.shape[:-1], wind.shape[:-1])
     cols = [np.broadcast_to(c, shape) for c in out[:6] + (phidot, thetadot, psidot)]

@@ -28,7 +28,7 @@ from scipy.optimize import minimize
 
 from ..model import atmosphere
 from ..model.airframe import Airframe, load_airframe
-from ..model.dynamics import body_accelerations_components, gravity_mps2
+from ..model.dynamics import BodyState, Controls, body_accelerations_components, gravity_mps2
 from ..model.frames import air_relative_body, airdata, ned_to_body_components, wrap_angle
 from ..randomise.parameters import airframe_with
 from . import equations as eq
@@ -69,10 +69,8 @@ class InhouseSolver:
         u, v, w = ned_to_body_components(vg[:, 0], vg[:, 1], vg[:, 2], phi, theta, psi)
         wind = sa.wind_ned_mps[idx]
         acc = body_accelerations_components(
-            self.airframe, u_b_mps=u, v_b_mps=v, w_b_mps=w, p_radps=0.0, q_radps=0.0, r_radps=0.0,
-            phi_rad=phi, theta_rad=theta, psi_rad=psi, altitude_m=sa.altitude_m[idx],
-            elevator_rad=z[:, 2], aileron_rad=z[:, 3], rudder_rad=z[:, 4], throttle=z[:, 5],
-            wind_n_mps=wind[:, 0], wind_e_mps=wind[:, 1], wind_d_mps=wind[:, 2],
+            self.airframe, BodyState(u, v, w, 0.0, 0.0, 0.0, phi, theta, psi, sa.altitude_m[idx]),
+            Controls(z[:, 2], z[:, 3], z[:, 4], z[:, 5]), (wind[:, 0], wind[:, 1], wind[:, 2]),
             rho_kgpm3=sa.rho_kgpm3[idx])
         out = np.empty((len(idx), 6))
         for k in range(6):
@@ -227,10 +225,8 @@ def residual_row(airframe: Airframe, sa: eq.SpecArrays, z: list, i: int) -> list
     u, v, w = ned_to_body_components(gn, ge, gd, phi, theta, psi)
     wn, we, wd = sa.wind_ned_mps[i].tolist()
     acc = body_accelerations_components(
-        airframe, u_b_mps=u, v_b_mps=v, w_b_mps=w, p_radps=0.0, q_radps=0.0, r_radps=0.0,
-        phi_rad=phi, theta_rad=theta, psi_rad=psi, altitude_m=float(sa.altitude_m[i]),
-        elevator_rad=z[2], aileron_rad=z[3], rudder_rad=z[4], throttle=z[5],
-        wind_n_mps=wn, wind_e_mps=we, wind_d_mps=wd, rho_kgpm3=float(sa.rho_kgpm3[i]))
+        airframe, BodyState(u, v, w, 0.0, 0.0, 0.0, phi, theta, psi, float(sa.altitude_m[i])),
+        Controls(z[2], z[3], z[4], z[5]), (wn, we, wd), rho_kgpm3=float(sa.rho_kgpm3[i]))
     return [float(a) / s for a, s in zip(acc[:6], _SCALE)]
 
 
