@@ -140,6 +140,54 @@ class NewtonResult:
     n_evaluations: int
 
 
+def _fd_jacobian(fun, z, res, rows, hi, fd_step):
+    """Forward differences d f_i / d z_j (len(rows), k, k) of rows ``rows`` at z, every
+    perturbation in one call (stepping inward at the upper bound); ``res``: f at z."""
+    k = z.shape[1]
+    zr = z[rows]
+    h = np.where(zr + fd_step <= hi[rows], fd_step, -fd_step)
+    zp = zr[:, None, :] + np.eye(k)[None] * h[:, None, :]
+    fp = fun(zp.reshape(-1, k), np.repeat(rows, k)).reshape(-1, k, k)
+    return np.swapaxes((fp - res[rows][:, None, :]) / h[:, :, None], 1, 2)
+
+
+def _newton_steps(J, r):
+    """-J^-1 r per row (least squares where J is singular), non-finite entries zeroed."""
+    try:
+        step = -np.linalg.solve(J, r[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        step = -np.stack([np.linalg.lstsq(Ji, ri, rcond=None)[0] for Ji, ri in zip(J, r, strict=True)])
+    return np.nan_to_num(step)
+
+
+def _damped(fun, za, step, r0, lo_a, hi_a, active):
+    """The step, halved until the residual norm falls below ``r0`` (at most 6 halvings),
+    clipped to the box: (znew, fnew, lam, evaluations)."""
+    lam = np.ones(active.size)
+    znew = np.clip(za + step, lo_a, hi_a)
+    fnew = fun(znew, active)
+    evals = active.size
+    for _ in range(6):
+        worse = ~(np.linalg.norm(fnew, axis=1) < r0)
+        if not worse.any():
+            break
+        lam[worse] *= 0.5
+        idx = np.nonzero(worse)[0]
+        znew[idx] = np.clip(za[idx] + lam[idx, None] * step[idx], lo_a[idx], hi_a[idx])
+        fnew[idx] = fun(znew[idx], active[idx])
+        evals += idx.size
+    return znew, fnew, lam, evals
+
+
+def _broyden(J, za, znew, fa, fnew):
+    """Broyden's rank-one update of the Jacobians J (n, k, k) for the steps za -> znew."""
+    dz, df = znew - za, fnew - fa
+    dzz = np.einsum("ni,ni->n", dz, dz)
+    upd = dzz > 0
+    corr = (df - np.einsum("nij,nj->ni", J, dz)) / np.where(upd, dzz, 1.0)[:, None]
+    return J + np.where(upd[:, None, None], corr[:, :, None] * dz[:, None, :], 0.0)
+
+
 def bounded_newton(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], z0: np.ndarray,
                    lo: np.ndarray, hi: np.ndarray, *, tol: float = 1e-11, max_iter: int = 40,
                    fd_step: np.ndarray | None = None, broyden: bool = True,
@@ -150,10 +198,11 @@ def bounded_newton(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], z0: np.n
     The Jacobian is a forward finite difference, evaluated for all perturbations in one
     call (6 n rows), stepping inward at a bound. With ``broyden=True`` (for costly
     residuals) it is refreshed only after a poor step, Broyden's update in between; with
-    False at every iteration (when the 6 n rows cost little more than n, as vectorised). Iterates are clipped to the box; a row
-    that stalls against a bound stays unconverged. ``jac(z, idx)``: the Jacobian (n, 6, 6) of
-    rows ``idx`` at z (an analytic one), at every iteration instead of differences. Only
-    the rows not yet converged iterate (the batch is compacted every iteration).
+    False at every iteration (when the 6 n rows cost little more than n, as vectorised).
+    Iterates are clipped to the box; a row that stalls against a bound stays unconverged.
+    ``jac(z, idx)``: the Jacobian (n, 6, 6) of rows ``idx`` at z (an analytic one), at
+    every iteration instead of differences. Only the rows not yet converged iterate (the
+    batch is compacted every iteration).
     """
     z = np.clip(np.array(z0, dtype=float), lo, hi)
     n, k = z.shape
@@ -170,7 +219,7 @@ def bounded_newton(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], z0: np.n
     f = fun(z, active)
     evals += len(active)
     res[:] = f
-    for it in range(max_iter):
+    for _ in range(max_iter):
         rmax = np.max(np.abs(res[active]), axis=1)
         done = rmax < tol
         conv[active[done]] = True
@@ -186,44 +235,20 @@ def bounded_newton(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], z0: np.n
             J = jac(za, active)
         elif fresh.any():
             rows = active[fresh]
-            zr = z[rows]
-            h = np.where(zr + fd_step <= hi[rows], fd_step, -fd_step)
-            zp = zr[:, None, :] + np.eye(k)[None] * h[:, None, :]
-            fp = fun(zp.reshape(-1, k), np.repeat(rows, k)).reshape(-1, k, k)
+            Jac[rows] = _fd_jacobian(fun, z, res, rows, hi, fd_step)
             evals += rows.size * k
-            Jac[rows] = np.swapaxes((fp - res[rows][:, None, :]) / h[:, :, None], 1, 2)  # d f_i / d z_j
         if jac is None:
             J = Jac[active]
-        try:
-            step = -np.linalg.solve(J, res[active][..., None])[..., 0]
-        except np.linalg.LinAlgError:
-            step = -np.stack([np.linalg.lstsq(Ji, ri, rcond=None)[0] for Ji, ri in zip(J, res[active])])
-        step = np.nan_to_num(step)
-        # damping: halve the step until the residual norm decreases (at most 6 halvings)
+        step = _newton_steps(J, res[active])
         r0 = np.linalg.norm(res[active], axis=1)
-        lam = np.ones(active.size)
-        znew = np.clip(za + step, lo[active], hi[active])
-        fnew = fun(znew, active)
-        evals += active.size
-        for _ in range(6):
-            worse = ~(np.linalg.norm(fnew, axis=1) < r0)
-            if not worse.any():
-                break
-            lam[worse] *= 0.5
-            idx = np.nonzero(worse)[0]
-            znew[idx] = np.clip(za[idx] + lam[idx, None] * step[idx], lo[active[idx]], hi[active[idx]])
-            fnew[idx] = fun(znew[idx], active[idx])
-            evals += idx.size
+        znew, fnew, lam, n_evals = _damped(fun, za, step, r0, lo[active], hi[active], active)
+        evals += n_evals
         # a row held against a bound whose residual no longer falls is stalled: stop it
         at_bound = np.any((znew <= lo[active]) | (znew >= hi[active]), axis=1)
         r1 = np.linalg.norm(fnew, axis=1)
         stalled = at_bound & (r1 > 0.9 * r0)
         if jac is None:
-            dz, df = znew - za, fnew - res[active]
-            dzz = np.einsum("ni,ni->n", dz, dz)
-            upd = dzz > 0
-            corr = (df - np.einsum("nij,nj->ni", J, dz)) / np.where(upd, dzz, 1.0)[:, None]
-            Jac[active] = J + np.where(upd[:, None, None], corr[:, :, None] * dz[:, None, :], 0.0)
+            Jac[active] = _broyden(J, za, znew, res[active], fnew)
             need_J[active] = (r1 > 0.25 * r0) | (lam < 1.0) | (not broyden)
         z[active] = znew
         res[active] = fnew
@@ -240,10 +265,44 @@ def saturation_reason(z: np.ndarray, lo: np.ndarray, hi: np.ndarray, names, *, r
     span = hi - lo
     for j, name in enumerate(names):
         if z[j] >= hi[j] - rtol * span[j]:
-            return f"{name} saturated at {hi[j]:.6g}" if name == "throttle" else f"{name} at limit (+{hi[j]:.4g} rad)"
+            if name == "throttle":
+                return f"{name} saturated at {hi[j]:.6g}"
+            return f"{name} at limit (+{hi[j]:.4g} rad)"
         if z[j] <= lo[j] + rtol * span[j]:
-            return f"{name} saturated at {lo[j]:.6g}" if name == "throttle" else f"{name} at limit ({lo[j]:.4g} rad)"
+            if name == "throttle":
+                return f"{name} saturated at {lo[j]:.6g}"
+            return f"{name} at limit ({lo[j]:.4g} rad)"
     return None
+
+
+def _newton_step_one(J, f) -> list:
+    """-J^-1 f for one 6x6 system (least squares where J is singular), non-finite entries
+    zeroed: LAPACK's gesv directly (np.linalg.solve's checks cost twice the solve on 6 x 6)."""
+    _, _, x, info = lapack.dgesv(J, [-v for v in f])
+    if info == 0:
+        step = x.tolist()
+    else:
+        step = np.linalg.lstsq(np.asarray(J, dtype=float), [-v for v in f], rcond=None)[0].tolist()
+    return [v if math.isfinite(v) else 0.0 for v in step]
+
+
+def _damped_one(fun, z, step, r0, lo, hi):
+    """The step from z, halved until the residual norm falls below ``r0`` (at most 6
+    halvings), clipped to the box: (znew, fnew, |fnew|, lam, evaluations)."""
+    lam = 1.0
+    znew = [min(max(a + s, zl), zh) for a, s, zl, zh in zip(z, step, lo, hi, strict=True)]
+    fnew = fun(znew)
+    evals = 1
+    r1 = math.sqrt(sum(v * v for v in fnew))
+    for _ in range(6):
+        if r1 < r0:
+            break
+        lam *= 0.5
+        znew = [min(max(a + lam * s, zl), zh) for a, s, zl, zh in zip(z, step, lo, hi, strict=True)]
+        fnew = fun(znew)
+        evals += 1
+        r1 = math.sqrt(sum(v * v for v in fnew))
+    return znew, fnew, r1, lam, evals
 
 
 def newton_one(fun: Callable[[list], list], jac: Callable[[list], object], z0, lo, hi, *,
@@ -262,7 +321,7 @@ def newton_one(fun: Callable[[list], list], jac: Callable[[list], object], z0, l
     ``reuse_below``: once the residual is below it (max norm) and the last step was a full
     one, the previous Jacobian is used again (near the root it moves by the step, ~the
     residual: the step's error is then the square of the residual, as Newton's)."""
-    z = [min(max(float(v), a), b) for v, a, b in zip(z0, lo, hi)]
+    z = [min(max(float(v), a), b) for v, a, b in zip(z0, lo, hi, strict=True)]
     lo, hi = [float(v) for v in lo], [float(v) for v in hi]
     f = fun(z)
     evals = 1
@@ -283,28 +342,11 @@ def newton_one(fun: Callable[[list], list], jac: Callable[[list], object], z0, l
             evals += 6
         elif J is None or rmax >= reuse_below or lam < 1.0:
             J = jac(z)
-        # LAPACK's gesv directly (np.linalg.solve's checks cost twice the solve on 6 x 6)
-        _, _, x, info = lapack.dgesv(J, [-v for v in f])
-        if info == 0:
-            step = x.tolist()
-        else:
-            step = np.linalg.lstsq(np.asarray(J, dtype=float), [-v for v in f], rcond=None)[0].tolist()
-        step = [v if math.isfinite(v) else 0.0 for v in step]
+        step = _newton_step_one(J, f)
         r0 = math.sqrt(sum(v * v for v in f))
-        lam = 1.0
-        znew = [min(max(a + s, l), h) for a, s, l, h in zip(z, step, lo, hi)]
-        fnew = fun(znew)
-        evals += 1
-        r1 = math.sqrt(sum(v * v for v in fnew))
-        for _ in range(6):
-            if r1 < r0:
-                break
-            lam *= 0.5
-            znew = [min(max(a + lam * s, l), h) for a, s, l, h in zip(z, step, lo, hi)]
-            fnew = fun(znew)
-            evals += 1
-            r1 = math.sqrt(sum(v * v for v in fnew))
-        at_bound = any(v <= l or v >= h for v, l, h in zip(znew, lo, hi))
+        znew, fnew, r1, lam, n_evals = _damped_one(fun, z, step, r0, lo, hi)
+        evals += n_evals
+        at_bound = any(v <= zl or v >= zh for v, zl, zh in zip(znew, lo, hi, strict=True))
         stall = stall + 1 if at_bound and r1 > 0.9 * r0 else 0
         refresh = fd_jac is not None and not refresh and (r1 > poor * r0 or lam < 1.0)
         z, f = znew, fnew

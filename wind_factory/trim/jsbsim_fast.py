@@ -16,14 +16,14 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from typing import Sequence
+from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
 
 from ..jsbsim.properties import P
 from ..model import atmosphere
 from ..model import dynamics as dyn
-from ..model.airframe import ControlLimits
+from ..model.airframe import Airframe, ControlLimits
 from ..model.propulsion import thrust_N
 from . import equations as eq
 from . import inhouse
@@ -31,10 +31,13 @@ from . import jacobian as jac
 from .jacobian import thrust_slope_N
 from .spec import TrimSpec
 
+if TYPE_CHECKING:
+    from ..jsbsim.state import Frozen, FrozenState
+
 #: the in-house warm start's tolerance (scaled residual): JSBSim's own Newton takes it from
 #: there (the paper level's density differs by 1e-8 anyway, the full level's thrust by ~0.5 g)
 WARM_TOL = 1e-8
-#: relative thrust tolerance of the throttle probes (`JSBSimSolver._throttle_for`)
+#: relative thrust tolerance of the throttle probes (`throttle_for`)
 THRUST_RTOL = 1e-7
 #: below this scaled residual the Newton Jacobian of the step before is kept (`equations.newton_one`;
 #: not above: the first step's thrust slope is a secant over the whole throttle change)
@@ -54,6 +57,18 @@ def check_time(t0: float, limit: float | None) -> None:
 
 
 @dataclasses.dataclass(frozen=True)
+class FastPath:
+    """What `JSBSimSolver` hands its fast root-finder, the one interface between the two:
+    the in-house reading of the airframe, the FDM's frozen-state evaluator, the control
+    limits, the solver's map from unknowns to a frozen state, and its counters."""
+    airframe: Airframe                       # the in-house reading (paper level)
+    frozen: Frozen                           # `wind_factory.jsbsim.state.Frozen` of the FDM
+    limits: tuple[float, float, float]       # surface deflection at full command [rad]
+    state: Callable[[TrimSpec, list, list], FrozenState]   # (spec, v_ground_ned, z) -> state
+    counts: dict[str, int]                   # trims, evaluations, fd_jacobians (counted here)
+
+
+@dataclasses.dataclass(frozen=True)
 class Batch:
     """Specs prepared for the fast root-finder (`prepare`): their arrays with the in-house
     (US76) density, bounds, the in-house initial guess, ground velocities."""
@@ -64,18 +79,116 @@ class Batch:
     v_ground_ned: list
 
 
-def prepare(solver, specs: Sequence[TrimSpec]) -> Batch:
+def prepare(fp: FastPath, specs: Sequence[TrimSpec]) -> Batch:
     """What the fast root-finder needs of each spec, computed for all at once (numpy's
     per-call cost on one spec is most of a trim's): every value is elementwise, so a
     spec's row is the same in any batch (tests/test_trim_jacobian.py checks solve()
     against solve_many() bit for bit)."""
     sa = eq.SpecArrays.from_specs(specs, atmosphere.density_kgpm3)
-    lo, hi = eq.bounds(ControlLimits(*solver.limits), sa)
-    guess = eq.initial_guess(solver._guess_airframe, sa, sa.rho_kgpm3)
+    lo, hi = eq.bounds(ControlLimits(*fp.limits), sa)
+    guess = eq.initial_guess(fp.airframe, sa, sa.rho_kgpm3)
     return Batch(sa, lo, hi, guess, sa.v_ground_ned_mps.tolist())
 
 
-def newton(solver, spec: TrimSpec, batch: Batch, i: int, z0, *, t0: float,
+class _Trim:
+    """One trim's Newton system on JSBSim (`newton`): the residual after run_ic and one
+    frozen pass, the thrust JSBSim reported per evaluation, and the Newton Jacobians."""
+
+    def __init__(self, fp: FastPath, spec: TrimSpec, batch: Batch, i: int, z0: list, *, t0: float,
+                 limit: float | None) -> None:
+        self.fp, self.spec, self.t0, self.limit = fp, spec, t0, limit
+        self.lo, self.hi, self.vg = batch.lo[i], batch.hi[i], batch.v_ground_ned[i]
+        self.crab = spec.lateral == "crab"
+        self.wind = list(spec.wind_ned_mps)
+        self.g = float(dyn.gravity_mps2(fp.airframe, spec.altitude_m))
+        self.thrust: list[tuple[float, float]] = []   # (throttle, JSBSim's thrust [N]) per evaluation
+        # the unknowns of the last evaluation; JSBSim's density; the thrust slope of the
+        # first step (None: the secant of the evaluations); the probes' tangent
+        self.last = None
+        self.rho = None
+        self.first_slope = None
+        self.tangent = None
+        self.J0 = self.k0 = None
+        self.V, self.rho_ih = spec.airspeed_mps, float(batch.sa.rho_kgpm3[i])
+        self.target = float(thrust_N(fp.airframe, z0[5], self.V, self.rho_ih))   # the in-house trim's thrust
+
+    def residual(self, z):
+        """The scaled residual at z after run_ic and one frozen pass."""
+        fp, lo, hi = self.fp, self.lo, self.hi
+        check_time(self.t0, self.limit)
+        fp.counts["evaluations"] += 1
+        # the first evaluation from a canonical IC (jst.load_canonical_ic), then this
+        # trim's own evaluations only: the result depends on the spec alone
+        first = self.last is None
+        acc = fp.frozen.one_pass(fp.state(self.spec, self.vg, z), canonical=first)
+        self.last = list(z)
+        T = fp.frozen.thrust()
+        self.thrust.append((z[5], T))
+        if first:
+            self.rho = fp.frozen.get(P.rho)
+            # the full level's thrust law is not the in-house one: where does JSBSim's
+            # thrust reach the in-house trim's (thrust probes at this state)? The first
+            # step's thrust slope is the secant to there
+            target = self.target
+            if abs(T - target) > THRUST_RTOL * max(abs(target), 1.0):
+                thr, T_thr, self.tangent = throttle_for(
+                    fp.frozen, target, z[5], lo[5], hi[5], T,
+                    float(thrust_slope_N(fp.airframe, z[5], self.V, self.rho_ih)))
+                if thr != z[5]:
+                    self.first_slope = (T_thr - T) / (thr - z[5])
+        return [a * k for a, k in zip(acc, _INV_SCALE, strict=True)]
+
+    def slope(self):
+        """d T / d throttle [N] for the Newton Jacobian: the first step the secant to the
+        throttle of the in-house trim's thrust; then the secant of the last two evaluations
+        once they are close (1e-3), the probes' tangent there before."""
+        thrust = self.thrust
+        if len(thrust) == 1:
+            return self.first_slope
+        (t1, T1), (t2, T2) = thrust[-1], thrust[-2]
+        if t1 != t2 and (abs(t1 - t2) < 1e-3 or self.tangent is None):
+            return (T1 - T2) / (t1 - t2)
+        return self.tangent
+
+    def model_jacobian(self, z):
+        """The model's Jacobian at the warm start, its thrust column (linear in the slope) at
+        the current slope: the later steps move the attitude and the deflections by ~the
+        residual, which moves the rest of it by as little."""
+        k = self.slope()
+        if self.J0 is None:
+            spec = self.spec
+            J = jac.jacobian_row(self.fp.airframe, crab=self.crab, z=z, v_ground_ned=self.vg,
+                                 wind_ned=self.wind, altitude_m=spec.altitude_m, rho_kgpm3=self.rho,
+                                 track_rad=spec.track_rad, lagged=True, thrust_slope_n=k,
+                                 gravity_mps2_=self.g)
+            if not k:
+                return J
+            self.J0, self.k0 = J, k
+        r = k / self.k0
+        return [[*row[:5], row[5] * r] for row in self.J0]
+
+    def fd_jacobian(self, z, f):
+        """Forward differences of the residual itself (after a step that fell short)."""
+        self.fp.counts["fd_jacobians"] += 1
+        hi = self.hi
+        J = np.empty((6, 6))
+        for j in range(6):
+            h = FD_STEP if z[j] + FD_STEP <= hi[j] else -FD_STEP
+            zp = list(z)
+            zp[j] += h
+            J[:, j] = (np.asarray(self.residual(zp)) - f) / h
+        return J
+
+
+def _warm_start(fp: FastPath, batch: Batch, i: int, z0) -> list:
+    """The in-house trim from z0 (same airframe files; the in-house density, US76, 1e-8 off
+    JSBSim's), converged or not; z0 where it is not finite."""
+    z0 = np.asarray(z0, dtype=float).reshape(6)
+    warm = inhouse.solve_row(fp.airframe, batch.sa, i, batch.lo[i], batch.hi[i], z0, tol=WARM_TOL)
+    return (warm.z[0] if np.all(np.isfinite(warm.z[0])) else z0).tolist()
+
+
+def newton(fp: FastPath, spec: TrimSpec, batch: Batch, i: int, z0, *, t0: float,
            limit: float | None) -> eq.NewtonResult:
     """Newton on JSBSim's residual after run_ic and one frozen pass (`state.Frozen.one_pass`:
     the settled residual's root at a third of the cost) with the in-house model's analytic
@@ -90,98 +203,22 @@ def newton(solver, spec: TrimSpec, batch: Batch, i: int, z0, *, t0: float,
     throttle to the one where JSBSim's thrust equals the in-house trim's (`throttle_for`,
     probes at the first evaluation's state), then the secant over the thrust JSBSim
     reported at the last two throttles evaluated."""
-    af = solver._guess_airframe
-    # warm start: the in-house trim (same airframe files; the in-house density, US76,
-    # 1e-8 off JSBSim's), converged or not
-    lo, hi, vg = batch.lo[i], batch.hi[i], batch.v_ground_ned[i]
-    z0 = np.asarray(z0, dtype=float).reshape(6)
-    warm = inhouse.solve_row(af, batch.sa, i, lo, hi, z0, tol=WARM_TOL)
-    z0 = (warm.z[0] if np.all(np.isfinite(warm.z[0])) else z0).tolist()
-    frozen, scale = solver._frozen, _INV_SCALE
-    crab = spec.lateral == "crab"
-    wind = list(spec.wind_ned_mps)
-    g = float(dyn.gravity_mps2(af, spec.altitude_m))
-    thrust: list[tuple[float, float]] = []     # (throttle, JSBSim's thrust [N]) per evaluation
-    counts = solver._counts
-    counts["trims"] += 1
-    # the unknowns of the last evaluation; JSBSim's density; the thrust slope of the
-    # first step (None: the secant of the evaluations)
-    ctx = {"last": None, "rho": None, "first_slope": None, "tangent": None}
-    V, rho_ih = spec.airspeed_mps, float(batch.sa.rho_kgpm3[i])
-    target = float(thrust_N(af, z0[5], V, rho_ih))   # the in-house trim's thrust
-
-    def fun(z):
-        check_time(t0, limit)
-        counts["evaluations"] += 1
-        # the first evaluation from a canonical IC (jst.load_canonical_ic), then this
-        # trim's own evaluations only: the result depends on the spec alone
-        first = ctx["last"] is None
-        acc = frozen.one_pass(solver._state(spec, vg, z), canonical=first)
-        ctx["last"] = list(z)
-        T = frozen.thrust()
-        thrust.append((z[5], T))
-        if first:
-            ctx["rho"] = frozen.get(P.rho)
-            # the full level's thrust law is not the in-house one: where does JSBSim's
-            # thrust reach the in-house trim's (thrust probes at this state)? The first
-            # step's thrust slope is the secant to there
-            if abs(T - target) > THRUST_RTOL * max(abs(target), 1.0):
-                thr, T_thr, ctx["tangent"] = throttle_for(solver, target, z[5], lo[5], hi[5], T,
-                                                          float(thrust_slope_N(af, z[5], V, rho_ih)))
-                if thr != z[5]:
-                    ctx["first_slope"] = (T_thr - T) / (thr - z[5])
-        return [a * k for a, k in zip(acc, scale)]
-
-    def slope():
-        # the first step: the secant to the throttle of the in-house trim's thrust; then
-        # the secant of the last two evaluations once they are close (1e-3), the
-        # probes' tangent there before
-        if len(thrust) == 1:
-            return ctx["first_slope"]
-        (t1, T1), (t2, T2) = thrust[-1], thrust[-2]
-        if t1 != t2 and (abs(t1 - t2) < 1e-3 or ctx["tangent"] is None):
-            return (T1 - T2) / (t1 - t2)
-        return ctx["tangent"]
-
-    def model_jac(z):
-        # the model's Jacobian at the warm start, its thrust column (linear in the
-        # slope) at the current slope: the later steps move the attitude and the
-        # deflections by ~the residual, which moves the rest of it by as little
-        k = slope()
-        if "J0" not in ctx:
-            J = jac.jacobian_row(af, crab=crab, z=z, v_ground_ned=vg, wind_ned=wind, altitude_m=spec.altitude_m,
-                                 rho_kgpm3=ctx["rho"], track_rad=spec.track_rad, lagged=True,
-                                 thrust_slope_n=k, gravity_mps2_=g)
-            if not k:
-                return J
-            ctx["J0"], ctx["k0"] = J, k
-        J0, k0 = ctx["J0"], ctx["k0"]
-        r = k / k0
-        return [[*row[:5], row[5] * r] for row in J0]
-
-    def fd_jac(z, f):
-        counts["fd_jacobians"] += 1
-        J = np.empty((6, 6))
-        for j in range(6):
-            h = FD_STEP if z[j] + FD_STEP <= hi[j] else -FD_STEP
-            zp = list(z)
-            zp[j] += h
-            J[:, j] = (np.asarray(fun(zp)) - f) / h
-        return J
-
-    nr = eq.newton_one(fun, model_jac, z0, lo, hi, tol=ROOT_TOL, max_iter=30, fd_jac=fd_jac,
-                       reuse_below=REUSE_BELOW)
-    if ctx["last"] != nr.z[0].tolist():       # (newton_one evaluates its result last)
-        frozen.one_pass(solver._state(spec, vg, nr.z[0]))
+    z0 = _warm_start(fp, batch, i, z0)
+    fp.counts["trims"] += 1
+    trim = _Trim(fp, spec, batch, i, z0, t0=t0, limit=limit)
+    nr = eq.newton_one(trim.residual, trim.model_jacobian, z0, trim.lo, trim.hi, tol=ROOT_TOL, max_iter=30,
+                       fd_jac=trim.fd_jacobian, reuse_below=REUSE_BELOW)
+    if trim.last != nr.z[0].tolist():       # (newton_one evaluates its result last)
+        fp.frozen.one_pass(fp.state(spec, trim.vg, nr.z[0]))
     return nr
 
-def throttle_for(solver, target_n: float, thr: float, lo: float, hi: float, thrust_n: float,
+
+def throttle_for(frozen: Frozen, target_n: float, thr: float, lo: float, hi: float, thrust_n: float,
                  slope_n: float, max_probes: int = 12) -> tuple[float, float, float | None]:
     """(throttle, thrust [N], slope [N] there) where JSBSim's thrust is ``target_n`` at the
-    state the FDM holds, given that throttle ``thr`` gives ``thrust_n``: a secant on
+    state the FDM ``frozen`` holds, given that throttle ``thr`` gives ``thrust_n``: a secant on
     `state.Frozen.thrust_at` probes kept in [lo, hi], to THRUST_RTOL of the thrust; the slope
     is the last secant (None: no probe was needed)."""
-    frozen = solver._frozen
     a, Ta = thr, thrust_n
     b = min(max(a + (target_n - Ta) / max(slope_n, 1e-9), lo), hi)   # slope_n: the in-house law's
     slope = None

@@ -63,7 +63,8 @@ class JSBSimSolver:
                 locate_aircraft(model, root)
             except AircraftLoadError:
                 raise AircraftLoadError(
-                    f"aircraft {self.aircraft!r} has no paper-equivalent model {model!r}; use fidelity='full'") from None
+                    f"aircraft {self.aircraft!r} has no paper-equivalent model {model!r}; "
+                    "use fidelity='full'") from None
         self.model = model
         self._root = root
         self.fdm = fdmexec.open_fdm(model, root)
@@ -83,8 +84,11 @@ class JSBSimSolver:
             self._guess_airframe = load_airframe(self.aircraft, fidelity="paper", root=root)
         except (AircraftLoadError, ValueError):
             self._guess_airframe = None
-        # the fast root-finder (`jsbsim_fast.newton`): an in-house model, no engine states
+        # the fast root-finder (`jsbsim_fast.newton`): an in-house model, no engine states;
+        # `jsbsim_fast.FastPath` is all it is given of this solver
         self._fast = self._guess_airframe is not None and not self.steady_engines
+        self._fast_path = fast.FastPath(self._guess_airframe, self._frozen, self.limits, self._state,
+                                        self._counts) if self._fast else None
         self._polar: LevelPolar | None = None
         self._nominal_params: dict[str, float] = {}
 
@@ -95,7 +99,7 @@ class JSBSimSolver:
     def solve_many(self, specs: Sequence[TrimSpec]) -> list[TrimResult]:
         out = []
         if self.method == "root" and self._fast:
-            batch = fast.prepare(self, specs)
+            batch = fast.prepare(self._fast_path, specs)
             for i, s in enumerate(specs):
                 with self._airframe_parameters(s.params):
                     out.append(self._solve_root_fast(s, batch, i))
@@ -202,7 +206,8 @@ class JSBSimSolver:
         lim = self.limits
         lo, hi = eq.bounds(ControlLimits(*lim), sa)
         if self._fast:
-            return self._solve_root_fast(spec, fast.prepare(self, [spec]), 0, z0, time_limit_s=time_limit_s)
+            return self._solve_root_fast(spec, fast.prepare(self._fast_path, [spec]), 0, z0,
+                                         time_limit_s=time_limit_s)
         # the level polar (built once, trims of its own) before this trim's canonical start
         polar = self.level_polar() if z0 is None and self._guess_airframe is None else None
         # a canonical IC (jst.load_canonical_ic), then this trim's own evaluations only:
@@ -245,7 +250,8 @@ class JSBSimSolver:
             return self._fail(spec, "jsbsim-root", "wind stronger than airspeed along the flight path", t0)
         lo, hi = batch.lo[i], batch.hi[i]
         try:
-            nr = fast.newton(self, spec, batch, i, batch.guess[i] if z0 is None else z0, t0=t0, limit=limit)
+            nr = fast.newton(self._fast_path, spec, batch, i, batch.guess[i] if z0 is None else z0, t0=t0,
+                             limit=limit)
         except TimeLimit:
             return self._fail(spec, "jsbsim-root", f"time limit {limit:g} s reached", t0)
         z = nr.z[0]
@@ -299,8 +305,8 @@ class JSBSimSolver:
 
     def _accelerations(self, spec: TrimSpec, sa: eq.SpecArrays, z: np.ndarray) -> np.ndarray:
         """The settled accelerations at unknowns z (`state.Frozen.evaluate`)."""
-        return self._frozen.evaluate(self._state(spec, sa.v_ground_ned_mps[0].tolist(), z), steady_engines=self.steady_engines,
-                                     canonical=False)
+        return self._frozen.evaluate(self._state(spec, sa.v_ground_ned_mps[0].tolist(), z),
+                                     steady_engines=self.steady_engines, canonical=False)
 
     def _verify(self, spec: TrimSpec, method: str, t0: float, reason: str | None, *, iterations: int,
                 acc_tol: np.ndarray = JSBSIM_ACC_TOL) -> TrimResult:
@@ -317,14 +323,17 @@ class JSBSimSolver:
         wind = (g(P.wind_n_total), g(P.wind_e_total), g(P.wind_d_total))
         if reason is None:
             checks = [
-                (abs(V - spec.airspeed_mps) <= KINEMATIC_TOL * spec.airspeed_mps, lambda: f"airspeed off ({V:.9g} m/s)"),
-                (abs(gamma - spec.gamma_rad) <= KINEMATIC_TOL, lambda: f"flight-path angle off ({gamma:.9g} rad)"),
-                (abs(wrap_angle(track - spec.track_rad)) <= KINEMATIC_TOL, lambda: f"ground track off ({track:.9g} rad)"),
+                (abs(V - spec.airspeed_mps) <= KINEMATIC_TOL * spec.airspeed_mps,
+                 lambda: f"airspeed off ({V:.9g} m/s)"),
+                (abs(gamma - spec.gamma_rad) <= KINEMATIC_TOL,
+                 lambda: f"flight-path angle off ({gamma:.9g} rad)"),
+                (abs(wrap_angle(track - spec.track_rad)) <= KINEMATIC_TOL,
+                 lambda: f"ground track off ({track:.9g} rad)"),
                 (spec.lateral == "crab" or abs(wrap_angle(psi - spec.track_rad)) <= KINEMATIC_TOL,
                  lambda: f"heading off the track ({psi:.9g} rad)"),
-                (all(abs(w - s) <= WIND_TOL_MPS for w, s in zip(wind, spec.wind_ned_mps)),
+                (all(abs(w - s) <= WIND_TOL_MPS for w, s in zip(wind, spec.wind_ned_mps, strict=True)),
                  lambda: f"wind not held ({np.array(wind)})"),
-                (all(abs(a) <= t for a, t in zip(acc, acc_tol)),
+                (all(abs(a) <= t for a, t in zip(acc, acc_tol, strict=True)),
                  lambda: f"residual accelerations left (max {np.max(np.abs(acc)):.2e})"),
                 # JSBSim's own trim can end on the post-stall branch (Maraal full level:
                 # alpha 15-18 deg, past the 12 deg of <alphalimits> it was told to search)
@@ -335,7 +344,7 @@ class JSBSimSolver:
             # (messages formatted only for the check that fails)
             reason = next((msg() for ok, msg in checks if not ok), None)
         de, da, dr = (g(p) if ok else math.nan for p, ok in
-                      zip((P.elevator_pos, P.aileron_pos, P.rudder_pos), self.surfaces_respond))
+                      zip((P.elevator_pos, P.aileron_pos, P.rudder_pos), self.surfaces_respond, strict=True))
         # the commands that fly this state (JSBSim's trim moves the trim commands, ours the
         # primary ones; the FCS sums them): a surface's position is in general not a linear
         # function of its command (c172x: elevator -28..+23 deg, a bias, a clip)
