@@ -19,17 +19,18 @@ from wind_factory.flight import turbulence as turb  # noqa: E402
 from wind_factory.flight.fleet import fly_one  # noqa: E402
 from wind_factory.flight.simulate import FlightConfig, Simulator, model_name, step_layout  # noqa: E402
 from wind_factory.jsbsim.flight import FlightFDM  # noqa: E402
+from wind_factory.jsbsim.state import Commands, InitialState  # noqa: E402
 
 
 def bare(sim: Simulator, cfg: FlightConfig, duration: float) -> float:
     trim = sim.initial_trim(cfg)
     n_sub, dt = step_layout(cfg.rate_hz)
     f = FlightFDM(model_name(cfg.aircraft, cfg.fidelity), dt_s=dt)
-    f.start(altitude_m=cfg.mission.start_altitude_m, latitude_deg=cfg.latitude_deg, longitude_deg=cfg.longitude_deg,
-            phi=trim.phi_rad, theta=trim.theta_rad, psi=trim.psi_rad, u_b=trim.u_b_mps, v_b=trim.v_b_mps,
-            w_b=trim.w_b_mps, elevator_cmd=trim.elevator_cmd, aileron_cmd=trim.aileron_cmd,
-            rudder_cmd=trim.rudder_cmd, throttle=trim.throttle, wind_ned_mps=cfg.wind_ned_mps,
-            turbulence=turb.setting(cfg.turbulence), turbulence_seed=1, sim_seed=1)
+    ic = InitialState(cfg.mission.start_altitude_m, cfg.latitude_deg, cfg.longitude_deg, trim.phi_rad,
+                      trim.theta_rad, trim.psi_rad, u_b_mps=trim.u_b_mps, v_b_mps=trim.v_b_mps,
+                      w_b_mps=trim.w_b_mps)
+    commands = Commands(trim.elevator_cmd, trim.aileron_cmd, trim.rudder_cmd, trim.throttle)
+    f.start(ic, commands, cfg.wind_ned_mps, turb.setting(cfg.turbulence), turbulence_seed=1, sim_seed=1)
     t0 = time.perf_counter()
     for _ in range(int(duration / dt)):
         f.run()

@@ -65,10 +65,11 @@ def test_pure_east_wind_turns_the_turbulence_axes(sim):
     is non-zero: the boundary writes 1e-9 ft/s north (3e-10 m/s) so that it does."""
     from wind_factory.jsbsim.flight import FlightFDM, TurbulenceSetting
     from wind_factory.jsbsim.properties import P
+    from wind_factory.jsbsim.state import Commands, InitialState
     f = FlightFDM("maraal", dt_s=1 / 120)
-    f.start(altitude_m=150, latitude_deg=0, longitude_deg=0, phi=0, theta=0.03, psi=0, u_b=25, v_b=0, w_b=0.7,
-            elevator_cmd=-0.1, aileron_cmd=0, rudder_cmd=0, throttle=0.6, wind_ned_mps=(0.0, 5.0, 0.0),
-            turbulence=TurbulenceSetting("milspec", 7.7, 3), turbulence_seed=1, sim_seed=1)
+    f.start(InitialState(150, 0, 0, 0, 0.03, 0, u_b_mps=25, v_b_mps=0, w_b_mps=0.7),
+            Commands(elevator_cmd=-0.1, aileron_cmd=0, rudder_cmd=0, throttle=0.6), (0.0, 5.0, 0.0),
+            TurbulenceSetting("milspec", 7.7, 3), turbulence_seed=1, sim_seed=1)
     f.run()
     assert f.read(P.psiw) == pytest.approx(math.pi / 2, abs=1e-9)
     assert abs(f.read(P.wind_n_ic)) < 1e-9

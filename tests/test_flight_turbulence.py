@@ -14,6 +14,7 @@ import pytest
 from wind_factory.flight.turbulence import MIL_F_8785C, dryden_low_altitude, segment_mean_floor_mps, setting
 from wind_factory.jsbsim.flight import FlightFDM
 from wind_factory.jsbsim.properties import P
+from wind_factory.jsbsim.state import Commands, InitialState
 from wind_factory.jsbsim.units import FT_TO_M, KNOT_TO_MPS
 
 V, H, T_S, DT = 40.0, 150.0, 2000.0, 1.0 / 120.0
@@ -21,9 +22,8 @@ V, H, T_S, DT = 40.0, 150.0, 2000.0, 1.0 / 120.0
 
 def sample(seed: int, level: str = "light", n: int = int(T_S / DT)) -> np.ndarray:
     f = FlightFDM("maraal", dt_s=DT)
-    f.start(altitude_m=H, latitude_deg=0, longitude_deg=0, phi=0, theta=0, psi=0, u_b=V, v_b=0, w_b=0,
-            elevator_cmd=0, aileron_cmd=0, rudder_cmd=0, throttle=0.5, wind_ned_mps=(0, 0, 0),
-            turbulence=setting(level), turbulence_seed=seed, sim_seed=1)
+    f.start(InitialState(H, 0, 0, 0, 0, 0, u_b_mps=V, v_b_mps=0, w_b_mps=0), Commands(throttle=0.5),
+            (0, 0, 0), setting(level), turbulence_seed=seed, sim_seed=1)
     f.freeze_rigid_body()
     pm = f.fdm.get_property_manager()
     nodes = [pm.get_node(p.name, False) for p in (P.turb_n, P.turb_e, P.turb_d)]

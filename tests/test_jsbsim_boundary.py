@@ -20,7 +20,7 @@ from wind_factory.jsbsim.errors import AircraftLoadError
 from wind_factory.jsbsim.fdmexec import open_fdm, simple_trim
 from wind_factory.jsbsim.location import REPO_ROOT, locate_aircraft
 from wind_factory.jsbsim.properties import P, get, put
-from wind_factory.jsbsim.state import FrozenState, evaluate, set_ic, snapshot
+from wind_factory.jsbsim.state import FrozenState, InitialState, evaluate, set_ic, snapshot
 from wind_factory.jsbsim.units import FT_TO_M
 
 STATE_A = FrozenState(phi_rad=0.2, theta_rad=0.05, psi_rad=1.0, u_b_mps=26.0, v_b_mps=1.0, w_b_mps=2.0,
@@ -202,13 +202,12 @@ def test_a_canonical_start_zeroes_the_ic_wind_exactly():
     rng = np.random.default_rng(4)
     wind_ic = (P.ic_wind_n, P.ic_wind_e, P.ic_wind_d)
     for _ in range(300):
-        set_ic(fdm, altitude_m=rng.uniform(100, 2000), latitude_deg=52.07, longitude_deg=-0.63,
-               phi=rng.uniform(-0.5, 0.5), theta=rng.uniform(-0.3, 0.3), psi=rng.uniform(0, 6.28),
-               p=0.0, q=0.0, r=0.0, u_b=rng.uniform(20, 35), v_b=rng.uniform(-5, 5),
-               w_b=rng.uniform(-3, 5), canonical=False)
+        set_ic(fdm, InitialState(altitude_m=rng.uniform(100, 2000), latitude_deg=52.07, longitude_deg=-0.63,
+                                 phi_rad=rng.uniform(-0.5, 0.5), theta_rad=rng.uniform(-0.3, 0.3),
+                                 psi_rad=rng.uniform(0, 6.28), u_b_mps=rng.uniform(20, 35),
+                                 v_b_mps=rng.uniform(-5, 5), w_b_mps=rng.uniform(-3, 5)), canonical=False)
     assert max(abs(get(fdm, p)) for p in wind_ic) > 0.0
-    set_ic(fdm, altitude_m=500.0, latitude_deg=52.07, longitude_deg=-0.63, phi=0.0, theta=0.0,
-           psi=0.0, p=0.0, q=0.0, r=0.0, v_ned=(0.0, 0.0, 0.0))
+    set_ic(fdm, InitialState(500.0, 52.07, -0.63, 0.0, 0.0, 0.0, v_ned_mps=(0.0, 0.0, 0.0)))
     assert [get(fdm, p) for p in wind_ic] == [0.0, 0.0, 0.0]
 
 

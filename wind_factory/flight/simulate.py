@@ -29,6 +29,7 @@ from ..errors import FlightFailed, InputError
 from ..jsbsim.errors import AircraftLoadError
 from ..jsbsim.fdmexec import open_fdm
 from ..jsbsim.flight import FlightFDM
+from ..jsbsim.state import Commands, InitialState
 from ..model.airframe import paper_model_name
 from ..trim.spec import TrimSpec
 from . import log as flog
@@ -149,11 +150,11 @@ class Simulator:
         seeds = flight_seeds(cfg.seed, cfg.flight_id)
         n_sub, dt = step_layout(cfg.rate_hz)
         sim = FlightFDM(model, dt_s=dt)
-        sim.start(altitude_m=mission.start_altitude_m, latitude_deg=cfg.latitude_deg,
-                  longitude_deg=cfg.longitude_deg, phi=trim.phi_rad, theta=trim.theta_rad, psi=trim.psi_rad,
-                  u_b=trim.u_b_mps, v_b=trim.v_b_mps, w_b=trim.w_b_mps, elevator_cmd=trim.elevator_cmd,
-                  aileron_cmd=trim.aileron_cmd, rudder_cmd=trim.rudder_cmd, throttle=trim.throttle,
-                  wind_ned_mps=cfg.wind_ned_mps, turbulence=turb.setting(cfg.turbulence, cfg.turbulence_model),
+        ic = InitialState(mission.start_altitude_m, cfg.latitude_deg, cfg.longitude_deg, trim.phi_rad,
+                          trim.theta_rad, trim.psi_rad, u_b_mps=trim.u_b_mps, v_b_mps=trim.v_b_mps,
+                          w_b_mps=trim.w_b_mps)
+        commands = Commands(trim.elevator_cmd, trim.aileron_cmd, trim.rudder_cmd, trim.throttle)
+        sim.start(ic, commands, cfg.wind_ned_mps, turb.setting(cfg.turbulence, cfg.turbulence_model),
                   turbulence_seed=seeds.turbulence, sim_seed=seeds.simulation)
         cols = _fly_loop(sim, ap, mission, n_sub, dt, cfg.rate_hz, trim, report)
         cols["flight_id"] = np.full(len(cols["time_s"]), cfg.flight_id, dtype=np.int64)

@@ -1,7 +1,8 @@
 """The JSBSim boundary for time-domain flights (issue 12): one FGFDMExec flying one flight.
 
 Its properties are in the package's registry (`wind_factory.jsbsim.properties.P`: the
-steady wind, turbulence, seeds, load factors). Everything crossing it is SI and radians. What a flight needs that a trim does not:
+steady wind, turbulence, seeds, load factors). Everything crossing it is SI and radians (the
+initial state a `state.InitialState`). What a flight needs that a trim does not:
 
 - the steady wind in the atmosphere's own steady wind (``atmosphere/wind-*-fps``), written
   after ``run_ic()`` (which wipes it). The trims carry it in the gust properties; a flight
@@ -78,19 +79,16 @@ class FlightFDM:
         self._fast = [(node(p), p.to_si) for p in (P.vt, P.ny, P.rho)]
 
     # ----------------------------------------------------------------------------------
-    def start(self, *, altitude_m: float, latitude_deg: float, longitude_deg: float,
-              phi: float, theta: float, psi: float, u_b: float, v_b: float, w_b: float,
-              elevator_cmd: float, aileron_cmd: float, rudder_cmd: float, throttle: float,
-              wind_ned_mps, turbulence: TurbulenceSetting, turbulence_seed: int, sim_seed: int) -> None:
-        """Initial conditions (a trimmed state), commands, steady wind and turbulence."""
+    def start(self, ic: jst.InitialState, commands: jst.Commands, wind_ned_mps,
+              turbulence: TurbulenceSetting, *, turbulence_seed: int, sim_seed: int) -> None:
+        """Initial conditions ``ic`` (a trimmed state), ``commands``, steady wind and turbulence."""
         fdm = self.fdm
         put(fdm, P.sim_seed, int(sim_seed))
         # a new FGFDMExec per flight: its IC wind is exactly zero already (no canonical load)
-        jst.set_ic(fdm, altitude_m=altitude_m, latitude_deg=latitude_deg, longitude_deg=longitude_deg,
-                   phi=phi, theta=theta, psi=psi, p=0.0, q=0.0, r=0.0, u_b=u_b, v_b=v_b, w_b=w_b,
-                   canonical=False)
-        jst.set_controls(fdm, elevator_cmd=elevator_cmd, aileron_cmd=aileron_cmd,
-                         rudder_cmd=rudder_cmd, throttle=throttle)
+        jst.set_ic(fdm, ic, canonical=False)
+        c = commands
+        jst.set_controls(fdm, elevator_cmd=c.elevator_cmd, aileron_cmd=c.aileron_cmd,
+                         rudder_cmd=c.rudder_cmd, throttle=c.throttle)
         jst.set_wind(fdm, (0.0, 0.0, 0.0))
         fdm.run_ic()
         jst.set_wind(fdm, (0.0, 0.0, 0.0))

@@ -41,6 +41,35 @@ def load_canonical_ic(fdm) -> None:
 
 
 @dataclass(frozen=True)
+class InitialState:
+    """An initial condition to write (SI, radians): position, attitude, body rates and the
+    earth-relative velocity, in body axes (``u_b_mps``, ``v_b_mps``, ``w_b_mps``) or, when
+    ``v_ned_mps`` is given, NED."""
+    altitude_m: float
+    latitude_deg: float
+    longitude_deg: float
+    phi_rad: float
+    theta_rad: float
+    psi_rad: float
+    p_radps: float = 0.0
+    q_radps: float = 0.0
+    r_radps: float = 0.0
+    u_b_mps: float | None = None
+    v_b_mps: float | None = None
+    w_b_mps: float | None = None
+    v_ned_mps: tuple[float, float, float] | None = None
+
+
+@dataclass(frozen=True)
+class Commands:
+    """JSBSim's normalised commands: surfaces (-1..1) and throttle (0..1, every engine)."""
+    elevator_cmd: float = 0.0
+    aileron_cmd: float = 0.0
+    rudder_cmd: float = 0.0
+    throttle: float = 0.0
+
+
+@dataclass(frozen=True)
 class FrozenState:
     """A full state to impose (SI, radians): attitude, earth-relative body velocity,
     body rates, position; the steady wind (NED, blowing toward) and the controls as JSBSim
@@ -64,6 +93,12 @@ class FrozenState:
     throttle: float = 0.0
     params: tuple[tuple[str, float], ...] = ()   # airframe parameters (`parameters`)
 
+    def initial_state(self) -> InitialState:
+        """The IC items of this state (body-axis velocity)."""
+        return InitialState(self.altitude_m, self.latitude_deg, self.longitude_deg, self.phi_rad,
+                            self.theta_rad, self.psi_rad, self.p_radps, self.q_radps, self.r_radps,
+                            self.u_b_mps, self.v_b_mps, self.w_b_mps)
+
 
 def set_controls(fdm, *, elevator_cmd: float, aileron_cmd: float, rudder_cmd: float, throttle: float,
                  advance: float = eng.PROPELLER_ADVANCE) -> None:
@@ -78,13 +113,10 @@ def set_wind(fdm, wind_ned) -> None:
     Frozen(fdm).set_wind(wind_ned)
 
 
-def set_ic(fdm, *, altitude_m, latitude_deg, longitude_deg, phi, theta, psi, p, q, r,
-           u_b=None, v_b=None, w_b=None, v_ned=None, canonical: bool = True,
+def set_ic(fdm, ic: InitialState, *, canonical: bool = True,
            params: tuple[tuple[str, float], ...] = ()) -> None:
     """Every IC item, every time (`Frozen.set_ic`)."""
-    Frozen(fdm).set_ic(altitude_m=altitude_m, latitude_deg=latitude_deg, longitude_deg=longitude_deg,
-                       phi=phi, theta=theta, psi=psi, p=p, q=q, r=r, u_b=u_b, v_b=v_b, w_b=w_b,
-                       v_ned=v_ned, canonical=canonical, params=params)
+    Frozen(fdm).set_ic(ic, canonical=canonical, params=params)
 
 
 def read_accelerations(fdm) -> np.ndarray:
@@ -204,7 +236,7 @@ class Frozen:
         engines.MIXTURE; an airframe's own mixture control overwrites it at run()). The
         propeller lever: see PROPELLER_ADVANCE and engines.steady_state()."""
         plan = self._writes()
-        for (set_, f), v in zip(plan["surfaces"], (elevator_cmd, aileron_cmd, rudder_cmd)):
+        for (set_, f), v in zip(plan["surfaces"], (elevator_cmd, aileron_cmd, rudder_cmd), strict=True):
             set_(v / f)
         for set_, f in plan["trims"]:
             set_(0.0 / f)
@@ -218,13 +250,12 @@ class Frozen:
 
     def set_wind(self, wind_ned) -> None:
         """The steady wind, carried in the gust properties (the IC wind is unusable)."""
-        for (set_, f), v in zip(self._writes()["gusts"], wind_ned):
+        for (set_, f), v in zip(self._writes()["gusts"], wind_ned, strict=True):
             set_(float(v) / f)
 
-    def set_ic(self, *, altitude_m, latitude_deg, longitude_deg, phi, theta, psi, p, q, r,
-               u_b=None, v_b=None, w_b=None, v_ned=None, canonical: bool = True,
+    def set_ic(self, ic: InitialState, *, canonical: bool = True,
                params: tuple[tuple[str, float], ...] = ()) -> None:
-        """Every IC item, every time. Attitude before velocity; the IC wind zeroed. Resets the
+        """Every IC item of ``ic``, every time. Attitude before velocity; the IC wind zeroed. Resets the
         FDM (commands and gusts included): set controls and wind after this.
 
         ``canonical`` (default): start from `load_canonical_ic`, so that the IC depends on this
@@ -249,12 +280,16 @@ class Frozen:
         plan = self._writes()
         for set_ in plan["ic_zero"]:
             set_(0.0)
-        for (set_, f), v in zip(plan["ic_head"], (latitude_deg, longitude_deg, altitude_m, phi, theta, psi)):
+        head = (ic.latitude_deg, ic.longitude_deg, ic.altitude_m, ic.phi_rad, ic.theta_rad, ic.psi_rad)
+        for (set_, f), v in zip(plan["ic_head"], head, strict=True):
             set_(v / f)
-        for (set_, f), v in (zip(plan["ic_ned"], v_ned) if v_ned is not None else
-                             zip(plan["ic_body"], (u_b, v_b, w_b))):
+        if ic.v_ned_mps is not None:
+            velocity = zip(plan["ic_ned"], ic.v_ned_mps, strict=True)
+        else:
+            velocity = zip(plan["ic_body"], (ic.u_b_mps, ic.v_b_mps, ic.w_b_mps), strict=True)
+        for (set_, f), v in velocity:
             set_(v / f)
-        for (set_, f), v in zip(plan["ic_tail"], (p, q, r)):
+        for (set_, f), v in zip(plan["ic_tail"], (ic.p_radps, ic.q_radps, ic.r_radps), strict=True):
             set_(v / f)
 
     # -- reads ---------------------------------------------------------------------------
@@ -266,10 +301,7 @@ class Frozen:
     def start(self, state: FrozenState, *, canonical: bool = True) -> None:
         """Impose ``state`` (IC, commands, wind), run_ic(), engines started: everything of
         `evaluate` before its frozen passes."""
-        self.set_ic(altitude_m=state.altitude_m, latitude_deg=state.latitude_deg,
-                    longitude_deg=state.longitude_deg, phi=state.phi_rad, theta=state.theta_rad,
-                    psi=state.psi_rad, p=state.p_radps, q=state.q_radps, r=state.r_radps, u_b=state.u_b_mps,
-                    v_b=state.v_b_mps, w_b=state.w_b_mps, canonical=canonical, params=state.params)
+        self.set_ic(state.initial_state(), canonical=canonical, params=state.params)
         self.set_controls(elevator_cmd=state.elevator_cmd, aileron_cmd=state.aileron_cmd,
                           rudder_cmd=state.rudder_cmd, throttle=state.throttle)
         self.set_wind(state.wind_ned_mps)

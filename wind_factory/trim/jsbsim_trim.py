@@ -116,14 +116,13 @@ class JSBSimSolver:
         trims exactly as one without any (the fast path's warm start and Jacobian too)."""
         return jparams.parameters_set(self.fdm, params, self._nominal_params)
 
-    def _start(self, spec: TrimSpec, G: np.ndarray, *, phi: float, theta: float, psi: float,
+    def _start(self, spec: TrimSpec, G: np.ndarray, *, phi_rad: float, theta_rad: float, psi_rad: float,
                cmds=(0.0, 0.0, 0.0), throttle: float = 0.5) -> None:
         """Every IC item (from the canonical IC), command and the wind, explicitly (the
         reset discipline)."""
         fz = self._frozen
-        fz.set_ic(altitude_m=spec.altitude_m, latitude_deg=spec.latitude_deg,
-                  longitude_deg=spec.longitude_deg, phi=phi, theta=theta, psi=psi,
-                  p=0.0, q=0.0, r=0.0, v_ned=G, params=spec.params)
+        fz.set_ic(jst.InitialState(spec.altitude_m, spec.latitude_deg, spec.longitude_deg, phi_rad, theta_rad,
+                                   psi_rad, v_ned_mps=G), params=spec.params)
         fz.set_controls(elevator_cmd=cmds[0], aileron_cmd=cmds[1], rudder_cmd=cmds[2], throttle=throttle)
         fz.set_wind(spec.wind_ned_mps)
         self.fdm.run_ic()
@@ -142,7 +141,7 @@ class JSBSimSolver:
         air = G - spec.wind
         theta0 = math.atan2(-air[2], math.hypot(air[0], air[1]))
         psi0 = spec.track_rad
-        self._start(spec, G, phi=0.0, theta=theta0, psi=psi0)
+        self._start(spec, G, phi_rad=0.0, theta_rad=theta0, psi_rad=psi0)
         mode = 1 if spec.lateral == "sideslip" else 5
         fdm = self.fdm
         why = fdmexec.simple_trim(fdm, mode)
@@ -212,7 +211,8 @@ class JSBSimSolver:
         polar = self.level_polar() if z0 is None and self._guess_airframe is None else None
         # a canonical IC (jst.load_canonical_ic), then this trim's own evaluations only:
         # the result depends on the spec alone, not on what the solver did before
-        self._start(spec, sa.v_ground_ned_mps[0], phi=0.0, theta=spec.gamma_rad, psi=spec.track_rad)
+        self._start(spec, sa.v_ground_ned_mps[0], phi_rad=0.0, theta_rad=spec.gamma_rad,
+                    psi_rad=spec.track_rad)
         # initial guess: JSBSim's own atmosphere at the altitude
         rho = np.array([get(self.fdm, P.rho)])
         if z0 is not None:
@@ -280,7 +280,7 @@ class JSBSimSolver:
     def air_and_airframe(self, spec: TrimSpec) -> tuple[float, float, float]:
         """(air density [kg/m^3] at the spec's altitude, mass [kg], wing area [m^2]) as JSBSim
         flies them."""
-        self._start(spec, np.array([spec.airspeed_mps, 0.0, 0.0]), phi=0.0, theta=0.0, psi=0.0)
+        self._start(spec, np.array([spec.airspeed_mps, 0.0, 0.0]), phi_rad=0.0, theta_rad=0.0, psi_rad=0.0)
         return get(self.fdm, P.rho), get(self.fdm, P.mass), get(self.fdm, P.wing_area)
 
     def level_polar(self) -> LevelPolar:
