@@ -108,7 +108,8 @@ def test_same_distribution_pairs_are_flagged_at_most_once_in_twenty(seeds, null_
     flagged, small, thr_flagged, ratios = [], 0, 0, []
     for k in range(PAIRS):
         a, b = seeds[404 + 2 * k], seeds[405 + 2 * k]
-        rep, _ = cli.run(a, b, out=tmp_path / f"p{k}", paired=False, skip_training=True, figures=False)
+        rep, _ = cli.run(a, b, cli.ShiftOptions(out=tmp_path / f"p{k}", paired=False, skip_training=True,
+                                                  figures=False))
         cost_flag, t = _ratio_flag(model, a, b)
         ratios.append(t.ratio)
         if rep.flags.shift_detected or cost_flag:

@@ -16,7 +16,7 @@ from typing import Any, Sequence
 
 from ..cliargs import Parser, add_runner_arguments, error_line, positive_float
 from ..errors import BuildFailed
-from ..trim import BACKENDS, DEFAULT_FIDELITY
+from ..trim import BACKENDS, DEFAULT_FIDELITY, FIDELITIES
 from .aircraft import aircraft_listing
 from .build import build_dataset
 from .config import (
@@ -45,18 +45,8 @@ def _pair(name: str, unit: str, default: tuple[float, float]) -> dict[str, Any]:
                 help=f"{name} range [{unit}] (default {default[0]:g} {default[1]:g})")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    d = SamplingConfig()
-    p = Parser(
-        prog=PROG,
-        description="Sample steady straight trims under a steady 3-D wind (paper Section 2.3) "
-                    "and solve them on N worker processes (or a Dask cluster) into one Parquet "
-                    "dataset. Sampling per sample i depends only on (seed, i): the dataset is the "
-                    "same for any --workers and --runner.",
-        epilog="Precedence: built-in defaults < --config file < command-line options. "
-               "Exit codes: 0 done, 1 build failed, 2 bad input, 130/143 interrupted (rerun with "
-               "--resume). Schema: see wind_factory.dataset.SCHEMA.",
-    )
+def _add_job_options(p: argparse.ArgumentParser) -> None:
+    """What to build and where: size, seed, backend, aircraft, trim mode, output."""
     g = p.add_argument_group("job")
     g.add_argument("--samples", type=int, default=DEFAULT_SAMPLES, metavar="N",
                    help=f"number of trims to sample and solve, > 0 (default {DEFAULT_SAMPLES})")
@@ -67,7 +57,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="random seed, integer >= 0 (default 0)")
     g.add_argument("--backend", choices=BACKENDS, default="jsbsim",
                    help="trim backend (default jsbsim)")
-    g.add_argument("--fidelity", choices=("full", "paper"), default=None,
+    g.add_argument("--fidelity", choices=FIDELITIES, default=None,
                    help="model fidelity level (default: " + "; ".join(
                        f"{v} for {k}" for k, v in sorted(DEFAULT_FIDELITY.items(), reverse=True))
                    + ", the only level the in-house model of Eqs. 1-24 has)")
@@ -101,9 +91,16 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--schema", action="store_true",
                    help="print the dataset's columns (dtype, unit) and exit")
 
+
+def _add_runner_options(p: argparse.ArgumentParser) -> None:
+    """Where the chunks are solved (`cliargs.add_runner_arguments`)."""
     add_runner_arguments(p.add_argument_group("runner (where the chunks are solved; the data are "
                                               "the same)"), work="chunks", verb="solve")
 
+
+def _add_sampling_options(p: argparse.ArgumentParser) -> None:
+    """The sampling settings (`SamplingConfig`; None: the config file's or the default)."""
+    d = SamplingConfig()
     s = p.add_argument_group("sampling (uniform, independent per sample)")
     s.add_argument("--config", type=Path, default=None, metavar="TOML",
                    help="TOML file with sampling settings (keys as in SamplingConfig: "
@@ -143,6 +140,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--longitude", type=float, default=None, metavar="DEG", dest="longitude_deg",
                    help=f"longitude of the trims [deg] (default {DEFAULT_LONGITUDE_DEG}, Cranfield)")
 
+
+def _add_advanced_options(p: argparse.ArgumentParser) -> None:
+    """Chunking, batching, solver scope, the summary's wind bins, the solver factory."""
     a = p.add_argument_group("advanced")
     a.add_argument("--chunk-size", type=int, default=DEFAULT_CHUNK_SIZE, metavar="N",
                    help=f"samples per part file / unit of work (default {DEFAULT_CHUNK_SIZE})")
@@ -158,6 +158,23 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--solver-factory", default=None, metavar="MODULE:CALLABLE",
                    help="callable that builds the Solver in each worker, called with make_solver's "
                         "keywords (default wind_factory.trim:make_solver)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = Parser(
+        prog=PROG,
+        description="Sample steady straight trims under a steady 3-D wind (paper Section 2.3) "
+                    "and solve them on N worker processes (or a Dask cluster) into one Parquet "
+                    "dataset. Sampling per sample i depends only on (seed, i): the dataset is the "
+                    "same for any --workers and --runner.",
+        epilog="Precedence: built-in defaults < --config file < command-line options. "
+               "Exit codes: 0 done, 1 build failed, 2 bad input, 130/143 interrupted (rerun with "
+               "--resume). Schema: see wind_factory.dataset.SCHEMA.",
+    )
+    _add_job_options(p)
+    _add_runner_options(p)
+    _add_sampling_options(p)
+    _add_advanced_options(p)
     return p
 
 
