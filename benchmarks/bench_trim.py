@@ -25,7 +25,7 @@ from wind_factory.jsbsim.fdmexec import open_fdm  # noqa: E402
 from wind_factory.jsbsim.properties import P  # noqa: E402
 from wind_factory.jsbsim.units import FT_TO_M  # noqa: E402
 from wind_factory.model.frames import ground_velocity_ned  # noqa: E402
-from wind_factory.trim import make_solver  # noqa: E402
+from wind_factory.trim import FIDELITIES, make_solver  # noqa: E402
 from wind_factory.trim.crosscheck import crosscheck_specs  # noqa: E402
 
 
@@ -71,7 +71,7 @@ def main():
     print(f"{'inhouse-root':24s} {r_root[0]:10.0f} {r_root[1]:10.3f}   target >= 1000")
     r_slsqp = rate(make_solver(backend="inhouse", method="slsqp"), specs[: max(20, args.n // 5)])
     print(f"{'inhouse-slsqp':24s} {r_slsqp[0]:10.0f} {r_slsqp[1]:10.3f}")
-    for fidelity in (("full", "paper") if args.fidelity == "both" else (args.fidelity,)):
+    for fidelity in (FIDELITIES if args.fidelity == "both" else (args.fidelity,)):
         model = "maraal_paper" if fidelity == "paper" else "maraal"
         dt_bare, ok_bare = bare_jsbsim_loop(specs, model)
         bare = len(specs) / dt_bare

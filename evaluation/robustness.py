@@ -49,7 +49,7 @@ import polars as pl
 from wind_factory.cliargs import Parser
 from wind_factory.dataset import PARAM_PREFIX, read_metadata
 from wind_factory.errors import InputError
-from wind_factory.fileio import atomic_write_text
+from wind_factory.fileio import atomic_write_text, read_toml
 
 PROG = "wf-robustness"
 COMPONENTS = ("north", "east", "down")
@@ -178,10 +178,9 @@ def _info(role: str, path: str) -> DataInfo:
 def _description(text: str | None) -> str | None:
     if not text:
         return None
-    import tomllib
     try:
-        return tomllib.loads(text).get("description")
-    except tomllib.TOMLDecodeError:
+        return read_toml(text=text, error=InputError, where="randomise contents").get("description")
+    except InputError:
         return None
 
 

@@ -17,9 +17,11 @@ from __future__ import annotations
 import contextlib
 import os
 import tempfile
+import tomllib
 import uuid
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator
+from typing import Any, Iterator
 
 TEMP_SUFFIX = ".tmp"
 
@@ -85,3 +87,47 @@ def check_writable_file(path: str | os.PathLike) -> None:
             os.unlink(probe)
         except OSError as e:
             raise ValueError(f"cannot write output folder {parent}: {e.strerror}") from None
+
+
+@dataclass(frozen=True)
+class TomlMessages:
+    """`read_toml`'s one-line messages: ``str.format`` templates over ``{where}`` (what the
+    document is, e.g. "mission file x.toml"), ``{path}`` and ``{reason}``."""
+    missing: str = "{where}: no such file"
+    invalid: str = "{where}: invalid TOML ({reason})"
+    unreadable: str = "{where}: cannot read ({reason})"
+
+
+TOML_MESSAGES = TomlMessages()
+#: the mission and ULog-mapping readers' wording
+NOT_VALID_TOML = TomlMessages(invalid="{where}: not valid TOML ({reason})")
+
+
+def read_toml(path: str | os.PathLike | None = None, *, error: type[Exception], where: str,
+              text: str | None = None, messages: TomlMessages = TOML_MESSAGES,
+              require_file: bool = False) -> dict[str, Any]:
+    """A TOML document as a dict: the file at ``path`` (UTF-8, as TOML requires), or ``text``
+    when given. Every failure is raised as ``error`` with one line (`TomlMessages`): a missing
+    file (with ``require_file``: anything but a regular file), a file that cannot be read (the
+    OS's reason), a document that is not TOML or not UTF-8 (the parser's reason)."""
+    def fail(template: str, reason: str = "") -> Exception:
+        return error(template.format(where=where, path=path, reason=" ".join(str(reason).split())))
+
+    if text is None:
+        p = Path(path)
+        if require_file and not p.is_file():
+            raise fail(messages.missing)
+        try:
+            data = p.read_bytes()
+        except FileNotFoundError:
+            raise fail(messages.missing) from None
+        except OSError as e:
+            raise fail(messages.unreadable, e.strerror) from None
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError as e:
+            raise fail(messages.invalid, e) from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise fail(messages.invalid, e) from None

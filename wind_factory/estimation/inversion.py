@@ -35,7 +35,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..model import atmosphere
-from ..model.airframe import Airframe, load_airframe
+from ..model.airframe import FIDELITIES, Airframe, load_airframe
 from ..model.dynamics import BodyState, Controls, body_accelerations_components
 from .triangle import air_velocity_ned
 
@@ -191,7 +191,7 @@ def rows_level(frame) -> str | None:
     if "fidelity" not in frame.columns:
         return None
     levels = set(frame.get_column("fidelity").unique().to_list())
-    return levels.pop() if len(levels) == 1 and levels <= {"paper", "full"} else None
+    return levels.pop() if len(levels) == 1 and levels <= set(FIDELITIES) else None
 
 
 def airframe_for_rows(aircraft: str, frame) -> Airframe:

@@ -34,7 +34,7 @@ from typing import Any, Callable, Mapping
 from .. import dataset as ds
 from ..errors import InputError
 from ..runner.seam import DEFAULT_DASK_TIMEOUT_S, DEFAULT_RUNNER, RUNNERS, check_dask_address
-from ..trim import BACKENDS, default_fidelity
+from ..trim import BACKENDS, FIDELITIES, default_fidelity
 from .aircraft import (
     ResolvedAircraft,
     check_jsbsim_loads,
@@ -178,7 +178,7 @@ class BuildConfig:
             raise FactoryError(f"must be a name, got {self.backend!r}", field="backend")
         if self.solver_factory is None and self.backend not in BACKENDS:
             raise FactoryError(f"must be one of {BACKENDS}, got {self.backend!r}", field="backend")
-        if self.fidelity not in (None, "full", "paper"):
+        if self.fidelity is not None and self.fidelity not in FIDELITIES:
             raise FactoryError(f"must be 'full' or 'paper', got {self.fidelity!r}", field="fidelity")
         sf = self.solver_factory
         if not (sf is None or callable(sf) or (isinstance(sf, str) and sf.count(":") == 1

@@ -25,13 +25,13 @@ nothing else.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 import numpy as np
 
+from ..fileio import TomlMessages, read_toml
 from ..trim.spec import ALTITUDE_RANGE_M, LATERAL_MODES, TrimSpec
 
 #: Cranfield University (the paper's institution)
@@ -134,19 +134,15 @@ class SamplingConfig:
         return replace(self, **{k: v for k, v in changes.items() if v is not None})
 
 
+_TOML_MESSAGES = TomlMessages(missing="{where}: no such file: {path}",
+                              invalid="{where}: {path}: invalid TOML: {reason}",
+                              unreadable="{where}: cannot read {path}: {reason}")
+
+
 def load_config_toml(path: str | Path) -> dict[str, Any]:
     """Read a sampling config TOML: `SamplingConfig` field names, at top level or under a
     ``[sampling]`` table. Returns the raw dict (validated by `SamplingConfig.from_dict`)."""
-    p = Path(path)
-    try:
-        with open(p, "rb") as f:
-            doc = tomllib.load(f)
-    except FileNotFoundError:
-        raise ValueError(f"--config: no such file: {path}") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ValueError(f"--config: {path}: invalid TOML: {e}") from None
-    except OSError as e:
-        raise ValueError(f"--config: cannot read {path}: {e.strerror}") from None
+    doc = read_toml(path, error=ValueError, where="--config", messages=_TOML_MESSAGES)
     if "sampling" in doc and isinstance(doc["sampling"], dict):
         rest = {k: v for k, v in doc.items() if k != "sampling"}
         if rest:

@@ -37,7 +37,8 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-G0 = 9.80665
+from ..model.atmosphere import G0_MPS2
+
 LONGITUDINAL_MODES = ("classic", "tecs")
 
 
@@ -164,8 +165,8 @@ def design_gains(lin: Linearization, t: DesignTargets = DesignTargets()) -> Auto
     ki_phi = 0.1 * kp_phi
     # course (B&M 6.12): kp = 2 zeta w V/g, ki = w^2 V/g
     w_chi = w_phi / t.course_separation
-    kp_chi = 2 * t.course_damping * w_chi * V / G0
-    ki_chi = w_chi ** 2 * V / G0
+    kp_chi = 2 * t.course_damping * w_chi * V / G0_MPS2
+    ki_chi = w_chi ** 2 * V / G0_MPS2
     # pitch: a_theta1 = -M_q, a_theta2 = -M_alpha, a_theta3 = |M_de|
     b1, b2, b3 = -lin.M_q, -lin.M_alpha, abs(lin.M_de)
     kp_theta = t.pitch_authority / t.pitch_error_max_rad
@@ -185,7 +186,7 @@ def design_gains(lin: Linearization, t: DesignTargets = DesignTargets()) -> Auto
     # TECS: throttle changes the specific total-energy rate by c = X_dt / g per unit, pitch
     # the balance by theta_dc per rad. Each PI has c kp = 1 (an error is halved at once)
     # and its integrator removes the rest with time constant tau: ki = 2 / (c tau).
-    c_te = av2 / G0
+    c_te = av2 / G0_MPS2
     kp_te = 1.0 / c_te
     ki_te = 2.0 / (c_te * t.tecs_time_constant_s)
     kp_bal = 1.0 / theta_dc
@@ -200,7 +201,7 @@ def design_gains(lin: Linearization, t: DesignTargets = DesignTargets()) -> Auto
         kp_theta=kp_theta, kd_theta=kd_theta, theta_dc=theta_dc, kp_hdot=kp_hdot, ki_hdot=ki_hdot,
         kp_v=kp_v, ki_v=ki_v, kp_te=kp_te, ki_te=ki_te, kp_bal=kp_bal, ki_bal=ki_bal,
         speed_time_constant_s=t.speed_time_constant_s, max_speed_rate_mps2=t.max_speed_rate_mps2,
-        k_yaw=k_yaw, ki_ball=ki_ball, k_h=t.altitude_gain, climb_throttle=G0 / (V * av2),
+        k_yaw=k_yaw, ki_ball=ki_ball, k_h=t.altitude_gain, climb_throttle=G0_MPS2 / (V * av2),
         s_a=math.copysign(1.0, lin.L_da), s_e=math.copysign(1.0, lin.M_de),
         qbar_ref_pa=lin.qbar_pa, v_ref_mps=V, max_bank_rad=t.max_bank_rad,
         max_pitch_rad=t.max_pitch_rad, min_pitch_rad=t.min_pitch_rad, max_climb_mps=t.max_climb_mps,
@@ -278,7 +279,7 @@ class Autopilot:
         if da == da_raw:
             self.i_phi += e_phi * dt
         # ---- yaw: damper on r - r_turn, integrator centring the ball
-        r_turn = G0 * math.sin(m.phi) * math.cos(m.theta) / V
+        r_turn = G0_MPS2 * math.sin(m.phi) * math.cos(m.theta) / V
         dr_raw = self.i_ball + sched * g.k_yaw * (m.r - r_turn)
         dr = _clip(dr_raw, -1.0, 1.0)
         if dr == dr_raw:
@@ -306,8 +307,8 @@ class Autopilot:
                 self.i_v += e_v * dt
         else:
             vdot_c = _clip(e_v / g.speed_time_constant_s, -g.max_speed_rate_mps2, g.max_speed_rate_mps2)
-            e_te = (hdot_c - hdot) / V + (vdot_c - self._vdot) / G0
-            e_bal = (hdot_c - hdot) / V - (vdot_c - self._vdot) / G0
+            e_te = (hdot_c - hdot) / V + (vdot_c - self._vdot) / G0_MPS2
+            e_bal = (hdot_c - hdot) / V - (vdot_c - self._vdot) / G0_MPS2
             thr_raw = (g.throttle_trim + g.climb_throttle * hdot_c * (g.v_ref_mps / V)
                        + g.kp_te * e_te + g.ki_te * self.i_te)
             thr = _clip(thr_raw, 0.0, 1.0)

@@ -30,12 +30,12 @@ the leg and the problem.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from ..errors import InputError
+from ..fileio import NOT_VALID_TOML, read_toml
 
 #: the envelope a leg may ask for (the paper's is 20-35 m/s, 100-2000 m, |gamma| <= 10 deg)
 ALTITUDE_RANGE_M = (10.0, 10000.0)
@@ -168,12 +168,8 @@ def build_mission(raw_legs: Sequence[Mapping[str, Any]], *, name: str = "mission
 def load_mission(path: str | Path) -> Mission:
     """Read a mission TOML file (see the module docstring)."""
     path = Path(path)
-    if not path.is_file():
-        raise MissionError(f"mission file {path}: no such file")
-    try:
-        raw = tomllib.loads(path.read_text())
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise MissionError(f"mission file {path}: not valid TOML ({' '.join(str(exc).split())})") from None
+    raw = read_toml(path, error=MissionError, where=f"mission file {path}", messages=NOT_VALID_TOML,
+                    require_file=True)
     unknown = sorted(set(raw) - {"name", "start_altitude_m", "leg"})
     if unknown:
         raise MissionError(f"mission file {path}: unknown key(s) {', '.join(unknown)} "

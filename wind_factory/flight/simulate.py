@@ -30,7 +30,7 @@ from ..jsbsim.errors import AircraftLoadError
 from ..jsbsim.fdmexec import open_fdm
 from ..jsbsim.flight import FlightFDM
 from ..jsbsim.state import Commands, InitialState
-from ..model.airframe import paper_model_name
+from ..model.airframe import FIDELITIES, paper_model_name
 from ..trim.spec import TrimSpec
 from . import log as flog
 from . import turbulence as turb
@@ -41,7 +41,6 @@ from .noise import check_profile, with_derived
 from .seeds import flight_seeds
 from .settled import settled_mask
 
-FIDELITIES = ("full", "paper")
 MAX_DT_S = 1.0 / 120.0
 #: the fraction of a leg's airspeed a steady wind may reach
 MAX_WIND_FRACTION = 0.8

@@ -18,7 +18,6 @@ has no vertical wind state).
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -27,7 +26,7 @@ import numpy as np
 import polars as pl
 
 from ..errors import InputError
-from ..fileio import atomic_path
+from ..fileio import NOT_VALID_TOML, atomic_path, read_toml
 from . import log as flog
 from .noise import with_derived
 
@@ -58,12 +57,8 @@ class Source:
 def load_mapping(path: str | Path | None = None) -> dict[str, list[Source]]:
     """column -> its candidate sources, in order."""
     path = Path(path) if path is not None else DEFAULT_MAPPING
-    if not path.is_file():
-        raise ULogError(f"mapping file {path}: no such file")
-    try:
-        raw = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ULogError(f"mapping file {path}: not valid TOML ({' '.join(str(exc).split())})") from None
+    raw = read_toml(path, error=ULogError, where=f"mapping file {path}", messages=NOT_VALID_TOML,
+                    require_file=True)
     cols = raw.get("columns")
     if not isinstance(cols, dict) or not cols:
         raise ULogError(f"mapping file {path}: no [columns.NAME] tables")

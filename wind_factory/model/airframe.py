@@ -326,11 +326,16 @@ def paper_model_name(aircraft: str) -> str:
     return aircraft if aircraft.endswith("_paper") else f"{aircraft}_paper"
 
 
+#: the airframes' fidelity levels (the one definition): 'full', the aircraft's own JSBSim
+#: model, and 'paper', its paper-equivalent model ``<name>_paper`` (Eqs. 1-24)
+FIDELITIES: tuple[str, ...] = ("full", "paper")
+
+
 def load_airframe(aircraft: str | os.PathLike = "maraal", *, fidelity: str = "paper",
                   root: str | os.PathLike | None = None) -> Airframe:
     """The airframe's parameters for the in-house model. ``fidelity='paper'`` reads the
     paper-equivalent model (``<name>_paper``), the one the in-house physics reproduces."""
-    if fidelity not in ("paper", "full"):
+    if fidelity not in FIDELITIES:
         raise ValueError(f"fidelity: must be 'paper' or 'full', got {fidelity!r}")
     name = str(aircraft)
     if fidelity == "paper" and os.sep not in name and not name.endswith(".xml"):

@@ -21,7 +21,6 @@ from __future__ import annotations
 import hashlib
 import math
 import os
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable
@@ -29,6 +28,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from ..errors import InputError
+from ..fileio import read_toml
 from ..model.airframe import Airframe
 from .distribution import Distribution, DistributionError
 from .parameters import inhouse_field, nominal_parameters, physical_range
@@ -89,10 +89,7 @@ def parse_randomise(text: str, airframe: Airframe, *, where: str = "randomise fi
                     path: str | None = None, inhouse: bool = False) -> RandomiseSpec:
     """Check a randomisation document against ``airframe`` (its nominal values and physical
     ranges). ``inhouse``: refuse parameters the in-house model does not have."""
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise RandomiseError(f"{where}: invalid TOML ({e})") from None
+    doc = read_toml(text=text, error=RandomiseError, where=where)
     extra = sorted(set(doc) - {"randomise", "description"})
     if extra:
         raise RandomiseError(f"{where}: unknown top-level key(s) {', '.join(extra)} (expected [randomise.\"PATH\"] tables)")

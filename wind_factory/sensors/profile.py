@@ -24,13 +24,13 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any, Iterable
 
 from ..errors import InputError
+from ..fileio import TomlMessages, read_toml
 from ..randomise.distribution import Distribution
 
 #: The signals a profile may perturb: what an autopilot logs (and the trim dataset holds).
@@ -164,16 +164,12 @@ def profile_from_dict(doc: dict[str, Any], *, where: str = "profile", path: str 
     return NoiseProfile(name=name, description=description, terms=tuple(terms), path=path)
 
 
+_TOML_MESSAGES = TomlMessages(missing="noise profile file not found: {path}",
+                              unreadable="cannot read noise profile {path}: {reason}")
+
+
 def _read(path: Path, where: str) -> NoiseProfile:
-    try:
-        with open(path, "rb") as f:
-            doc = tomllib.load(f)
-    except FileNotFoundError:
-        raise NoiseProfileError(f"noise profile file not found: {path}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise NoiseProfileError(f"{where}: invalid TOML ({exc})") from None
-    except OSError as exc:
-        raise NoiseProfileError(f"cannot read noise profile {path}: {exc.strerror}") from None
+    doc = read_toml(path, error=NoiseProfileError, where=where, messages=_TOML_MESSAGES)
     return profile_from_dict(doc, where=where, path=str(path))
 
 

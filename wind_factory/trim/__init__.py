@@ -22,10 +22,11 @@ from __future__ import annotations
 
 from typing import Protocol, Sequence
 
+from ..model.airframe import FIDELITIES
 from .spec import ALTITUDE_RANGE_M, LATERAL_MODES, EngineState, TrimError, TrimResult, TrimSpec
 
 __all__ = ["TrimSpec", "TrimResult", "EngineState", "TrimError", "LATERAL_MODES", "ALTITUDE_RANGE_M", "Solver",
-           "make_solver", "BACKENDS", "DEFAULT_FIDELITY", "default_fidelity"]
+           "make_solver", "BACKENDS", "DEFAULT_FIDELITY", "FIDELITIES", "default_fidelity"]
 
 #: Each backend's own fidelity level (the one definition: make_solver, the factory, the CLIs):
 #: the in-house model has only the paper-equivalent physics of Eqs. 1-24; JSBSim flies 'full'.
@@ -56,7 +57,7 @@ def make_solver(*, backend: str, fidelity: str | None = None, aircraft: str = "m
     ValueError) for an aircraft that cannot be loaded."""
     if fidelity is None:
         fidelity = default_fidelity(backend)
-    if fidelity not in ("full", "paper"):
+    if fidelity not in FIDELITIES:
         raise ValueError(f"fidelity: must be 'full' or 'paper', got {fidelity!r}")
     if backend == "inhouse":
         from .inhouse import InhouseSolver

@@ -27,6 +27,7 @@ import numpy as np
 from ..cliargs import Parser
 from ..factory.sampling import SamplingConfig, sample_specs
 from ..fileio import atomic_write_text
+from ..model.airframe import FIDELITIES
 from ..model.frames import wrap_angle
 from . import make_solver
 
@@ -140,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = Parser(prog="crosscheck_trims", description=__doc__.split("\n\n")[0])
     ap.add_argument("--samples", type=int, default=500, help="number of random specs (default 500)")
     ap.add_argument("--seed", type=int, default=0, help="sampling seed (default 0)")
-    ap.add_argument("--fidelity", choices=("paper", "full"), default="paper",
+    ap.add_argument("--fidelity", choices=FIDELITIES[::-1], default="paper",   # (paper first)
                     help="JSBSim level compared with the in-house model (default paper)")
     ap.add_argument("--out", default=None, help="output folder (default reports/crosscheck_<fidelity>_s<seed>)")
     args = ap.parse_args(argv)
