@@ -51,50 +51,17 @@ from cnn.checkpoint import save_checkpoint
 from cnn.columns import COMPONENTS, ID_COLUMN, OUTPUT_COLUMNS
 from cnn.data import load_trim_frame, split_by_sample_id, write_split
 from cnn.framing import build_estimator, features_np, from_frame_np, to_frame_np
-from cnn.inputs import (
-    DEFAULT_INPUT_SET,
-    FRAMES,
-    INPUT_SETS,
-    feature_names,
-    get_input_set,
-    resolve_frame,
-)
+from cnn.inputs import feature_names, get_input_set, resolve_frame
 from cnn.metrics import PAPER_TABLE3, error_metrics
-from cnn.model import ARCHITECTURES, OUTPUT_MODES, build_model
+from cnn.model import build_model
 from cnn.noisy import EXTRA_COLUMNS, NoisySplit, unperturbed_inputs
-from wind_factory.cliargs import Parser, open_fraction, positive_float, positive_int
+from cnn.train_config import DEFAULTS, PROG, TrainConfig, TrainConfigError, build_parser, parse_args
 from wind_factory.errors import InputError
 from wind_factory.sensors import load_profile
 
-__all__ = ["TrainConfig", "FitResult", "fit", "predict_mps", "run", "main", "deterministic"]
+__all__ = ["TrainConfig", "TrainConfigError", "DEFAULTS", "build_parser", "parse_args", "FitResult", "fit",
+           "predict_mps", "run", "main", "deterministic"]
 
-PROG = "wf-train-cnn"
-
-
-@dataclass
-class TrainConfig:
-    data: str
-    out: str = "runs/cnn"
-    epochs: int = 100
-    batch_size: int = 50
-    lr: float = 1e-3
-    seed: int = 0
-    outputs: str = "joint"
-    arch: str = "cnn"
-    inputs: str = DEFAULT_INPUT_SET
-    frame: str | None = None  # None: the input set's default
-    noise: str = "none"
-    noise_seed: int | None = None  # None: --seed
-    test_fraction: float = 0.15
-    val_fraction: float = 0.15
-    threads: int = 1
-    aircraft: str | None = None
-    backend: str | None = None
-    fidelity: str | None = None
-    lateral_mode: str | None = None
-    figures: bool = True
-    export: bool = True
-    progress: bool = True
 
 
 @dataclass
@@ -165,7 +132,7 @@ class _PackedDense:
 
     def write_back(self) -> None:
         with torch.no_grad():
-            for (w, b), wt, bt in zip(self.layers, self.params[0::2], self.params[1::2]):
+            for (w, b), wt, bt in zip(self.layers, self.params[0::2], self.params[1::2], strict=True):
                 w.copy_(wt.reshape(self.groups, *wt.shape[-2:]).transpose(1, 2))
                 b.copy_(bt.reshape(self.groups, -1))
 
@@ -248,8 +215,8 @@ def fit(model: torch.nn.Module, x_train: np.ndarray, y_train: np.ndarray, x_val:
             "epoch": epoch,
             "train_mse": float(train_mse.mean()),
             "val_mse": float(val_mse.mean()),
-            "train_mse_mps2": {c: float(v) for c, v in zip(COMPONENTS, train_mse * out_var)},
-            "val_mse_mps2": {c: float(v) for c, v in zip(COMPONENTS, val_mse * out_var)},
+            "train_mse_mps2": {c: float(v) for c, v in zip(COMPONENTS, train_mse * out_var, strict=True)},
+            "val_mse_mps2": {c: float(v) for c, v in zip(COMPONENTS, val_mse * out_var, strict=True)},
         })
         bar.set_postfix(train=f"{train_mse.mean():.4g}", val=f"{val_mse.mean():.4g}", refresh=False)
     bar.close()
@@ -294,12 +261,51 @@ def _write_json(path: Path, obj: Any) -> None:
 
 def _build_network(cfg: TrainConfig, n_features: int) -> torch.nn.Module:
     kernel = {"conv1_kernel": n_features} if cfg.arch == "cnn" else {}  # Table 2's layer 1 spans the input
-    return build_model(cfg.arch, outputs=cfg.outputs, n_inputs=n_features, n_outputs=len(OUTPUT_COLUMNS), **kernel)
+    return build_model(cfg.arch, outputs=cfg.outputs, n_inputs=n_features, n_outputs=len(OUTPUT_COLUMNS),
+                       **kernel)
 
 
-def run(cfg: TrainConfig) -> dict[str, Any]:
-    """The whole pipeline; returns the metrics dictionary written to ``metrics.json``."""
-    out = Path(cfg.out)
+@dataclass(frozen=True)
+class _Data:
+    """What `run` trains and tests on: the input set and frame, the noise profile, the rows
+    read (with their notes), the split by sample_id and its noisy parts."""
+    iset: Any
+    frame: str
+    profile: Any
+    df: Any
+    info: dict[str, Any]
+    notes: list[str]
+    sample_id: np.ndarray
+    split: Any
+    m_tr: np.ndarray
+    m_va: np.ndarray
+    m_te: np.ndarray
+    parts: NoisySplit
+    y_tr: np.ndarray
+    y_va: np.ndarray
+    y_te: np.ndarray
+    x_va: np.ndarray
+    x_te: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Trained:
+    """The trained estimator, its fit, the training features/targets (for the baselines) and
+    its predictions on the test and validation splits [m/s]."""
+    model: torch.nn.Module
+    result: FitResult
+    f_tr: np.ndarray
+    t_tr: np.ndarray
+    p_te: np.ndarray
+    p_va: np.ndarray
+
+    @property
+    def names(self) -> list[str]:
+        return list(COMPONENTS) if self.model.groups > 1 else ["joint"]
+
+
+def _load_data(cfg: TrainConfig) -> _Data:
+    """Steps 1-2: the converged rows, the split by sample_id, the noisy parts (notes on stderr)."""
     iset = get_input_set(cfg.inputs)
     frame = resolve_frame(iset.columns, cfg.frame or iset.frame)
     profile = load_profile(cfg.noise)
@@ -321,9 +327,13 @@ def run(cfg: TrainConfig) -> dict[str, Any]:
     parts = NoisySplit.from_frame(df, {"train": m_tr, "val": m_va, "test": m_te}, profile, noise_seed)
     y_tr, y_va, y_te = (parts.parts[k].select(OUTPUT_COLUMNS).to_numpy() for k in ("train", "val", "test"))
     x_va, x_te = (parts.frame(k).select(iset.columns).to_numpy() for k in ("val", "test"))
-    out.mkdir(parents=True, exist_ok=True)
-    write_split(split, out / "split.json")
+    return _Data(iset, frame, profile, df, info, notes, sample_id, split, m_tr, m_va, m_te, parts,
+                 y_tr, y_va, y_te, x_va, x_te)
 
+
+def _train(cfg: TrainConfig, d: _Data) -> _Trained:
+    """Steps 3-4, deterministic: standardise on the training split, fit, predict."""
+    iset, frame, parts = d.iset, d.frame, d.parts
     with deterministic(cfg.threads):
         torch.manual_seed(cfg.seed)
         network = _build_network(cfg, len(feature_names(iset.columns, frame)))
@@ -331,33 +341,43 @@ def run(cfg: TrainConfig) -> dict[str, Any]:
 
         def train_draw(epoch: int) -> tuple[np.ndarray, np.ndarray]:
             x = parts.frame("train", "train", epoch).select(iset.columns).to_numpy()
-            return features_np(model, x), to_frame_np(model, x, y_tr)
+            return features_np(model, x), to_frame_np(model, x, d.y_tr)
 
         f_tr, t_tr = train_draw(1)
         network.set_standardization(f_tr.mean(0), f_tr.std(0), t_tr.mean(0), t_tr.std(0))
-        fresh = not profile.is_zero()  # noise augmentation: a new draw each epoch
-        result = fit(network, train_draw if fresh else f_tr, None if fresh else t_tr, features_np(model, x_va),
-                     to_frame_np(model, x_va, y_va),
-                     epochs=cfg.epochs, batch_size=cfg.batch_size, lr=cfg.lr, seed=cfg.seed, progress=cfg.progress)
-        p_te = predict_mps(model, x_te)
-        p_va = predict_mps(model, x_va)
+        fresh = not d.profile.is_zero()  # noise augmentation: a new draw each epoch
+        result = fit(network, train_draw if fresh else f_tr, None if fresh else t_tr,
+                     features_np(model, d.x_va), to_frame_np(model, d.x_va, d.y_va),
+                     epochs=cfg.epochs, batch_size=cfg.batch_size, lr=cfg.lr, seed=cfg.seed,
+                     progress=cfg.progress)
+        p_te = predict_mps(model, d.x_te)
+        p_va = predict_mps(model, d.x_va)
+    return _Trained(model, result, f_tr, t_tr, p_te, p_va)
 
-    n_params = sum(p.numel() for p in model.parameters())
-    names = list(COMPONENTS) if model.groups > 1 else ["joint"]
-    save_checkpoint(out / "ckpt.pt", model=model, arch=cfg.arch, train_config=asdict(cfg),
+
+def _save_run_state(cfg: TrainConfig, out: Path, d: _Data, tr: _Trained) -> None:
+    """ckpt.pt (best parameters, config, standardisation, optimiser) and history.json."""
+    result = tr.result
+    save_checkpoint(out / "ckpt.pt", model=tr.model, arch=cfg.arch, train_config=asdict(cfg),
                     epoch=max(result.best_epoch), best_val_loss=float(np.mean(result.best_val_mse)),
                     optimizer=result.optimizer,
-                    extra={"optimizer_layout": "Adam state of the packed training layout (cnn.train._PackedDense)",
-                           "best_epoch": dict(zip(names, result.best_epoch)),
+                    extra={"optimizer_layout":
+                           "Adam state of the packed training layout (cnn.train._PackedDense)",
+                           "best_epoch": dict(zip(tr.names, result.best_epoch, strict=True)),
                            "history": result.history,
-                           "split_counts": {"n_train": int(m_tr.sum()), "n_val": int(m_va.sum()),
-                                            "n_test": int(m_te.sum())}})
+                           "split_counts": {"n_train": int(d.m_tr.sum()), "n_val": int(d.m_va.sum()),
+                                            "n_test": int(d.m_te.sum())}})
     _write_json(out / "history.json", result.history)
 
+
+def _baselines(d: _Data, tr: _Trained) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Step 5's references on the same splits: the training mean, OLS, the classical
+    estimators, and the noise floor."""
+    model, iset, profile, parts = tr.model, d.iset, d.profile, d.parts
     baselines: dict[str, Any] = {"train_mean": {}, "ols": {}}
-    mean = MeanBaseline().fit(f_tr, y_tr)
-    ols = OLSBaseline().fit(f_tr, t_tr)  # on the network's features, in its frame
-    for part, x, y in (("test", x_te, y_te), ("val", x_va, y_va)):
+    mean = MeanBaseline().fit(tr.f_tr, d.y_tr)
+    ols = OLSBaseline().fit(tr.f_tr, tr.t_tr)  # on the network's features, in its frame
+    for part, x, y in (("test", d.x_te, d.y_te), ("val", d.x_va, d.y_va)):
         baselines["train_mean"][part] = error_metrics(y, mean.predict(x))
         baselines["ols"][part] = error_metrics(y, from_frame_np(model, x, ols.predict(features_np(model, x))))
     classical = {part: classical_predictions(parts.frame(part), profile, input_columns=iset.columns)
@@ -366,31 +386,39 @@ def run(cfg: TrainConfig) -> dict[str, Any]:
         baselines[method] = {part: (error_metrics(y, classical[part][method])
                                     if isinstance(classical[part][method], np.ndarray)
                                     else {"unavailable": classical[part][method]})
-                             for part, y in (("test", y_te), ("val", y_va))}
+                             for part, y in (("test", d.y_te), ("val", d.y_va))}
         baselines[method]["uses"] = classical["test"]["uses"][method]
         if classical["test"].get(f"{method}_note"):
             baselines[method]["note"] = classical["test"][f"{method}_note"]
     floor = floor_metrics(parts.parts["test"], profile, input_columns=iset.columns)
+    return baselines, floor
 
-    metrics: dict[str, Any] = {
-        "test": error_metrics(y_te, p_te),
-        "val": error_metrics(y_va, p_va),
-        "n_train": int(m_tr.sum()),
-        "n_val": int(m_va.sum()),
-        "n_test": int(m_te.sum()),
-        "inputs": {**iset.to_dict(), "frame": frame, "feature_columns": feature_names(iset.columns, frame)},
-        "noise": parts.describe(),
+
+def _metrics(cfg: TrainConfig, d: _Data, tr: _Trained, baselines: dict[str, Any],
+             floor: dict[str, Any]) -> dict[str, Any]:
+    """metrics.json's contents (all but its list of files)."""
+    model, result, info, split = tr.model, tr.result, d.info, d.split
+    n_params = sum(p.numel() for p in model.parameters())
+    return {
+        "test": error_metrics(d.y_te, tr.p_te),
+        "val": error_metrics(d.y_va, tr.p_va),
+        "n_train": int(d.m_tr.sum()),
+        "n_val": int(d.m_va.sum()),
+        "n_test": int(d.m_te.sum()),
+        "inputs": {**d.iset.to_dict(), "frame": d.frame,
+                   "feature_columns": feature_names(d.iset.columns, d.frame)},
+        "noise": d.parts.describe(),
         "baselines": baselines,
         "floor": floor,
         "paper_table3": PAPER_TABLE3,
-        "best_epoch": dict(zip(names, result.best_epoch)),
-        "best_val_mse_standardized": dict(zip(names, result.best_val_mse)),
+        "best_epoch": dict(zip(tr.names, result.best_epoch, strict=True)),
+        "best_val_mse_standardized": dict(zip(tr.names, result.best_val_mse, strict=True)),
         "model": {"arch": cfg.arch, "class": type(model).__name__, "model_args": model.config.to_dict(),
                   "n_parameters": int(n_params)},
         "train": {k: v for k, v in asdict(cfg).items() if k not in ("data", "out", "progress")},
         "data": {"path": str(cfg.data), "rows_read": info["n_rows_read"],
                  "rows_not_converged": info["n_not_converged"], "rows_filtered_out": info["n_filtered_out"],
-                 "rows_non_finite": info["n_non_finite"], "rows_used": int(df.height), "notes": notes},
+                 "rows_non_finite": info["n_non_finite"], "rows_used": int(d.df.height), "notes": d.notes},
         "split": {"by": "sample_id", "seed": cfg.seed, "samples_train": int(split.train_ids.size),
                   "samples_val": int(split.val_ids.size), "samples_test": int(split.test_ids.size),
                   "file": "split.json"},
@@ -401,29 +429,36 @@ def run(cfg: TrainConfig) -> dict[str, Any]:
         "units": "m/s; RMSE/MAE over test samples, 'all' pools the three components",
     }
 
+
+def _write_artifacts(cfg: TrainConfig, out: Path, d: _Data, tr: _Trained) -> list[str]:
+    """Steps 6-7: model.onnx / model.pt and the figures (as asked); the run's files so far."""
     files = ["split.json", "ckpt.pt", "history.json"]
     if cfg.export:
         from cnn.export import export_onnx, export_torchscript, model_metadata
 
-        meta = model_metadata(model, {"trained_on": str(cfg.data), "seed": cfg.seed, "inputs": iset.name,
-                                      "noise": profile.name})
+        meta = model_metadata(tr.model, {"trained_on": str(cfg.data), "seed": cfg.seed, "inputs": d.iset.name,
+                                         "noise": d.profile.name})
         for fname, fn in (("model.onnx", export_onnx), ("model.pt", export_torchscript)):
             try:
-                fn(model, out / fname, metadata=meta)
+                fn(tr.model, out / fname, metadata=meta)
                 files.append(fname)
             except Exception as exc:  # keep the run; say what failed
                 warnings.warn(f"export to {fname} failed: {exc}", stacklevel=1)
-                print(f"{PROG}: warning: export to {fname} failed: {str(exc).splitlines()[0]}", file=sys.stderr)
+                print(f"{PROG}: warning: export to {fname} failed: {str(exc).splitlines()[0]}",
+                      file=sys.stderr)
     if cfg.figures:
         from cnn.figures import save_figures
 
-        order = np.argsort(sample_id[m_te], kind="stable")
-        files += [p.name for p in save_figures(out, result.history, y_te[order], p_te[order])]
-    metrics["files"] = files + ["metrics.json"]
-    _write_json(out / "metrics.json", metrics)
+        order = np.argsort(d.sample_id[d.m_te], kind="stable")
+        files += [p.name for p in save_figures(out, tr.result.history, d.y_te[order], tr.p_te[order])]
+    return files
 
-    print(f"{PROG}: {df.height} converged rows ({iset.name} inputs, {frame} frame, noise {profile.name}) -> train {metrics['n_train']}, val {metrics['n_val']}, "
-          f"test {metrics['n_test']}; {cfg.epochs} epochs in {result.train_time_s:.1f} s; "
+
+def _print_summary(cfg: TrainConfig, out: Path, d: _Data, tr: _Trained, metrics: dict[str, Any]) -> None:
+    baselines, floor = metrics["baselines"], metrics["floor"]
+    print(f"{PROG}: {d.df.height} converged rows ({d.iset.name} inputs, {d.frame} frame, noise "
+          f"{d.profile.name}) -> train {metrics['n_train']}, val {metrics['n_val']}, "
+          f"test {metrics['n_test']}; {cfg.epochs} epochs in {tr.result.train_time_s:.1f} s; "
           f"best epoch {metrics['best_epoch']}")
     rows = {"cnn": metrics["test"], "mean": baselines["train_mean"]["test"], "ols": baselines["ols"]["test"]}
     rows.update({m: baselines[m]["test"] for m in CLASSICAL_METHODS if "rmse_mps" in baselines[m]["test"]})
@@ -432,49 +467,23 @@ def run(cfg: TrainConfig) -> dict[str, Any]:
     rows["paper (as printed)"] = PAPER_TABLE3
     print(_metrics_table(rows))
     print(f"{PROG}: wrote {out}/ ({', '.join(metrics['files'])})")
+
+
+def run(cfg: TrainConfig) -> dict[str, Any]:
+    """The whole pipeline (steps 1-7 of the module docstring); returns the metrics
+    dictionary written to ``metrics.json``."""
+    out = Path(cfg.out)
+    d = _load_data(cfg)
+    out.mkdir(parents=True, exist_ok=True)
+    write_split(d.split, out / "split.json")
+    tr = _train(cfg, d)
+    _save_run_state(cfg, out, d, tr)
+    baselines, floor = _baselines(d, tr)
+    metrics = _metrics(cfg, d, tr, baselines, floor)
+    metrics["files"] = _write_artifacts(cfg, out, d, tr) + ["metrics.json"]
+    _write_json(out / "metrics.json", metrics)
+    _print_summary(cfg, out, d, tr, metrics)
     return metrics
-
-
-def parse_args(argv: Sequence[str] | None = None) -> TrainConfig:
-    p = Parser(prog=PROG, description="Train the paper's 1-D CNN (Table 2) on converged trims, "
-                                "evaluate RMSE/MAE in m/s, export ONNX and TorchScript.")
-    p.add_argument("--data", required=True, help="trim table (.parquet or .csv) from the dataset factory")
-    p.add_argument("--out", default="runs/cnn", help="run folder (default: runs/cnn)")
-    p.add_argument("--epochs", type=positive_int, default=100)
-    p.add_argument("--batch-size", type=positive_int, default=50)
-    p.add_argument("--lr", type=positive_float, default=1e-3, help="Adam learning rate (default 1e-3)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--outputs", choices=OUTPUT_MODES, default="joint",
-                   help="joint (default): one Table 2 network with three outputs; per-component: "
-                        "three single-output networks, the paper's single output neuron (3x the "
-                        "arithmetic: batch-1 onnxruntime ~25 us instead of ~11 us)")
-    p.add_argument("--arch", choices=sorted(ARCHITECTURES), default="cnn",
-                   help="cnn: Table 2 (default, the reference); mlp: an alternative")
-    p.add_argument("--inputs", choices=sorted(INPUT_SETS), default=DEFAULT_INPUT_SET,
-                   help="named input set (cnn.inputs): paper (default, the paper's 8), autopilot (what an "
-                        "autopilot logs: TAS, GNSS velocity NED, attitude, heading, altitude, controls), "
-                        "autopilot_no_airspeed, autopilot_no_heading")
-    p.add_argument("--frame", choices=FRAMES, default=None,
-                   help="axes the network estimates the wind in (default: the input set's: ned for paper, "
-                        "heading for autopilot, track without a heading); the model rotates back to NED")
-    p.add_argument("--noise", default="none", metavar="NAME|FILE",
-                   help="sensor noise profile (wind_factory.sensors: none, typical, conservative, or a TOML "
-                        "file): a fresh draw each epoch in training, fixed seeded draws for validation/test")
-    p.add_argument("--noise-seed", type=int, default=None, metavar="S", help="noise seed (default: --seed)")
-    p.add_argument("--test-fraction", type=open_fraction, default=0.15)
-    p.add_argument("--val-fraction", type=open_fraction, default=0.15, help="fraction of the non-test samples")
-    p.add_argument("--threads", type=positive_int, default=1, help="torch intra-op threads (default 1)")
-    for col in ("aircraft", "backend", "fidelity", "lateral-mode"):
-        p.add_argument(f"--{col}", default=None, help=f"keep only rows with this {col.replace('-', '_')}")
-    p.add_argument("--no-figures", dest="figures", action="store_false", help="skip the PNG figures")
-    p.add_argument("--no-export", dest="export", action="store_false", help="skip model.onnx / model.pt")
-    p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
-    a = p.parse_args(argv)
-    return TrainConfig(data=a.data, out=a.out, epochs=a.epochs, batch_size=a.batch_size, lr=a.lr, seed=a.seed,
-                       outputs=a.outputs, arch=a.arch, inputs=a.inputs, frame=a.frame, noise=a.noise,
-                       noise_seed=a.noise_seed, test_fraction=a.test_fraction, val_fraction=a.val_fraction,
-                       threads=a.threads, aircraft=a.aircraft, backend=a.backend, fidelity=a.fidelity,
-                       lateral_mode=a.lateral_mode, figures=a.figures, export=a.export, progress=a.progress)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -226,19 +226,17 @@ def _config(model_run: Path | None, run_cfg: dict[str, Any], *, seed: int, epoch
     from cnn.train import TrainConfig
 
     over = {k: run_cfg[k] for k in ("batch_size", "lr", "seed", "outputs", "arch", "epochs") if k in run_cfg}
-    cfg = TrainConfig(data="", progress=progress, threads=threads, figures=False, export=False)
-    for k, v in over.items():
-        setattr(cfg, k, v)
+    values = dict(over)
     if "seed" not in over:  # a --model run keeps its own seed (its split and init)
-        cfg.seed = seed
+        values["seed"] = seed
     if epochs is not None:
-        cfg.epochs = epochs
+        values["epochs"] = epochs
     if outputs is not None:
         if model_run is not None and over.get("outputs", outputs) != outputs:
             notes.append(f"--outputs {outputs}: B's model differs in outputs from the --model run's "
                          f"({over['outputs']})")
-        cfg.outputs = outputs
-    return cfg
+        values["outputs"] = outputs
+    return TrainConfig(data="", progress=progress, threads=threads, figures=False, export=False, **values)
 
 
 def _splits(a: Source, b: Source, rows_a: np.ndarray, rows_b: np.ndarray, *, paired: bool,

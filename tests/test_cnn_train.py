@@ -3,6 +3,7 @@ outputs and bad-input handling of ``wf-train-cnn``."""
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -282,3 +283,51 @@ def test_filter_by_aircraft(tmp_path, capsys):
 def test_default_outputs_is_joint():
     from cnn.train import TrainConfig
     assert TrainConfig(data="x.parquet").outputs == "joint"
+
+
+@pytest.mark.parametrize("field, value", [
+    ("epochs", 0), ("epochs", 2.5), ("batch_size", -1), ("threads", True), ("lr", 0.0), ("lr", math.inf),
+    ("seed", 1.5), ("noise_seed", "3"), ("test_fraction", 1.0), ("val_fraction", 0.0),
+    ("outputs", "both"), ("arch", "rnn"), ("inputs", "nope"), ("frame", "body"),
+])
+def test_train_config_rejects_a_bad_value_naming_the_field(field, value):
+    """Each field out of the range its CLI option enforces (positive_int, positive_float,
+    open_fraction, the choices) raises TrainConfigError, an InputError (exit 2 in a CLI), whose
+    line names the field; the same config with the default value is accepted."""
+    from cnn.train import TrainConfig, TrainConfigError
+    from wind_factory.errors import InputError
+    TrainConfig(data="x.parquet")
+    with pytest.raises(TrainConfigError, match=f"^{field}: ") as e:
+        TrainConfig(data="x.parquet", **{field: value})
+    assert isinstance(e.value, InputError)
+
+
+def test_train_config_is_frozen():
+    import dataclasses
+
+    from cnn.train import TrainConfig
+    cfg = TrainConfig(data="x.parquet")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        cfg.epochs = 3
+
+
+def _default_mismatches(parser) -> list[str]:
+    """The TrainConfig fields whose CLI default (read from the parser) is not the field's own
+    default (read from the dataclass)."""
+    import dataclasses
+
+    from cnn.train import TrainConfig
+    return [f.name for f in dataclasses.fields(TrainConfig)
+            if f.default is not dataclasses.MISSING and parser.get_default(f.name) != f.default]
+
+
+def test_cli_defaults_are_the_train_config_defaults():
+    """Every option's default, read from the parser, equals the TrainConfig field's default,
+    read from the dataclass (and the CLI's config with only --data is TrainConfig(data=...)).
+    The check fails on a parser whose default differs (the check of the check)."""
+    from cnn.train import TrainConfig, build_parser, parse_args
+    assert _default_mismatches(build_parser()) == []
+    assert parse_args(["--data", "x.parquet"]) == TrainConfig(data="x.parquet")
+    changed = build_parser()
+    changed.set_defaults(epochs=7, lr=0.5)
+    assert _default_mismatches(changed) == ["epochs", "lr"]
