@@ -18,6 +18,8 @@ INPUT_COLUMNS: tuple[str, ...] = (
 )
 OUTPUT_COLUMNS: tuple[str, ...] = ("wind_n_mps", "wind_e_mps", "wind_d_mps")
 COMPONENTS: tuple[str, ...] = ("north", "east", "down")
+#: the same components as the flight logs' columns spell them (``wind_n_mps``, ``v_e_mps``)
+COMPONENT_LETTERS: tuple[str, ...] = tuple(c[0] for c in COMPONENTS)
 PREDICTION_COLUMNS: tuple[str, ...] = tuple(f"{c}_pred" for c in OUTPUT_COLUMNS)
 ID_COLUMN = "sample_id"
 CONVERGED_COLUMN = "converged"

@@ -39,12 +39,11 @@ from typing import Any
 import torch
 from torch import nn
 
-__all__ = ["WINDOW_COLUMNS", "OUTPUT_COLUMNS", "WindowedCNNConfig", "WindowedCNN", "N_FEATURES"]
+__all__ = ["WINDOW_COLUMNS", "WindowedCNNConfig", "WindowedCNN", "N_FEATURES"]
 
 #: raw input channels, in order (the issue-11 'autopilot' input set's columns)
 WINDOW_COLUMNS: tuple[str, ...] = ("airspeed_mps", "v_n_mps", "v_e_mps", "v_d_mps", "phi_rad", "theta_rad",
                                    "psi_rad", "altitude_m", "elevator_rad", "aileron_rad", "rudder_rad", "throttle")
-OUTPUT_COLUMNS: tuple[str, ...] = ("wind_n_mps", "wind_e_mps", "wind_d_mps")
 #: features after the heading frame: V, v_fwd, v_right, v_d, phi, theta, sin dpsi, cos dpsi,
 #: altitude, 3 deflections, throttle, and the per-sample triangle (fwd, right, down)
 N_FEATURES = 16

@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 import polars as pl
 
+from cnn.columns import COMPONENT_LETTERS
 from wind_factory.cliargs import Parser, positive_float
 from wind_factory.errors import InputError
 from wind_factory.estimation import wind_triangle_frame
@@ -54,7 +55,6 @@ from .flight_report import write_report
 from .flight_windows import log_rate_hz
 
 EKF_METHODS = {"ekf_px4": "px4_ekf2", "ekf_ardupilot": "ardupilot_ekf3", "ekf_px4_3d": "px4_ekf2_3d"}
-COMPONENTS = ("n", "e", "d")
 
 
 @dataclass
@@ -138,12 +138,13 @@ def estimate_flight(f: pl.DataFrame, pieces: list[Segment], models: list[Model],
     """One row per piece: flight, times, per-method means, truth means."""
     per_sample: dict[str, np.ndarray] = {"wind_triangle": wind_triangle_frame(f)}
     per_sample.update(ekf)
-    if all(f"wind_{c}_mps_{EKF2_METHOD}" in f.columns for c in COMPONENTS):
-        per_sample[EKF2_METHOD] = f.select([f"wind_{c}_mps_{EKF2_METHOD}" for c in COMPONENTS]).to_numpy()
+    if all(f"wind_{c}_mps_{EKF2_METHOD}" in f.columns for c in COMPONENT_LETTERS):
+        per_sample[EKF2_METHOD] = f.select([f"wind_{c}_mps_{EKF2_METHOD}"
+                                            for c in COMPONENT_LETTERS]).to_numpy()
     for m in models:
         if m.kind != "windowed":
             per_sample[m.method] = trim_estimates(m, f)
-    truth = {k: f.select([f"{k}_{c}_mps" for c in COMPONENTS]).to_numpy()
+    truth = {k: f.select([f"{k}_{c}_mps" for c in COMPONENT_LETTERS]).to_numpy()
              for k in ("true_wind", "true_wind_steady") if f"{k}_n_mps" in f.columns}
     win = {m.method: windowed_estimates(m, f, pieces) for m in models if m.kind == "windowed"}
     rows = []
@@ -152,13 +153,13 @@ def estimate_flight(f: pl.DataFrame, pieces: list[Segment], models: list[Model],
         row = {"flight_id": s.flight_id, "t_start_s": s.t_start_s, "t_end_s": s.t_end_s}
         for method, w in per_sample.items():
             mean = np.nanmean(w[sl], axis=0) if np.isfinite(w[sl]).any() else np.full(3, np.nan)
-            for c, v in zip(COMPONENTS, mean):
+            for c, v in zip(COMPONENT_LETTERS, mean):
                 row[f"wind_{c}_mps_{method}"] = float(v)
         for method, w in win.items():
-            for c, v in zip(COMPONENTS, w[j]):
+            for c, v in zip(COMPONENT_LETTERS, w[j]):
                 row[f"wind_{c}_mps_{method}"] = float(v)
         for k, w in truth.items():
-            for c, v in zip(COMPONENTS, w[sl].mean(0)):
+            for c, v in zip(COMPONENT_LETTERS, w[sl].mean(0)):
                 row[f"{k}_{c}_mps"] = float(v)
         rows.append(row)
     return rows

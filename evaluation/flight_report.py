@@ -17,10 +17,10 @@ from pathlib import Path
 import numpy as np
 import polars as pl
 
+from cnn.columns import COMPONENT_LETTERS, COMPONENTS
 from wind_factory.fileio import atomic_path, atomic_write_text
 
-COMPONENTS = ("n", "e", "d")
-NAMES = {"n": "north", "e": "east", "d": "down"}
+NAMES = dict(zip(COMPONENT_LETTERS, COMPONENTS, strict=True))   # "n" -> "north"
 TRUTHS = ("true_wind_steady", "true_wind")
 
 
@@ -64,8 +64,8 @@ def methods_of(seg: pl.DataFrame) -> list[str]:
 
 
 def _stats(err: np.ndarray) -> tuple[dict, dict]:
-    rm = {NAMES[c]: float(np.sqrt(np.mean(err[:, i] ** 2))) for i, c in enumerate(COMPONENTS)}
-    ma = {NAMES[c]: float(np.mean(np.abs(err[:, i]))) for i, c in enumerate(COMPONENTS)}
+    rm = {NAMES[c]: float(np.sqrt(np.mean(err[:, i] ** 2))) for i, c in enumerate(COMPONENT_LETTERS)}
+    ma = {NAMES[c]: float(np.mean(np.abs(err[:, i]))) for i, c in enumerate(COMPONENT_LETTERS)}
     rm["horizontal"] = float(np.sqrt(np.mean(err[:, 0] ** 2 + err[:, 1] ** 2) / 2))
     ma["horizontal"] = float(np.mean(np.abs(err[:, :2])))
     return rm, ma
@@ -75,9 +75,9 @@ def scores(seg: pl.DataFrame) -> tuple[list[Score], dict | None]:
     out = []
     truths = [t for t in TRUTHS if f"{t}_n_mps" in seg.columns]
     for m in methods_of(seg):
-        est = seg.select([f"wind_{c}_mps_{m}" for c in COMPONENTS]).to_numpy()
+        est = seg.select([f"wind_{c}_mps_{m}" for c in COMPONENT_LETTERS]).to_numpy()
         for t in truths:
-            tru = seg.select([f"{t}_{c}_mps" for c in COMPONENTS]).to_numpy()
+            tru = seg.select([f"{t}_{c}_mps" for c in COMPONENT_LETTERS]).to_numpy()
             err = est - tru
             ok = np.isfinite(err)
             rows = ok[:, 0] & ok[:, 1]
@@ -90,8 +90,8 @@ def scores(seg: pl.DataFrame) -> tuple[list[Score], dict | None]:
             out.append(Score(m, t, int(rows.sum()), rm, ma))
     floor = None
     if all(f"{t}_n_mps" in seg.columns for t in TRUTHS):
-        d = (seg.select([f"true_wind_{c}_mps" for c in COMPONENTS]).to_numpy()
-             - seg.select([f"true_wind_steady_{c}_mps" for c in COMPONENTS]).to_numpy())
+        d = (seg.select([f"true_wind_{c}_mps" for c in COMPONENT_LETTERS]).to_numpy()
+             - seg.select([f"true_wind_steady_{c}_mps" for c in COMPONENT_LETTERS]).to_numpy())
         floor = _stats(d)[0]
     return out, floor
 
@@ -156,7 +156,7 @@ def figure(path: Path, data, rep: Report) -> None:
     t = f["time_s"].to_numpy()
     fig, axes = plt.subplots(3, 1, figsize=(11, 8), sharex=True)
     methods = methods_of(pl.DataFrame(rows)) if rows else []
-    for ax, c in zip(axes, COMPONENTS):
+    for ax, c in zip(axes, COMPONENT_LETTERS):
         for s in segs:
             ax.axvspan(s.t_start_s, s.t_end_s, color="0.9", lw=0)
         if f"true_wind_{c}_mps" in f.columns:

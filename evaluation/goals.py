@@ -15,7 +15,7 @@ import argparse
 import json
 from pathlib import Path
 
-COMPONENTS = ("north", "east", "down")
+from cnn.columns import COMPONENTS
 
 
 def _res(report: dict, method: str, scale: float) -> dict | None:

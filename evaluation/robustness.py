@@ -46,13 +46,13 @@ from typing import Sequence
 import numpy as np
 import polars as pl
 
+from cnn.columns import COMPONENTS
 from wind_factory.cliargs import Parser
 from wind_factory.dataset import PARAM_PREFIX, read_metadata
 from wind_factory.errors import InputError
 from wind_factory.fileio import atomic_write_text, read_toml
 
 PROG = "wf-robustness"
-COMPONENTS = ("north", "east", "down")
 WIND = ("wind_n_mps", "wind_e_mps", "wind_d_mps")
 TESTS = ("jsbsim_full", "held_out", "neighbour")
 MODELS = ("randomised", "nominal")

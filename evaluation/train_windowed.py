@@ -29,7 +29,8 @@ import numpy as np
 import polars as pl
 import torch
 
-from cnn.windowed import OUTPUT_COLUMNS, WINDOW_COLUMNS, WindowedCNN, WindowedCNNConfig
+from cnn.columns import OUTPUT_COLUMNS
+from cnn.windowed import WINDOW_COLUMNS, WindowedCNN, WindowedCNNConfig
 from wind_factory.cliargs import Parser, open_fraction, positive_float, positive_int
 from wind_factory.errors import InputError
 from wind_factory.fileio import atomic_path, atomic_write_text

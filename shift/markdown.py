@@ -4,6 +4,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from cnn.columns import COMPONENTS
+
 from .attribution import CANDIDATE_EFFECTS, COMPS, Attribution
 from .convergence import ConvergenceDisagreement, Where
 from .cost import Cost
@@ -14,7 +16,6 @@ from .sources import FEATURES
 
 __all__ = ["verdict_lines", "markdown_report"]
 
-COMPONENTS = COMPS[1:]
 
 
 def _g(v: Any, fmt: str = ".4g") -> str:

@@ -19,7 +19,7 @@ from wind_factory.model.frames import ned_to_body_components
 from wind_factory.sensors import (
     BUNDLED,
     KINDS,
-    MEASURED_COLUMNS,
+    PERTURBABLE_COLUMNS,
     NoiseProfileError,
     apply_noise,
     derive_seed,
@@ -141,9 +141,9 @@ def test_bundled_profiles_cite_every_sigma_and_conservative_is_looser():
     typ, con = load_profile("typical"), load_profile("conservative")
     assert load_profile("none").terms == () and set(BUNDLED) == {"none", "typical", "conservative"}
     for p in (typ, con):
-        assert set(p.columns) == set(MEASURED_COLUMNS)
+        assert set(p.columns) == set(PERTURBABLE_COLUMNS)
         assert all(len(t.source) > 20 for t in p.terms)
-    for col in MEASURED_COLUMNS:
+    for col in PERTURBABLE_COLUMNS:
         for k in KINDS:
             assert con.sigma(col, k) >= typ.sigma(col, k), (col, k)
     assert typ.sigma("psi_rad", "offset") == pytest.approx(math.radians(1.0))   # sigma_deg converted

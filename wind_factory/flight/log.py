@@ -31,6 +31,7 @@ import polars as pl
 
 from ..errors import InputError
 from ..fileio import atomic_path, is_temp_name
+from ..sensors.profile import PERTURBABLE_COLUMNS
 
 METADATA_KEY = "wind_factory_flight"
 LOG_VERSION = 1
@@ -106,10 +107,13 @@ _COLUMNS: dict[str, tuple[Any, str]] = {
 
 SCHEMA: dict[str, Any] = {k: v[0] for k, v in _COLUMNS.items()}
 COLUMN_DOCS: dict[str, str] = {k: v[1] for k, v in _COLUMNS.items()}
-MEASURED_COLUMNS: tuple[str, ...] = (
-    "airspeed_mps", "v_n_mps", "v_e_mps", "v_d_mps", "phi_rad", "theta_rad", "psi_rad", "altitude_m",
-    "p_radps", "q_radps", "r_radps", "elevator_cmd", "aileron_cmd", "rudder_cmd", "throttle",
-    "elevator_rad", "aileron_rad", "rudder_rad")
+#: measured and logged, but no noise profile perturbs them: the gyro rates, the commands
+RATE_AND_COMMAND_COLUMNS: tuple[str, ...] = ("p_radps", "q_radps", "r_radps", "elevator_cmd", "aileron_cmd",
+                                             "rudder_cmd")
+#: every measured signal of a log, in the log's column order: those a noise profile may
+#: perturb (`sensors.profile.PERTURBABLE_COLUMNS`) and the rates and commands
+MEASURED_COLUMNS: tuple[str, ...] = tuple(c for c in SCHEMA
+                                          if c in PERTURBABLE_COLUMNS or c in RATE_AND_COMMAND_COLUMNS)
 DERIVED_COLUMNS: tuple[str, ...] = ("track_rad", "gamma_rad", "ground_speed_mps", "u_b_mps", "v_b_mps", "w_b_mps")
 TRUTH_COLUMNS: tuple[str, ...] = tuple(c for c in SCHEMA if c.startswith("true_"))
 MISSION_COLUMNS: tuple[str, ...] = tuple(c for c in SCHEMA if c.startswith("mission_"))

@@ -17,7 +17,7 @@ from .profile import (
                       BUNDLED,
                       DEFAULT_PROFILE,
                       KINDS,
-                      MEASURED_COLUMNS,
+                      PERTURBABLE_COLUMNS,
                       NoiseProfile,
                       NoiseProfileError,
                       NoiseTerm,
@@ -27,4 +27,4 @@ from .profile import (
 
 __all__ = ["apply_noise", "rederive", "noised_columns", "with_ground_velocity", "default_flight_column",
            "load_profile", "profile_from_dict", "NoiseProfile", "NoiseTerm", "NoiseProfileError",
-           "BUNDLED", "DEFAULT_PROFILE", "KINDS", "MEASURED_COLUMNS", "derive_seed", "standard_normal"]
+           "BUNDLED", "DEFAULT_PROFILE", "KINDS", "PERTURBABLE_COLUMNS", "derive_seed", "standard_normal"]

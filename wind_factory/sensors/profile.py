@@ -1,7 +1,7 @@
 """Sensor noise profiles: what each logged signal's error is, and where the figure comes from.
 
 A profile is a TOML file: ``name``, ``description``, then one table per measured column
-(`MEASURED_COLUMNS`, the dataset's / flight log's column names) holding up to three terms,
+(`PERTURBABLE_COLUMNS`, the dataset's / flight log's column names) holding up to three terms,
 each a standard deviation with its ``source`` (required: a figure without a source is
 refused)::
 
@@ -34,7 +34,8 @@ from ..fileio import TomlMessages, read_toml
 from ..randomise.distribution import Distribution
 
 #: The signals a profile may perturb: what an autopilot logs (and the trim dataset holds).
-MEASURED_COLUMNS: tuple[str, ...] = (
+#: A flight log measures these and more (`flight.log.MEASURED_COLUMNS`: gyro rates, commands).
+PERTURBABLE_COLUMNS: tuple[str, ...] = (
     "airspeed_mps", "v_n_mps", "v_e_mps", "v_d_mps", "phi_rad", "theta_rad", "psi_rad",
     "altitude_m", "elevator_rad", "aileron_rad", "rudder_rad", "throttle")
 #: white: independent per sample; offset: one additive bias per flight; scale: one
@@ -151,9 +152,9 @@ def profile_from_dict(doc: dict[str, Any], *, where: str = "profile", path: str 
     for column, table in doc.items():
         if column in ("name", "description"):
             continue
-        if column not in MEASURED_COLUMNS:
+        if column not in PERTURBABLE_COLUMNS:
             raise NoiseProfileError(f"{where}: unknown column {column!r} "
-                                    f"(a profile may perturb: {', '.join(MEASURED_COLUMNS)})")
+                                    f"(a profile may perturb: {', '.join(PERTURBABLE_COLUMNS)})")
         if not isinstance(table, dict):
             raise NoiseProfileError(f"{where}: [{column}] must be a table of terms ({', '.join(KINDS)})")
         bad = sorted(set(table) - set(KINDS))
