@@ -80,10 +80,12 @@ def _air_relative(s: BodyState, wind_ned_mps, literal_paper_wind: bool):
     return s.u_b_mps - wx, s.v_b_mps - wy, s.w_b_mps - wz
 
 
-def _body_forces_moments(airframe: Airframe, s: BodyState, c: Controls, Vt, alpha, beta, rho_kgpm3,
-                         alphadot_radps, betadot_radps):
+def _body_forces_moments(airframe: Airframe, s: BodyState, c: Controls, air, rho_kgpm3, lags_radps):
     """The total force (Fx, Fy, Fz) [N] and moment (L_roll, M, n) [N m] in body axes about the
-    CG: aerodynamics (with the arms of a CG off the reference point), thrust, gravity."""
+    CG: aerodynamics (with the arms of a CG off the reference point), thrust, gravity.
+    ``air``: (airspeed [m/s], alpha, beta [rad]); ``lags_radps``: (alpha-dot, beta-dot) in the forces."""
+    Vt, alpha, beta = air
+    alphadot_radps, betadot_radps = lags_radps
     Fx, Fy, Fz, L_roll, M, n = forces_moments_components(
         airframe, rho_kgpm3=rho_kgpm3, airspeed_mps=Vt, alpha_rad=alpha, beta_rad=beta,
         p_radps=s.p_radps, q_radps=s.q_radps, r_radps=s.r_radps, alphadot_radps=alphadot_radps,
@@ -144,8 +146,8 @@ def body_accelerations_components(airframe: Airframe, state: BodyState, controls
     beta = x.atan2(va, x.sqrt(mUW))
     if rho_kgpm3 is None:
         rho_kgpm3 = atmosphere.density_kgpm3(state.altitude_m)
-    loads = _body_forces_moments(airframe, state, controls, Vt, alpha, beta, rho_kgpm3,
-                                 alphadot_radps, betadot_radps)
+    loads = _body_forces_moments(airframe, state, controls, (Vt, alpha, beta), rho_kgpm3,
+                                 (alphadot_radps, betadot_radps))
     udot, vdot, wdot, pdot, qdot, rdot = _rigid_body(airframe, state, *loads)
     # the alpha-dot and beta-dot these accelerations imply
     new_adot = (ua * wdot - wa * udot) / mUW
