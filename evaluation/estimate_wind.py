@@ -63,6 +63,7 @@ from pathlib import Path
 import numpy as np
 import polars as pl
 
+from cnn.columns import COMPONENT_LETTERS
 from wind_factory.cliargs import Parser, command, positive_float
 from wind_factory.errors import InputError
 from wind_factory.estimation import OrbitFitError, orbit_fit, wind_triangle_frame
@@ -88,7 +89,6 @@ from .flight_wind import markdown as flight_wind_markdown
 from .flight_windows import log_rate_hz
 
 EKF_METHODS = {"ekf_px4": "px4_ekf2", "ekf_ardupilot": "ardupilot_ekf3", "ekf_px4_3d": "px4_ekf2_3d"}
-COMPONENTS = ("n", "e", "d")
 
 
 @dataclass
@@ -212,12 +212,12 @@ def estimate_flight(f: pl.DataFrame, pieces: list[Segment], models: list[Model],
         per_sample["wind_triangle"] = wind_triangle_frame(f)
     per_sample.update(ekf)
     for lm in log_methods(f):
-        per_sample[lm] = f.select([f"wind_{c}_mps_{lm}" for c in COMPONENTS]).to_numpy()
+        per_sample[lm] = f.select([f"wind_{c}_mps_{lm}" for c in COMPONENT_LETTERS]).to_numpy()
     models = [m for m in models if run is None or m.method in run]
     for m in models:
         if m.kind != "windowed":
             per_sample[m.method] = trim_estimates(m, f)
-    truth = {k: f.select([f"{k}_{c}_mps" for c in COMPONENTS]).to_numpy()
+    truth = {k: f.select([f"{k}_{c}_mps" for c in COMPONENT_LETTERS]).to_numpy()
              for k in ("true_wind", "true_wind_steady") if f"{k}_n_mps" in f.columns}
     win = {m.method: windowed_estimates(m, f, pieces) for m in models if m.kind == "windowed"}
     vel = np.column_stack([f[c].to_numpy() if c in f.columns else np.full(f.height, np.nan)
@@ -244,13 +244,13 @@ def estimate_flight(f: pl.DataFrame, pieces: list[Segment], models: list[Model],
             row["true_airspeed_scale"] = float(pitot[sl].mean() / true_v.mean())
         for method, w in per_sample.items():
             mean = np.nanmean(w[sl], axis=0) if np.isfinite(w[sl]).any() else np.full(3, np.nan)
-            for c, v in zip(COMPONENTS, mean, strict=False):
+            for c, v in zip(COMPONENT_LETTERS, mean, strict=False):
                 row[f"wind_{c}_mps_{method}"] = float(v)
         for method, w in win.items():
-            for c, v in zip(COMPONENTS, w[j], strict=False):
+            for c, v in zip(COMPONENT_LETTERS, w[j], strict=False):
                 row[f"wind_{c}_mps_{method}"] = float(v)
         for k, w in truth.items():
-            for c, v in zip(COMPONENTS, w[sl].mean(0), strict=True):
+            for c, v in zip(COMPONENT_LETTERS, w[sl].mean(0), strict=True):
                 row[f"{k}_{c}_mps"] = float(v)
         rows.append(row)
     return rows

@@ -19,9 +19,9 @@ import json
 import sys
 from pathlib import Path
 
+from cnn.columns import COMPONENTS
 from wind_factory.fileio import atomic_write_text
 
-COMPONENTS = ("north", "east", "down")
 TRUTHS = ("true_wind", "true_wind_steady")
 HORIZONTAL_ONLY = ("ekf_px4", "ekf_ardupilot", "ekf2_log")
 CONDITION_TITLES = {"light_typical": "light, typical", "moderate_typical": "moderate, typical",

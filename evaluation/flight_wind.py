@@ -18,9 +18,10 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import polars as pl
 
+from cnn.columns import COMPONENT_LETTERS
 from wind_factory.fileio import atomic_path
 
-from .flight_report import COMPONENTS, NAMES, methods_of
+from .flight_report import NAMES, methods_of
 
 
 @dataclass
@@ -50,13 +51,13 @@ def flight_winds(seg: pl.DataFrame) -> list[FlightWind]:
     for fid in sorted(seg["flight_id"].unique().to_list()):
         f = seg.filter(pl.col("flight_id") == fid)
         for m in methods_of(f):
-            w = f.select([f"wind_{c}_mps_{m}" for c in COMPONENTS]).to_numpy()
+            w = f.select([f"wind_{c}_mps_{m}" for c in COMPONENT_LETTERS]).to_numpy()
             ok = np.isfinite(w[:, 0]) & np.isfinite(w[:, 1])
             if not ok.any():
                 continue
             w = w[ok]
             mean, sd = {}, {}
-            for i, c in enumerate(COMPONENTS):
+            for i, c in enumerate(COMPONENT_LETTERS):
                 col = w[:, i][np.isfinite(w[:, i])]
                 mean[NAMES[c]] = float(col.mean()) if len(col) else math.nan
                 sd[NAMES[c]] = _sd(col)
@@ -72,7 +73,7 @@ def flight_winds(seg: pl.DataFrame) -> list[FlightWind]:
                     fw.airspeed_scale, fw.airspeed_scale_spread = float(s.mean()), _sd(s)
             if "true_wind_steady_n_mps" in f.columns:
                 fw.true_steady_mps = {NAMES[c]: float(f[f"true_wind_steady_{c}_mps"].mean())
-                                      for c in COMPONENTS}
+                                      for c in COMPONENT_LETTERS}
             out.append(fw)
     return out
 
@@ -115,7 +116,7 @@ def pieces_figure(path, seg: pl.DataFrame, flight_id: int) -> None:
     palette = {k: f"C{i}" for i, k in enumerate(sorted(set(kinds)))} if kinds else {}
     markers = "os^vD<>px*h"
     fig, axes = plt.subplots(3, 1, figsize=(10, 7.5), sharex=True)
-    for ax, c in zip(axes, COMPONENTS, strict=True):
+    for ax, c in zip(axes, COMPONENT_LETTERS, strict=True):
         if f"true_wind_steady_{c}_mps" in f.columns:
             ax.plot(t, f[f"true_wind_steady_{c}_mps"].to_numpy(), "k--", lw=1, label="true steady wind")
         for j, m in enumerate(methods):

@@ -24,7 +24,8 @@ import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-COMPONENTS = ("north", "east", "down")
+from cnn.columns import COMPONENTS
+
 FLOOR_FACTOR = 1.25
 DOWN_MAX_MPS = 0.3
 NOISE_FREE_MAX_MPS = 0.1

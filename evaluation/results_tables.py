@@ -15,10 +15,11 @@ import json
 import math
 from pathlib import Path
 
+from cnn.columns import COMPONENTS
+
 REPO = Path(__file__).resolve().parent.parent
 ESTIMATION = REPO / "results" / "estimation_goals.json"
 ROBUSTNESS = REPO / "results" / "robustness.json"
-COMPONENTS = ("north", "east", "down")
 #: robustness test sets in README's column order, with their column titles
 ROBUSTNESS_TESTS = {"in_domain": "in-domain", "jsbsim_full": "JSBSim full", "held_out": "held-out randomised",
                     "neighbour": "neighbour", "out_of_support": "out of support"}

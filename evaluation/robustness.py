@@ -54,13 +54,13 @@ from typing import Sequence
 import numpy as np
 import polars as pl
 
+from cnn.columns import COMPONENTS
 from wind_factory.cliargs import Parser, command
 from wind_factory.dataset import PARAM_PREFIX, read_metadata
 from wind_factory.errors import InputError
-from wind_factory.fileio import atomic_write_text
+from wind_factory.fileio import atomic_write_text, read_toml
 
 PROG = "wf-robustness"
-COMPONENTS = ("north", "east", "down")
 WIND = ("wind_n_mps", "wind_e_mps", "wind_d_mps")
 TESTS = ("jsbsim_full", "held_out", "neighbour")
 MODELS = ("randomised", "nominal")
@@ -188,10 +188,9 @@ def _info(role: str, path: str) -> DataInfo:
 def _description(text: str | None) -> str | None:
     if not text:
         return None
-    import tomllib
     try:
-        return tomllib.loads(text).get("description")
-    except tomllib.TOMLDecodeError:
+        return read_toml(text=text, error=InputError, where="randomise contents").get("description")
+    except InputError:
         return None
 
 

@@ -115,10 +115,10 @@ def test_one_frozen_pass_after_run_ic_is_the_settled_residual_at_every_trim(fide
             continue
         sa = eq.SpecArrays.from_specs([spec])
         state = solver._state(spec, sa.v_ground_ned_mps[0].tolist(), solver.unknowns(r))
-        one = np.array(solver._frozen.one_pass(state, canonical=True))
+        one = np.array(solver.fast_path.frozen.one_pass(state, canonical=True))
         with fdmexec.suspended(solver.fdm):
-            passes = solver._frozen.settle()
-            settled = np.array(solver._frozen.read_accelerations())
+            passes = solver.fast_path.frozen.settle()
+            settled = np.array(solver.fast_path.frozen.read_accelerations())
         assert passes >= 2                       # the settled value took passes of its own
         assert np.max(np.abs(one - settled)) < 1e-13
         n += 1

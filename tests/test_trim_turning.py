@@ -35,7 +35,7 @@ from wind_factory.jsbsim import fdmexec
 from wind_factory.jsbsim.properties import P, get, put
 from wind_factory.jsbsim.units import FT_TO_M
 from wind_factory.model.airframe import load_airframe
-from wind_factory.model.dynamics import body_accelerations_components, derivatives
+from wind_factory.model.dynamics import BodyState, Controls, body_accelerations_components, derivatives
 from wind_factory.model.frames import wrap_angle
 from wind_factory.trim import TrimSpec, make_solver, turning
 from wind_factory.trim.jsbsim_trim import JSBSIM_ACC_TOL, KINEMATIC_TOL, WIND_TOL_MPS, JSBSimSolver
@@ -284,7 +284,7 @@ def test_verification_refuses_a_turn_off_its_accelerations(jsb_paper):
     tol = (JSBSIM_ACC_TOL, KINEMATIC_TOL, WIND_TOL_MPS)
     z = jsb_paper.unknowns(r)
     z = [r.alpha_rad, r.phi_rad, *z[2:]]
-    fz = jsb_paper._frozen
+    fz = jsb_paper.fast_path.frozen
     from wind_factory.trim.turning_jsbsim import frozen_state
     for dphi, ok in ((0.0, True), (1e-3, False)):
         zz = [z[0], z[1] + dphi, *z[2:]]
@@ -306,8 +306,8 @@ def test_jsbsim_own_turn_trim_in_calm_level_air():
     g = lambda p: get(fdm, p)  # noqa: E731
     for phi_deg in (15.0, -25.0, 30.0):
         spec = TrimSpec(airspeed_mps=25.0, altitude_m=500.0, track_rad=0.7)
-        js._start(spec, np.array([25 * math.cos(0.7), 25 * math.sin(0.7), 0.0]), phi=math.radians(phi_deg),
-                  theta=0.05, psi=0.7)
+        js._start(spec, np.array([25 * math.cos(0.7), 25 * math.sin(0.7), 0.0]),
+                  phi_rad=math.radians(phi_deg), theta_rad=0.05, psi_rad=0.7)
         assert fdmexec.simple_trim(fdm, 5) is None
         phi, th = g(P.phi), g(P.theta)
         omega = (g(P.q) * math.sin(phi) + g(P.r) * math.cos(phi)) / math.cos(th)
@@ -321,11 +321,10 @@ def test_jsbsim_own_turn_trim_in_calm_level_air():
         # and the in-house model at tTurn's own state (its sideslip, its rates) is a trim
         af = load_airframe("maraal", fidelity="paper")
         acc = body_accelerations_components(
-            af, u_b_mps=g(P.u), v_b_mps=g(P.v), w_b_mps=g(P.w), p_radps=g(P.p), q_radps=g(P.q),
-            r_radps=g(P.r),
-            phi_rad=phi, theta_rad=th, psi_rad=g(P.psi), altitude_m=500.0, elevator_rad=g(P.elevator_pos),
-            aileron_rad=g(P.aileron_pos), rudder_rad=g(P.rudder_pos), throttle=g(P.throttle_pos),
-            wind_n_mps=0.0, wind_e_mps=0.0, wind_d_mps=0.0)
+            af, BodyState(u_b_mps=g(P.u), v_b_mps=g(P.v), w_b_mps=g(P.w), p_radps=g(P.p), q_radps=g(P.q),
+                          r_radps=g(P.r), phi_rad=phi, theta_rad=th, psi_rad=g(P.psi), altitude_m=500.0),
+            Controls(elevator_rad=g(P.elevator_pos), aileron_rad=g(P.aileron_pos),
+                     rudder_rad=g(P.rudder_pos), throttle=g(P.throttle_pos)), (0.0, 0.0, 0.0))
         assert np.all(np.abs(acc[:6]) <= 10 * JSBSIM_ACC_TOL), acc[:6]
 
 

@@ -1,7 +1,7 @@
 """Sensor noise profiles: what each logged signal's error is, and where the figure comes from.
 
 A profile is a TOML file: ``name``, ``description``, then one table per measured column
-(`MEASURED_COLUMNS`, the dataset's / flight log's column names) holding up to three terms,
+(`PERTURBABLE_COLUMNS`, the dataset's / flight log's column names) holding up to three terms,
 each a standard deviation with its ``source`` (required: a figure without a source is
 refused)::
 
@@ -43,17 +43,19 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any, Iterable
 
 from ..errors import InputError
+from ..fileio import TomlMessages, read_toml
 from ..randomise.distribution import Distribution
 
-#: The signals a profile may perturb: what an autopilot logs (and the trim dataset holds).
-MEASURED_COLUMNS: tuple[str, ...] = (
+#: The signals every profile may perturb: what an autopilot logs (and the trim dataset holds);
+#: the gyro rates (`RATE_COLUMNS`) too. A flight log measures these and its commands
+#: (`flight.log.MEASURED_COLUMNS`).
+PERTURBABLE_COLUMNS: tuple[str, ...] = (
     "airspeed_mps", "v_n_mps", "v_e_mps", "v_d_mps", "phi_rad", "theta_rad", "psi_rad",
     "altitude_m", "elevator_rad", "aileron_rad", "rudder_rad", "throttle")
 #: white: independent per sample; offset: one additive bias per flight; scale: one
@@ -228,9 +230,9 @@ def profile_from_dict(doc: dict[str, Any], *, where: str = "profile",
     for column, table in doc.items():
         if column in ("name", "description"):
             continue
-        if column not in MEASURED_COLUMNS + RATE_COLUMNS:
-            raise NoiseProfileError(f"{where}: unknown column {column!r} "
-                                    f"(a profile may perturb: {', '.join(MEASURED_COLUMNS + RATE_COLUMNS)})")
+        if column not in PERTURBABLE_COLUMNS + RATE_COLUMNS:
+            raise NoiseProfileError(f"{where}: unknown column {column!r} (a profile may perturb: "
+                                    f"{', '.join(PERTURBABLE_COLUMNS + RATE_COLUMNS)})")
         if not isinstance(table, dict):
             raise NoiseProfileError(f"{where}: [{column}] must be a table of terms ({', '.join(KINDS)})")
         known = KINDS + tuple(FIELD_KINDS)
@@ -242,16 +244,12 @@ def profile_from_dict(doc: dict[str, Any], *, where: str = "profile",
     return NoiseProfile(name=name, description=description, terms=tuple(terms), path=path)
 
 
+_TOML_MESSAGES = TomlMessages(missing="noise profile file not found: {path}",
+                              unreadable="cannot read noise profile {path}: {reason}")
+
+
 def _read(path: Path, where: str) -> NoiseProfile:
-    try:
-        with open(path, "rb") as f:
-            doc = tomllib.load(f)
-    except FileNotFoundError:
-        raise NoiseProfileError(f"noise profile file not found: {path}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise NoiseProfileError(f"{where}: invalid TOML ({exc})") from None
-    except OSError as exc:
-        raise NoiseProfileError(f"cannot read noise profile {path}: {exc.strerror}") from None
+    doc = read_toml(path, error=NoiseProfileError, where=where, messages=_TOML_MESSAGES)
     return profile_from_dict(doc, where=where, path=str(path))
 
 

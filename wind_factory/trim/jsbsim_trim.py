@@ -66,7 +66,8 @@ class JSBSimSolver:
                 locate_aircraft(model, root)
             except AircraftLoadError:
                 raise AircraftLoadError(
-                    f"aircraft {self.aircraft!r} has no paper-equivalent model {model!r}; use fidelity='full'") from None
+                    f"aircraft {self.aircraft!r} has no paper-equivalent model {model!r}; "
+                    "use fidelity='full'") from None
         self.model = model
         self._root = root
         self.fdm = fdmexec.open_fdm(model, root)
@@ -86,8 +87,11 @@ class JSBSimSolver:
             self._guess_airframe = load_airframe(self.aircraft, fidelity="paper", root=root)
         except (AircraftLoadError, ValueError):
             self._guess_airframe = None
-        # the fast root-finder (`jsbsim_fast.newton`): an in-house model, no engine states
+        # the fast root-finder (`jsbsim_fast.newton`): an in-house model, no engine states;
+        # `jsbsim_fast.FastPath` is all it is given of this solver
         self._fast = self._guess_airframe is not None and not self.steady_engines
+        self.fast_path = fast.FastPath(self._guess_airframe, self._frozen, self.limits, self._state,
+                                        self._counts) if self._fast else None
         self._polar: LevelPolar | None = None
         self._nominal_params: dict[str, float] = {}
 
@@ -102,7 +106,7 @@ class JSBSimSolver:
             return [self._solve_turn(s) if s.turning else next(straight) for s in specs]
         out = []
         if self.method == "root" and self._fast:
-            batch = fast.prepare(self, specs)
+            batch = fast.prepare(self.fast_path, specs)
             for i, s in enumerate(specs):
                 with self._airframe_parameters(s.params):
                     out.append(self._solve_root_fast(s, batch, i))
@@ -128,14 +132,13 @@ class JSBSimSolver:
         trims exactly as one without any (the fast path's warm start and Jacobian too)."""
         return jparams.parameters_set(self.fdm, params, self._nominal_params)
 
-    def _start(self, spec: TrimSpec, G: np.ndarray, *, phi: float, theta: float, psi: float,
+    def _start(self, spec: TrimSpec, G: np.ndarray, *, phi_rad: float, theta_rad: float, psi_rad: float,
                cmds=(0.0, 0.0, 0.0), throttle: float = 0.5) -> None:
         """Every IC item (from the canonical IC), command and the wind, explicitly (the
         reset discipline)."""
         fz = self._frozen
-        fz.set_ic(altitude_m=spec.altitude_m, latitude_deg=spec.latitude_deg,
-                  longitude_deg=spec.longitude_deg, phi=phi, theta=theta, psi=psi,
-                  p=0.0, q=0.0, r=0.0, v_ned=G, params=spec.params)
+        fz.set_ic(jst.InitialState(spec.altitude_m, spec.latitude_deg, spec.longitude_deg, phi_rad, theta_rad,
+                                   psi_rad, v_ned_mps=G), params=spec.params)
         fz.set_controls(elevator_cmd=cmds[0], aileron_cmd=cmds[1], rudder_cmd=cmds[2], throttle=throttle)
         fz.set_wind(spec.wind_ned_mps)
         self.fdm.run_ic()
@@ -154,7 +157,7 @@ class JSBSimSolver:
         air = G - spec.wind
         theta0 = math.atan2(-air[2], math.hypot(air[0], air[1]))
         psi0 = spec.track_rad
-        self._start(spec, G, phi=0.0, theta=theta0, psi=psi0)
+        self._start(spec, G, phi_rad=0.0, theta_rad=theta0, psi_rad=psi0)
         mode = 1 if spec.lateral == "sideslip" else 5
         fdm = self.fdm
         why = fdmexec.simple_trim(fdm, mode)
@@ -202,6 +205,15 @@ class JSBSimSolver:
     def _fail(self, spec: TrimSpec, method: str, reason: str, t0: float) -> TrimResult:
         return _fail(spec, method, reason, t0, self._engine_states(nan=True))
 
+    # -- what the turn path (`turning_jsbsim`) uses besides `fast_path` --------------------
+    def failed(self, spec: TrimSpec, method: str, reason: str, t0: float) -> TrimResult:
+        """The non-converged result of `spec` (engines as NaN), timed from ``t0``."""
+        return self._fail(spec, method, reason, t0)
+
+    def engine_states(self) -> tuple[EngineState, ...]:
+        """The engines' states the FDM holds now (as a converged result records them)."""
+        return self._engine_states()
+
     def _over_time(self, t0: float) -> bool:
         return self.time_limit_s is not None and time.perf_counter() - t0 > self.time_limit_s
 
@@ -218,12 +230,14 @@ class JSBSimSolver:
         lim = self.limits
         lo, hi = eq.bounds(ControlLimits(*lim), sa)
         if self._fast:
-            return self._solve_root_fast(spec, fast.prepare(self, [spec]), 0, z0, time_limit_s=time_limit_s)
+            return self._solve_root_fast(spec, fast.prepare(self.fast_path, [spec]), 0, z0,
+                                         time_limit_s=time_limit_s)
         # the level polar (built once, trims of its own) before this trim's canonical start
         polar = self.level_polar() if z0 is None and self._guess_airframe is None else None
         # a canonical IC (jst.load_canonical_ic), then this trim's own evaluations only:
         # the result depends on the spec alone, not on what the solver did before
-        self._start(spec, sa.v_ground_ned_mps[0], phi=0.0, theta=spec.gamma_rad, psi=spec.track_rad)
+        self._start(spec, sa.v_ground_ned_mps[0], phi_rad=0.0, theta_rad=spec.gamma_rad,
+                    psi_rad=spec.track_rad)
         # initial guess: JSBSim's own atmosphere at the altitude
         rho = np.array([get(self.fdm, P.rho)])
         if z0 is not None:
@@ -261,7 +275,8 @@ class JSBSimSolver:
             return self._fail(spec, "jsbsim-root", "wind stronger than airspeed along the flight path", t0)
         lo, hi = batch.lo[i], batch.hi[i]
         try:
-            nr = fast.newton(self, spec, batch, i, batch.guess[i] if z0 is None else z0, t0=t0, limit=limit)
+            nr = fast.newton(self.fast_path, spec, batch, i, batch.guess[i] if z0 is None else z0, t0=t0,
+                             limit=limit)
         except TimeLimit:
             return self._fail(spec, "jsbsim-root", f"time limit {limit:g} s reached", t0)
         z = nr.z[0]
@@ -290,7 +305,7 @@ class JSBSimSolver:
     def air_and_airframe(self, spec: TrimSpec) -> tuple[float, float, float]:
         """(air density [kg/m^3] at the spec's altitude, mass [kg], wing area [m^2]) as JSBSim
         flies them."""
-        self._start(spec, np.array([spec.airspeed_mps, 0.0, 0.0]), phi=0.0, theta=0.0, psi=0.0)
+        self._start(spec, np.array([spec.airspeed_mps, 0.0, 0.0]), phi_rad=0.0, theta_rad=0.0, psi_rad=0.0)
         return get(self.fdm, P.rho), get(self.fdm, P.mass), get(self.fdm, P.wing_area)
 
     def level_polar(self) -> LevelPolar:
@@ -315,8 +330,8 @@ class JSBSimSolver:
 
     def _accelerations(self, spec: TrimSpec, sa: eq.SpecArrays, z: np.ndarray) -> np.ndarray:
         """The settled accelerations at unknowns z (`state.Frozen.evaluate`)."""
-        return self._frozen.evaluate(self._state(spec, sa.v_ground_ned_mps[0].tolist(), z), steady_engines=self.steady_engines,
-                                     canonical=False)
+        return self._frozen.evaluate(self._state(spec, sa.v_ground_ned_mps[0].tolist(), z),
+                                     steady_engines=self.steady_engines, canonical=False)
 
     def _verify(self, spec: TrimSpec, method: str, t0: float, reason: str | None, *, iterations: int,
                 acc_tol: np.ndarray = JSBSIM_ACC_TOL) -> TrimResult:
@@ -333,14 +348,17 @@ class JSBSimSolver:
         wind = (g(P.wind_n_total), g(P.wind_e_total), g(P.wind_d_total))
         if reason is None:
             checks = [
-                (abs(V - spec.airspeed_mps) <= KINEMATIC_TOL * spec.airspeed_mps, lambda: f"airspeed off ({V:.9g} m/s)"),
-                (abs(gamma - spec.gamma_rad) <= KINEMATIC_TOL, lambda: f"flight-path angle off ({gamma:.9g} rad)"),
-                (abs(wrap_angle(track - spec.track_rad)) <= KINEMATIC_TOL, lambda: f"ground track off ({track:.9g} rad)"),
+                (abs(V - spec.airspeed_mps) <= KINEMATIC_TOL * spec.airspeed_mps,
+                 lambda: f"airspeed off ({V:.9g} m/s)"),
+                (abs(gamma - spec.gamma_rad) <= KINEMATIC_TOL,
+                 lambda: f"flight-path angle off ({gamma:.9g} rad)"),
+                (abs(wrap_angle(track - spec.track_rad)) <= KINEMATIC_TOL,
+                 lambda: f"ground track off ({track:.9g} rad)"),
                 (spec.lateral == "crab" or abs(wrap_angle(psi - spec.track_rad)) <= KINEMATIC_TOL,
                  lambda: f"heading off the track ({psi:.9g} rad)"),
-                (all(abs(w - s) <= WIND_TOL_MPS for w, s in zip(wind, spec.wind_ned_mps)),
+                (all(abs(w - s) <= WIND_TOL_MPS for w, s in zip(wind, spec.wind_ned_mps, strict=True)),
                  lambda: f"wind not held ({np.array(wind)})"),
-                (all(abs(a) <= t for a, t in zip(acc, acc_tol)),
+                (all(abs(a) <= t for a, t in zip(acc, acc_tol, strict=True)),
                  lambda: f"residual accelerations left (max {np.max(np.abs(acc)):.2e})"),
                 # JSBSim's own trim can end on the post-stall branch (Maraal full level:
                 # alpha 15-18 deg, past the 12 deg of <alphalimits> it was told to search)
@@ -351,7 +369,7 @@ class JSBSimSolver:
             # (messages formatted only for the check that fails)
             reason = next((msg() for ok, msg in checks if not ok), None)
         de, da, dr = (g(p) if ok else math.nan for p, ok in
-                      zip((P.elevator_pos, P.aileron_pos, P.rudder_pos), self.surfaces_respond))
+                      zip((P.elevator_pos, P.aileron_pos, P.rudder_pos), self.surfaces_respond, strict=True))
         # the commands that fly this state (JSBSim's trim moves the trim commands, ours the
         # primary ones; the FCS sums them): a surface's position is in general not a linear
         # function of its command (c172x: elevator -28..+23 deg, a bias, a clip)

@@ -44,7 +44,7 @@ import numpy as np
 from ..model import atmosphere
 from ..model.airframe import Airframe, ControlLimits
 from ..model.atmosphere import G0_MPS2
-from ..model.dynamics import body_accelerations_components
+from ..model.dynamics import BodyState, Controls, body_accelerations_components
 from ..model.frames import ned_to_body_components, wrap_angle
 from ..model.propulsion import throttle_for_thrust
 from . import equations as eq
@@ -123,10 +123,8 @@ def residual_row(airframe: Airframe, spec: TrimSpec, z, rho_kgpm3: float) -> lis
     """Scaled body accelerations less the turn's (6) of the in-house model at unknowns z."""
     st = turn_state(spec, z[0], z[1])
     acc = body_accelerations_components(
-        airframe, u_b_mps=st.u, v_b_mps=st.v, w_b_mps=st.w, p_radps=st.p, q_radps=st.q, r_radps=st.r,
-        phi_rad=st.phi, theta_rad=st.theta, psi_rad=st.psi, altitude_m=spec.altitude_m,
-        elevator_rad=z[2], aileron_rad=z[3], rudder_rad=z[4], throttle=z[5],
-        wind_n_mps=spec.wind_ned_mps[0], wind_e_mps=spec.wind_ned_mps[1], wind_d_mps=spec.wind_ned_mps[2],
+        airframe, BodyState(st.u, st.v, st.w, st.p, st.q, st.r, st.phi, st.theta, st.psi, spec.altitude_m),
+        Controls(z[2], z[3], z[4], z[5]), tuple(spec.wind_ned_mps),
         alphadot_radps=st.alphadot, betadot_radps=st.betadot, rho_kgpm3=rho_kgpm3)
     return [(float(a) - t) / s for a, t, s in zip(acc[:6], st.target, _SCALE, strict=True)]
 

@@ -72,22 +72,23 @@ def solve(solver, spec: TrimSpec, tolerances) -> TrimResult:
     ``tolerances`` (accelerations (6), kinematic, wind: those of straight trims)."""
     t0 = time.perf_counter()
     limit = solver.time_limit_s
-    af = solver._guess_airframe
+    fp = solver.fast_path   # the solver's public interface to its root-finders
+    af = fp.airframe
     if af is None or solver.steady_engines:
-        return solver._fail(spec, "jsbsim-root", "coordinated turns need an airframe with an in-house "
+        return solver.failed(spec, "jsbsim-root", "coordinated turns need an airframe with an in-house "
                             "model and no engine states (the warm start and Newton Jacobian)", t0)
     lo, hi = turning.bounds(ControlLimits(*solver.limits))
     rho_ih = float(atmosphere.density_kgpm3(spec.altitude_m))
     jacobians: list = []
     warm = turning.solve_row(af, spec, rho_ih, tol=WARM_TOL, jacobians=jacobians)
     z0 = warm.z[0] if np.all(np.isfinite(warm.z[0])) else np.array(turning.initial_guess(af, spec, rho_ih))
-    frozen, scale = solver._frozen, _INV_SCALE
+    frozen, scale = fp.frozen, _INV_SCALE
     ctx: dict = {"last": None}
-    solver._counts["trims"] += 1
+    fp.counts["trims"] += 1
 
     def fun(z):
         check_time(t0, limit)
-        solver._counts["evaluations"] += 1
+        fp.counts["evaluations"] += 1
         fs, st = frozen_state(solver, spec, z)
         # the first evaluation from the canonical IC, then this trim's own: the result
         # depends on the spec alone
@@ -124,7 +125,7 @@ def solve(solver, spec: TrimSpec, tolerances) -> TrimResult:
         return ctx["J"]
 
     def fd_jac(z, f):
-        solver._counts["fd_jacobians"] += 1
+        fp.counts["fd_jacobians"] += 1
         return turning.fd_jacobian(fun, z, f, hi, FD_STEP)
 
     try:
@@ -136,14 +137,14 @@ def solve(solver, spec: TrimSpec, tolerances) -> TrimResult:
         T = frozen.thrust()
         if abs(T - target) > THRUST_RTOL * max(abs(target), 1.0):
             z0 = np.array(z0, dtype=float)
-            z0[5] = throttle_for(solver, target, float(z0[5]), lo[5], hi[5], T,
+            z0[5] = throttle_for(frozen, target, float(z0[5]), lo[5], hi[5], T,
                                  float(thrust_slope_N(af, z0[5], V, rho_ih)))[0]
         nr = eq.newton_one(fun, model_jac, z0, lo, hi, tol=ROOT_TOL, max_iter=30, fd_jac=fd_jac)
         z = nr.z[0]
         if ctx["last"] != z.tolist():
             fun(z)
     except TimeLimit:
-        return solver._fail(spec, "jsbsim-root", f"time limit {limit:g} s reached", t0)
+        return solver.failed(spec, "jsbsim-root", f"time limit {limit:g} s reached", t0)
     reason = None
     if not nr.converged[0]:
         reason = eq.saturation_reason(z, np.array(lo), np.array(hi), turning.UNKNOWNS) or \
@@ -160,8 +161,8 @@ def verify(solver, spec: TrimSpec, z, t0: float, reason: str | None, tolerances,
     fdm = solver.fdm
     g = lambda p: get(fdm, p)  # noqa: E731
     with fdmexec.suspended(fdm):
-        solver._frozen.settle()
-        acc = solver._frozen.read_accelerations()
+        solver.fast_path.frozen.settle()
+        acc = solver.fast_path.frozen.read_accelerations()
     st = turning.turn_state(spec, float(z[0]), float(z[1]))
     res = [a - t for a, t in zip(acc, st.target, strict=True)]
     V, psi, beta = g(P.vt), g(P.psi), g(P.beta)
@@ -201,4 +202,4 @@ def verify(solver, spec: TrimSpec, z, t0: float, reason: str | None, tolerances,
         theta_rad=g(P.theta), phi_rad=g(P.phi), psi_rad=float(wrap_angle(psi)), u_b_mps=g(P.u),
         v_b_mps=g(P.v), w_b_mps=g(P.w), ground_speed_mps=math.sqrt(vn * vn + ve * ve + vd * vd),
         p_radps=rates[0], q_radps=rates[1], r_radps=rates[2], residuals=tuple(float(a) for a in res),
-        iterations=iterations, engines=solver._engine_states(), solve_time_s=time.perf_counter() - t0)
+        iterations=iterations, engines=solver.engine_states(), solve_time_s=time.perf_counter() - t0)
