@@ -30,6 +30,12 @@ Loops (Beard & McLain, *Small Unmanned Aircraft*, 2012, ch. 6, successive loop c
   (the accelerometer's "ball") to zero, as ArduPlane's yaw controller does: beta stays
   near 0 without a sideslip vane.
 
+- **backlash inverse**: a control path with a dead width (an actuator's hysteresis, measured
+  on the model by `linearize`: c172x's elevator has 0.05 rad, ~0.1 of its command) gets half
+  the width added in the direction its command moves, so the surface goes where the loop
+  asks; without it the pitch loop's integrators drive a limit cycle through the backlash
+  (c172x: +-0.25 m/s of climb rate). Maraal has none: its commands are unchanged.
+
 The gains are not hand tuned numbers: `design_gains` turns closed-loop targets (natural
 frequencies, damping ratios, bandwidth separations, documented in `DesignTargets`) into
 gains with B&M's formulas (their Eqs. 6.7-6.12, 6.14, 6.20-6.24, 6.37-6.41) using
@@ -91,7 +97,9 @@ class Linearization:
     """Derivatives of the JSBSim model at a trim (per unit of normalised command for the
     controls): roll L_p [1/s], L_da [rad/s^2]; pitch M_q [1/s], M_alpha [1/s^2], M_de
     [rad/s^2]; yaw N_r [1/s], N_beta [1/s^2], N_dr [rad/s^2]; side force Y_beta, Y_dr
-    [m/s^2]; speed X_u [1/s], X_dt [m/s^2]; and the trim itself."""
+    [m/s^2]; speed X_u [1/s], X_dt [m/s^2]; and the trim itself. ``*_backlash``: the dead
+    width of each control path (hysteresis of its actuator) [normalised command],
+    `wind_factory.jsbsim.actuators`."""
     L_p: float
     L_da: float
     M_q: float
@@ -112,12 +120,16 @@ class Linearization:
     aileron_cmd: float
     rudder_cmd: float
     throttle: float
+    elevator_backlash: float = 0.0
+    aileron_backlash: float = 0.0
+    rudder_backlash: float = 0.0
 
 
 @dataclass(frozen=True)
 class AutopilotGains:
     """Gains at the reference dynamic pressure ``qbar_ref_pa``; commands normalised.
-    ``s_*``: +1 or -1, the sign of a surface's effect."""
+    ``s_*``: +1 or -1, the sign of a surface's effect; ``backlash_*``: the dead width the
+    backlash inverse adds across (elevator, aileron, rudder) [normalised command]."""
     kp_phi: float
     ki_phi: float
     kd_phi: float
@@ -153,6 +165,9 @@ class AutopilotGains:
     aileron_trim: float
     rudder_trim: float
     throttle_trim: float
+    backlash_e: float = 0.0
+    backlash_a: float = 0.0
+    backlash_r: float = 0.0
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -215,7 +230,8 @@ def design_gains(lin: Linearization, t: DesignTargets = DesignTargets()) -> Auto
         qbar_ref_pa=lin.qbar_pa, v_ref_mps=V, max_bank_rad=t.max_bank_rad,
         max_pitch_rad=t.max_pitch_rad, min_pitch_rad=t.min_pitch_rad, max_climb_mps=t.max_climb_mps,
         theta_trim=lin.theta_rad, elevator_trim=lin.elevator_cmd, aileron_trim=lin.aileron_cmd,
-        rudder_trim=lin.rudder_cmd, throttle_trim=lin.throttle)
+        rudder_trim=lin.rudder_cmd, throttle_trim=lin.throttle,
+        backlash_e=lin.elevator_backlash, backlash_a=lin.aileron_backlash, backlash_r=lin.rudder_backlash)
 
 
 def _clip(x: float, lo: float, hi: float) -> float:
@@ -311,6 +327,21 @@ class Autopilot:
         self.i_hdot = 0.0
         self._v_prev: float | None = None
         self._vdot = 0.0
+        self._u_prev: list[float | None] = [None, None, None]     # backlash inverse: last command,
+        self._u_dir = [0.0, 0.0, 0.0]                             # and its direction of motion
+
+    def _past_backlash(self, i: int, u: float, width: float) -> float:
+        """The command that moves a surface behind a dead width ``width`` to ``u``: u plus half
+        the width in the direction u last moved (a backlash inverse: G. Tao and P. V.
+        Kokotovic, "Adaptive control of systems with backlash", Automatica 29(2), 1993; at a
+        reversal the command crosses the width at once). Width 0: u itself."""
+        if width == 0.0:
+            return u
+        prev = self._u_prev[i]
+        if prev is not None and u != prev:
+            self._u_dir[i] = 1.0 if u > prev else -1.0
+        self._u_prev[i] = u
+        return _clip(u + 0.5 * width * self._u_dir[i], -1.0, 1.0)
 
     def update(self, m: Measured, target: Target, dt: float) -> tuple[float, float, float, float]:
         """(elevator, aileron, rudder, throttle) commands for the next step."""
@@ -378,4 +409,5 @@ class Autopilot:
                 self.i_bal += e_bal * dt
         e_theta = theta_c - m.theta
         de = _clip(g.elevator_trim + g.s_e * sched * (g.kp_theta * e_theta - g.kd_theta * m.q), -1.0, 1.0)
-        return de, da, dr, thr
+        return (self._past_backlash(0, de, g.backlash_e), self._past_backlash(1, da, g.backlash_a),
+                self._past_backlash(2, dr, g.backlash_r), thr)

@@ -2,6 +2,9 @@
 differences of the six body accelerations at frozen states, `wind_factory.jsbsim.state.evaluate`): what
 `autopilot.design_gains` needs to turn closed-loop targets into gains, for any airframe.
 
+Also the dead width (hysteresis) of each control path, command to surface
+(`wind_factory.jsbsim.actuators`): frozen evaluations do not see it.
+
 Air-relative perturbations (alpha, beta, airspeed) are made on the air-relative body
 velocity and rotated back to the earth-relative one, so that the wind stays as trimmed.
 """
@@ -14,6 +17,7 @@ import numpy as np
 
 from ..jsbsim import engines as jeng
 from ..jsbsim import state as jst
+from ..jsbsim.actuators import command_backlash
 from ..jsbsim.properties import P, get
 from ..model.frames import C_bn
 from ..trim.spec import TrimResult
@@ -64,7 +68,7 @@ def linearize(fdm, trim: TrimResult, *, latitude_deg: float = 0.0, longitude_deg
         return float((acc(**air_state(*hi))[idx] - acc(**air_state(*lo))[idx]) / (2 * h))
 
     u, v, w, p, q, r = range(6)
-    return Linearization(
+    lin = dict(
         L_p=d("p_radps", STEP_RATE, p), L_da=d("aileron_cmd", STEP_CMD, p),
         M_q=d("q_radps", STEP_RATE, q), M_alpha=d_air("alpha", STEP_ANGLE, q), M_de=d("elevator_cmd", STEP_CMD, q),
         N_r=d("r_radps", STEP_RATE, r), N_beta=d_air("beta", STEP_ANGLE, r), N_dr=d("rudder_cmd", STEP_CMD, r),
@@ -73,3 +77,7 @@ def linearize(fdm, trim: TrimResult, *, latitude_deg: float = 0.0, longitude_deg
         airspeed_mps=V, qbar_pa=0.5 * get(fdm, P.rho) * V * V, alpha_rad=a0, theta_rad=trim.theta_rad,
         elevator_cmd=trim.elevator_cmd, aileron_cmd=trim.aileron_cmd, rudder_cmd=trim.rudder_cmd,
         throttle=trim.throttle)
+    # last: it runs the FDM in time (rigid body frozen) for the actuators' dead widths
+    width = command_backlash(fdm, jst.FrozenState(**base))
+    return Linearization(**lin, elevator_backlash=width["elevator"], aileron_backlash=width["aileron"],
+                         rudder_backlash=width["rudder"])

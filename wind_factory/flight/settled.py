@@ -3,7 +3,7 @@
 
 A leg's settled part starts ``SETTLE_S`` after the aircraft has finished the turn onto the
 leg (true ground track within ``TRACK_TOL_DEG`` of the leg's and true bank within
-``BANK_TOL_DEG``, both averaged over ``SMOOTH_S``) and lasts to the leg's end. It is
+``BANK_TOL_DEG``, both averaged over ``SMOOTH_S`` within the leg) and lasts to the leg's end. It is
 defined from the mission and the noise-free truth only, and does not depend on the
 turbulence intensity (a threshold on airspeed or altitude errors would). ``SETTLE_S``
 is the time the autopilot needs, in calm air, to bring airspeed within 0.5 m/s and the
@@ -52,14 +52,16 @@ def settled_mask(time_s: np.ndarray, leg_index: np.ndarray, leg_track_rad: np.nd
     n = max(1, int(round(SMOOTH_S * rate_hz)))
     track = np.arctan2(true_v_e, true_v_n)
     err = (track - leg_track_rad + np.pi) % (2 * np.pi) - np.pi
-    # average the error's sine: a wrapped angle must not average to nonsense
-    err_s = np.degrees(np.arcsin(np.clip(moving_average(np.sin(err), n), -1, 1)))
-    phi_s = np.degrees(moving_average(true_phi, n))
-    on_track = (np.abs(err_s) < TRACK_TOL_DEG) & (np.abs(phi_s) < BANK_TOL_DEG)
     out = np.zeros(time_s.shape, dtype=bool)
     for leg in np.unique(leg_index):
         idx = np.flatnonzero(leg_index == leg)
-        ok = np.flatnonzero(on_track[idx])
+        # averaged within the leg: a window across its start would mix the leg before (on its
+        # own track, error 0) into the error of a reversal (180 deg), whose sines cancel
+        # (average the error's sine: a wrapped angle must not average to nonsense)
+        err_s = np.degrees(np.arcsin(np.clip(moving_average(np.sin(err[idx]), n), -1, 1)))
+        phi_s = np.degrees(moving_average(true_phi[idx], n))
+        ahead = moving_average(np.cos(err[idx]), n) > 0.0      # not 180 deg off
+        ok = np.flatnonzero((np.abs(err_s) < TRACK_TOL_DEG) & (np.abs(phi_s) < BANK_TOL_DEG) & ahead)
         if not ok.size:
             continue
         # the flight starts trimmed for its first leg: nothing to settle there

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 from . import engines as jeng
 from . import state as jst
-from .fdmexec import open_fdm
+from .fdmexec import open_fdm, suspended
 from .properties import P, Prop, get, put
 
 #: north wind written with a pure east steady wind, so that JSBSim's psiw follows it [ft/s]
@@ -101,6 +101,13 @@ class FlightFDM:
         if wn == 0.0 and we != 0.0:
             fdm[P.wind_n_ic.name] = TINY_NORTH_FPS
         jeng.start_engines(fdm, self.engines)
+        if jeng.engines_need_steady_state(fdm):
+            # starting solves the engine's steady state at full throttle: a propeller would fly
+            # off at full-throttle RPM (c172x: +0.35 m/s of airspeed and 1 m/s of climb in the
+            # first seconds); the trim's engine state is that at the trim's throttle
+            with suspended(fdm):
+                jeng.steady_state(fdm, self.engines)
+            fdm.set_dt(self.dt_s)
         self.set_turbulence(turbulence, turbulence_seed)
 
     def set_turbulence(self, t: TurbulenceSetting, seed: int) -> None:
