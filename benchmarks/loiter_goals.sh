@@ -4,7 +4,8 @@
 # Tuning flights (seed 1, flights 0..TUNE-1, noise seed 1) pick the best method per goal; test
 # flights (seed 2, flights 1000.., noise seed 2: other winds, turbulence and sensor draws
 # altogether, never seen in tuning) score it (evaluation/loiter_goals.py).
-#   bash benchmarks/loiter_goals.sh            # TUNE=10 TEST=30 WORKERS=2 by default
+#   bash benchmarks/loiter_goals.sh            # TUNE=10 TEST=120 WORKERS=2 by default (~30 min on
+#                                              the shared 2-core machine; ~1.3 GB of logs)
 # Writes ${OUT:-runs/loiter_goals} (git-ignored) and results/loiter_goals.json.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -12,7 +13,7 @@ OUT=${OUT:-runs/loiter_goals}
 PY=${PY:-.venv/bin/python}
 W=${WORKERS:-2}
 TUNE=${TUNE:-10}
-TEST=${TEST:-30}
+TEST=${TEST:-120}
 STRICT=${STRICT:-}
 mkdir -p "$OUT"
 : > "$OUT/commands.txt"

@@ -8,6 +8,9 @@ The scale estimate is truth (1 + s_f) with s_f = +-s: RMS fraction s. These clos
 the independent reference (tolerance 1e-9, rounding only). Moving one estimate across a limit
 turns the goal from met to missed, and ``--strict`` turns that into exit 1."""
 
+import json
+from pathlib import Path
+
 import numpy as np
 import polars as pl
 import pytest
@@ -109,3 +112,33 @@ def test_strict_exit_code(tmp_path):
     assert lg.main(base + ["--test", str(tmp_path / "bad.parquet")]) == 0          # not strict: 0
     assert lg.main(base + ["--test", str(tmp_path / "bad.parquet"), "--strict"]) == 1
     assert lg.main(base + ["--test", str(tmp_path / "nope.parquet")]) == 2
+
+
+RESULT = Path(__file__).resolve().parents[1] / "results" / "loiter_goals.json"
+
+
+def test_committed_result_is_consistent():
+    """results/loiter_goals.json (benchmarks/loiter_goals.sh): its verdicts follow from its
+    figures and limits, the best method of each goal is the tuning flights' lowest worst
+    component among full-coverage methods, test and tuning flights are disjoint, and the run
+    has at least 10 test flights (issue 19's goals, the brief's size)."""
+    doc = json.loads(RESULT.read_text())
+    run = doc["run"]
+    assert run["test"]["flights"] >= 10 and run["tuning"]["flights"] >= 1
+    assert run["tuning"]["flight_ids"][1] < run["test"]["flight_ids"][0]
+    goals = {g["name"]: g for g in doc["goals"]}
+    assert set(goals) == {"orbit_horizontal", "orbit_vertical", "flight_horizontal", "airspeed_scale",
+                          "beats_ekf2"}
+    for name, g in goals.items():
+        if name == "beats_ekf2":
+            continue
+        best = g["best_method"]
+        full = {m: f for m, f in g["tuning"].items()
+                if f["coverage"] == 1.0 and g["methods"][m]["coverage"] == 1.0}
+        assert best == min(full, key=lambda m: max(v for k, v in full[m].items() if k != "coverage"))
+        assert g["value"] == {k: v for k, v in g["methods"][best].items() if k != "coverage"}
+        assert g["met"] == (max(g["value"].values()) <= g["limit"])
+    b = goals["beats_ekf2"]
+    assert b["best_method"] == goals["orbit_horizontal"]["best_method"]
+    assert b["met"] == (b["value"]["n_hi"] < 0 and b["value"]["e_hi"] < 0)
+    assert doc["all_met"] == all(g["met"] for g in goals.values())
