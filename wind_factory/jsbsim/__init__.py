@@ -11,6 +11,7 @@ Modules (only `fdmexec` and `loadcheck` import ``jsbsim``; the others load witho
                 manager (integration suspended, trim status on), JSBSim's own trim
 - `state`       frozen-state evaluation with the reset discipline (`FrozenState`, `evaluate`)
 - `engines`     what the engines are (from their files), start-up, true steady state
+- `actuators`   the dead width (hysteresis) of each control path, measured in time
 - `fixed_wing`  whether the model is a powered fixed-wing airplane this package can trim
 - `flight`      `FlightFDM`: one FGFDMExec flying one time-domain flight (turbulence, steady wind)
 - `loadcheck`   ``python -m wind_factory.jsbsim.loadcheck ...``: does JSBSim load a file (a

@@ -8,7 +8,7 @@ it falls). c172x's elevator actuator has 0.05 rad of it (its ailerons 0.005 rad)
 none. Frozen evaluations run with trim status on, where actuators pass their input through
 (`fdmexec.suspended`), so the derivatives of `flight.linearize` never see it; in a flight it
 is a backlash inside the pitch loop, and with the loops' integrators a backlash makes a limit
-cycle (c172x: +-0.2-0.25 m/s of climb rate with a 3.5-s period, below).
+cycle (c172x: +-0.2-0.25 m/s of climb rate with a 3.5-s period).
 
 Measured here with the rigid body frozen (JSBSim's integrators set to none) and time running
 for the FCS, at the commands of a given state: the command is driven past the point from
