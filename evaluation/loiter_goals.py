@@ -48,6 +48,8 @@ BASELINE = "ekf_px4"
 LIMIT_WIND_MPS = 0.3
 LIMIT_SCALE = 0.02
 HORIZONTAL, VERTICAL = ("n", "e"), ("d",)
+#: per component: (errors, the flight of each)
+Errors = dict[str, tuple[np.ndarray, np.ndarray]]
 _BOOTSTRAP = Path(__file__).resolve().parents[1] / "benchmarks" / "segment_bootstrap.py"
 
 
@@ -70,6 +72,9 @@ class Goal:
     methods: dict[str, dict[str, float]] = field(default_factory=dict)   # every candidate, test
     tuning: dict[str, dict[str, float]] = field(default_factory=dict)    # every candidate, tuning
     note: str = ""
+    # the best method's figure per component: 95 % percentile interval of a bootstrap over the
+    # test flights (how sure a verdict near its limit is; the verdict is on the figure itself)
+    interval: dict[str, list[float]] = field(default_factory=dict)
 
 
 def methods_of(seg: pl.DataFrame) -> list[str]:
@@ -133,6 +138,42 @@ def per_flight(seg: pl.DataFrame, m: str) -> dict[str, float] | None:
     return out
 
 
+def orbit_errors(seg: pl.DataFrame, m: str, comps: tuple[str, ...]) -> Errors:
+    """Per component (errors per orbit, their flights): `per_orbit`'s figure is their RMS."""
+    out = {}
+    for c in comps:
+        e = seg[f"wind_{c}_mps_{m}"].to_numpy() - seg[f"true_wind_{c}_mps"].to_numpy()
+        ok = np.isfinite(e)
+        out[c] = (e[ok], seg["flight_id"].to_numpy()[ok])
+    return out
+
+
+def flight_errors(seg: pl.DataFrame, m: str) -> Errors:
+    """Per component (errors per flight, the flights): `per_flight`'s figure is their RMS."""
+    cols = [f"wind_{c}_mps_{m}" for c in HORIZONTAL] + [f"true_wind_steady_{c}_mps" for c in HORIZONTAL]
+    fm = flight_means(seg.with_columns(pl.col(cols[:2]).fill_nan(None)), cols)
+    return {c: (fm[f"wind_{c}_mps_{m}"].to_numpy() - fm[f"true_wind_steady_{c}_mps"].to_numpy(),
+                fm["flight_id"].to_numpy()) for c in HORIZONTAL}
+
+
+def scale_errors(seg: pl.DataFrame, m: str) -> Errors:
+    col = f"airspeed_scale_{m}"
+    fm = flight_means(seg.with_columns(pl.col(col).fill_nan(None)), [col, "true_airspeed_scale"])
+    return {"rms_fraction": (fm[col].to_numpy() / fm["true_airspeed_scale"].to_numpy() - 1.0,
+                             fm["flight_id"].to_numpy())}
+
+
+def intervals(errs: Errors, reps: int, seed: int) -> dict[str, list[float]]:
+    """95 % percentile interval of each component's RMS over a bootstrap of flights."""
+    rmse_by_draw = _rmse_by_draw()
+    out = {}
+    for c, (e, flight) in errs.items():
+        n_f = len(np.unique(flight))
+        draws = np.random.default_rng(seed).integers(0, n_f, size=(reps, n_f))
+        out[c] = [float(x) for x in np.percentile(rmse_by_draw(e, flight, draws), [2.5, 97.5])]
+    return out
+
+
 def scale_methods(seg: pl.DataFrame) -> list[str]:
     return sorted(c[len("airspeed_scale_"):] for c in seg.columns
                   if c.startswith("airspeed_scale_") and np.isfinite(seg[c].to_numpy()).any())
@@ -162,7 +203,7 @@ def pick(tune: dict[str, dict | None], test: dict[str, dict | None]) -> tuple[st
     return min(ok, key=lambda m: _worst(tune[m])), note
 
 
-def wind_goal(name, statement, tune_seg, test_seg, methods, fn) -> Goal:
+def wind_goal(name, statement, tune_seg, test_seg, methods, fn, errs, reps: int, seed: int) -> Goal:
     tune = {m: fn(tune_seg, m) for m in methods}
     test = {m: fn(test_seg, m) for m in methods}
     best, note = pick(tune, test)
@@ -173,10 +214,11 @@ def wind_goal(name, statement, tune_seg, test_seg, methods, fn) -> Goal:
         note = "; ".join(x for x in (note, f"do not estimate it: {', '.join(skipped)}") if x)
     return Goal(name, statement, LIMIT_WIND_MPS, best, value, met,
                 {m: f for m, f in test.items() if f is not None},
-                {m: f for m, f in tune.items() if f is not None}, note)
+                {m: f for m, f in tune.items() if f is not None}, note,
+                intervals(errs(test_seg, best), reps, seed) if best else {})
 
 
-def scale_goal(tune_seg, test_seg) -> Goal:
+def scale_goal(tune_seg, test_seg, reps: int, seed: int) -> Goal:
     ms = sorted(set(scale_methods(tune_seg)) & set(scale_methods(test_seg)))
     tune = {m: per_flight_scale(tune_seg, m) for m in ms}
     test = {m: per_flight_scale(test_seg, m) for m in ms}
@@ -184,7 +226,8 @@ def scale_goal(tune_seg, test_seg) -> Goal:
     value = {"rms_fraction": test[best]["rms_fraction"]} if best else {}
     met = bool(best is not None and value["rms_fraction"] <= LIMIT_SCALE)
     return Goal("airspeed_scale", "per flight, airspeed scale within 2 % RMS of the truth", LIMIT_SCALE,
-                best, value, met, test, tune, note)
+                best, value, met, test, tune, note,
+                intervals(scale_errors(test_seg, best), reps, seed) if best else {})
 
 
 def bootstrap_goal(test_seg: pl.DataFrame, best: str | None, reps: int, seed: int) -> Goal:
@@ -221,22 +264,26 @@ def evaluate(tune_seg: pl.DataFrame, test_seg: pl.DataFrame, *, reps: int = 4000
     ms = sorted(set(methods_of(tune_seg)) & set(methods_of(test_seg)))
     goals = [
         wind_goal("orbit_horizontal", "per orbit, north and east RMSE <= 0.3 m/s against the orbit's "
-                  "mean total wind", tune_seg, test_seg, ms, lambda s, m: per_orbit(s, m, HORIZONTAL)),
+                  "mean total wind", tune_seg, test_seg, ms, lambda s, m: per_orbit(s, m, HORIZONTAL),
+                  lambda s, m: orbit_errors(s, m, HORIZONTAL), reps, seed),
         wind_goal("orbit_vertical", "per orbit, down RMSE <= 0.3 m/s against the orbit's mean total wind",
-                  tune_seg, test_seg, ms, lambda s, m: per_orbit(s, m, VERTICAL)),
+                  tune_seg, test_seg, ms, lambda s, m: per_orbit(s, m, VERTICAL),
+                  lambda s, m: orbit_errors(s, m, VERTICAL), reps, seed),
         wind_goal("flight_horizontal", "per flight (mean over its orbits), north and east RMSE <= 0.3 m/s "
-                  "against the steady wind", tune_seg, test_seg, ms, per_flight),
-        scale_goal(tune_seg, test_seg),
+                  "against the steady wind", tune_seg, test_seg, ms, per_flight, flight_errors, reps, seed),
+        scale_goal(tune_seg, test_seg, reps, seed),
     ]
     goals.append(bootstrap_goal(test_seg, goals[0].best_method, reps, seed))
     return goals
 
 
 def table(goals: list[Goal]) -> str:
-    lines = ["| goal | best (picked on tuning) | test figure | limit | met |", "|---|---|---|---|---|"]
+    lines = ["| goal | best (picked on tuning) | test figure [95 % interval over flights] | limit | met |",
+             "|---|---|---|---|---|"]
     for g in goals:
         fmt = "{} {:+.3f}" if g.name == "beats_ekf2" else "{} {:.3f}"
-        fig = ", ".join(fmt.format(k, v) for k, v in g.value.items())
+        fig = ", ".join(fmt.format(k, v) + (" [{:.3f}, {:.3f}]".format(*g.interval[k])
+                                            if k in g.interval else "") for k, v in g.value.items())
         lines.append(f"| {g.name} | {g.best_method or '-'} | {fig or '-'} | {g.limit:g} | "
                      f"{'met' if g.met else 'MISSED'} |")
     return "\n".join(lines)

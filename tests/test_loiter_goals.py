@@ -62,6 +62,10 @@ def test_figures_match_the_closed_forms():
     assert g["flight_horizontal"].methods["good"]["n"] == pytest.approx(0.05, abs=1e-9)
     assert g["airspeed_scale"].value["rms_fraction"] == pytest.approx(0.01, abs=1e-9)
     assert all(x.met for x in g.values())
+    # every orbit's error is +-0.01 and every flight's +-b: any resample has the same RMS
+    assert g["orbit_horizontal"].interval["n"] == pytest.approx([0.01, 0.01], abs=1e-12)
+    assert g["flight_horizontal"].interval["e"] == pytest.approx([0.0, 0.0], abs=1e-12)   # fitonly
+    assert g["airspeed_scale"].interval["rms_fraction"] == pytest.approx([0.01, 0.01], abs=1e-9)
     bs = g["beats_ekf2"].value
     assert bs["n_diff"] == pytest.approx(0.01 - 0.6, abs=1e-9) and bs["n_hi"] < 0 and bs["e_hi"] < 0
 
