@@ -32,7 +32,7 @@ from wind_factory.jsbsim.actuators import command_backlash
 from wind_factory.jsbsim.fdmexec import open_fdm
 from wind_factory.jsbsim.flight import FlightFDM, TurbulenceSetting
 from wind_factory.jsbsim.properties import P
-from wind_factory.jsbsim.state import FrozenState
+from wind_factory.jsbsim.state import Commands, FrozenState, InitialState
 
 DEG = 0.01745          # JSBSim's aerosurface_scale gain in c172x.xml
 
@@ -88,10 +88,10 @@ def test_backlash_inverse_makes_the_surface_follow():
 def test_piston_engine_starts_in_steady_state():
     f = FlightFDM("c172x", dt_s=1 / 120)
     s = state(-0.26, -0.29, 0.5)
-    f.start(altitude_m=150.0, latitude_deg=0.0, longitude_deg=0.0, phi=s.phi_rad, theta=s.theta_rad, psi=0.0,
-            u_b=s.u_b_mps, v_b=0.0, w_b=s.w_b_mps, elevator_cmd=s.elevator_cmd, aileron_cmd=s.aileron_cmd,
-            rudder_cmd=s.rudder_cmd, throttle=0.7, wind_ned_mps=(0.0, 0.0, 0.0),
-            turbulence=TurbulenceSetting(), turbulence_seed=1, sim_seed=1)
+    f.start(InitialState(150.0, 0.0, 0.0, s.phi_rad, s.theta_rad, 0.0, u_b_mps=s.u_b_mps, v_b_mps=0.0,
+                         w_b_mps=s.w_b_mps),
+            Commands(s.elevator_cmd, s.aileron_cmd, s.rudder_cmd, 0.7), (0.0, 0.0, 0.0),
+            TurbulenceSetting(), turbulence_seed=1, sim_seed=1)
     f.freeze_rigid_body()
     rpm = P.engine(0, "propeller-rpm").name
     r0 = f.fdm[rpm]
