@@ -16,3 +16,17 @@ def airframe():
 def fdm():
     """A quiet JSBSim flying Maraal at the paper-equivalent level."""
     return open_fdm("maraal_paper")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _own_cache_dir(tmp_path_factory):
+    """The suite remembers JSBSim load checks (`wind_factory.factory.loadcache`) in a folder
+    of its own, not in the user's ~/.cache (subprocesses the tests start inherit it)."""
+    import os
+    old = os.environ.get("XDG_CACHE_HOME")
+    os.environ["XDG_CACHE_HOME"] = str(tmp_path_factory.mktemp("xdg-cache"))
+    yield
+    if old is None:
+        os.environ.pop("XDG_CACHE_HOME", None)
+    else:
+        os.environ["XDG_CACHE_HOME"] = old

@@ -189,8 +189,21 @@ def test_zero_arg_factory_and_more_workers_than_chunks(tmp_path):
 
 def test_workers_that_cannot_build_a_solver_fail_the_build(tmp_path):
     out = tmp_path / "b.parquet"
-    with pytest.raises(BuildFailed, match="workers died"):
-        _build(out, workers=1, samples=7, solver_factory=fakes.make_broken_in_worker)
+    with pytest.raises(BuildFailed, match="workers died"):  # two workers: a process pool
+        _build(out, workers=2, samples=14, solver_factory=fakes.make_broken_in_worker)
+    assert not out.exists() and parts_dir_for(out).exists()
+
+
+def test_one_worker_solves_in_this_process_as_a_pool_does(reference, tmp_path):
+    """One worker: no process spawned (a solver that cannot build in a child builds here),
+    the same rows as the 2-process pool's; a solver that cannot build fails the build."""
+    _, _, ref = reference
+    rep = _build(tmp_path / "w1.parquet", workers=1, solver_factory=fakes.make_broken_in_worker)
+    assert rep.where == "1 worker (this process)" and rep.worker_restarts == 0
+    assert ds.comparable(ds.read_dataset(rep.out)).equals(ds.comparable(ref))
+    out = tmp_path / "b.parquet"
+    with pytest.raises(BuildFailed, match="the solver does not build: RuntimeError: fake: second"):
+        _build(out, workers=1, solver_factory=fakes.make_probe_only_solver)
     assert not out.exists() and parts_dir_for(out).exists()
 
 

@@ -106,6 +106,17 @@ def make_unloadable(**kwargs) -> FakeSolver:
     raise ValueError("fake: aircraft file x.xml: JSBSim could not load it")
 
 
+_PROBE_BUILT: list[int] = []
+
+
+def make_probe_only_solver(**kwargs) -> FakeSolver:
+    """Builds once per process (the factory's probe when the config is resolved), then fails."""
+    if _PROBE_BUILT:
+        raise RuntimeError("fake: second solver")
+    _PROBE_BUILT.append(1)
+    return FakeSolver(**kwargs)
+
+
 def make_broken_in_worker(**kwargs) -> FakeSolver:
     """Builds fine in the main process, fails in every worker (spawned child)."""
     import multiprocessing

@@ -18,6 +18,7 @@ import subprocess
 import sys
 from dataclasses import dataclass
 from functools import lru_cache
+from pathlib import Path
 from typing import Any
 
 from ..jsbsim import engines as jeng
@@ -31,6 +32,7 @@ from ..jsbsim.location import (
     jsbsim_root_dir,
     locate_aircraft,
 )
+from . import loadcache
 
 #: aircraft whose default sampling envelope is the paper's (SamplingConfig's defaults),
 #: not one derived from trim sweeps
@@ -124,21 +126,30 @@ def aircraft_listing(*, check: bool = True) -> list[str]:
     return lines
 
 
-def check_jsbsim_loads(ac: ResolvedAircraft, *, timeout_s: float = 120.0) -> None:
+def check_jsbsim_loads(ac: ResolvedAircraft, *, timeout_s: float = 120.0, cache: bool = True) -> None:
     """Load the aircraft in a fresh JSBSim (in a subprocess: JSBSim chatters on stdout and
-    may abort on a bad file). Raises ValueError with JSBSim's last complaint on failure."""
+    may abort on a bad file). Raises ValueError with JSBSim's last complaint on failure.
+    cache: skip the subprocess when the same files passed before (`loadcache`: keyed by the
+    sha256 of every file JSBSim is pointed at and the JSBSim version; only passes are kept)."""
     loc = AircraftLocation(name=ac.name, root_dir=ac.root_dir, xml_path=ac.xml_path, source=ac.source)
+    args = [str(ac.root_dir), str(ac.xml_path.parent), ac.name, str(loc.support_dir("engine")),
+            str(loc.support_dir("systems"))]  # the folders open_fdm gives JSBSim
+    key = loadcache.verdict_key(args, [Path(a) for a in (args[1], args[3], args[4])]) if cache else None
+    if loadcache.known_to_load(key):
+        return
+    _run_load_check(ac, args, timeout_s)
+    loadcache.remember_loads(key, ac.name)
 
-    def pick(sub: str) -> str:  # the folders open_fdm gives JSBSim
-        return str(loc.support_dir(sub))
 
-    cmd = [sys.executable, "-m", loadcheck.__name__, str(ac.root_dir), str(ac.xml_path.parent),
-           ac.name, pick("engine"), pick("systems")]
+def _run_load_check(ac: ResolvedAircraft, args: list[str], timeout_s: float) -> None:
+    """The subprocess check itself (`wind_factory.jsbsim.loadcheck`); ValueError on failure."""
+    cmd = [sys.executable, "-m", loadcheck.__name__, *args]
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s,
                               stdin=subprocess.DEVNULL)
     except subprocess.TimeoutExpired:
-        raise ValueError(f"aircraft: JSBSim did not load {ac.xml_path.name} within {timeout_s:.0f} s")
+        raise ValueError(f"aircraft: JSBSim did not load {ac.xml_path.name} within "
+                         f"{timeout_s:.0f} s") from None
     out = proc.stdout + "\n" + proc.stderr
     if proc.returncode == 0 and loadcheck.OK in proc.stdout:
         return

@@ -2,7 +2,8 @@
 
 `BuildConfig` is what a user asks for (frozen; every value is checked when it is made,
 without touching any file). `BuildConfig.resolve()` finds and checks the aircraft (one
-JSBSim load check, in a subprocess), settles the sampling (the airframe's envelope under
+JSBSim load check, in a subprocess, remembered by the files' hash: `loadcache`), settles
+the sampling (the airframe's envelope under
 the user's settings), builds the solver once to see that it builds, and returns a
 `BuildPlan`: everything the builder needs, the manifest that identifies the dataset, and
 its hash. Nothing is written by either. Bad input raises `FactoryError` (a ValueError,

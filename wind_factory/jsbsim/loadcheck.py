@@ -4,7 +4,8 @@ may abort the process on a bad file):
     python -m wind_factory.jsbsim.loadcheck ROOT AIRCRAFT_DIR NAME ENGINE_DIR SYSTEMS_DIR
 
 prints `OK`, or `ERROR` and JSBSim's reason, and exits 0 or 3
-(`wind_factory.factory.aircraft.check_jsbsim_loads` runs it and reads the answer).
+(`wind_factory.factory.aircraft.check_jsbsim_loads` runs it and reads the answer, and
+remembers a pass by the files' hash: `wind_factory.factory.loadcache`).
 """
 
 from __future__ import annotations

@@ -8,25 +8,30 @@ every result back to the client (`seam.Runner`):
     runner.open(); runner.run(job, task_ids, on_result=..., progress=..., scratch_dir=...)
     runner.close()
 
-`pool.PoolRunner` (local processes), `dask_runner.DaskRunner` (a Dask cluster),
-`progress.Progress` (the bar they feed). The command-line word for a runner is
+`pool.PoolRunner` (local processes), `inprocess.InProcessRunner` (one local worker: this
+process, no spawn), `dask_runner.DaskRunner` (a Dask cluster), `progress.Progress` (the bar
+they feed). The command-line word for a runner is
 ``--runner`` (``--engine`` is accepted as the same option).
 
 May import: the standard library, numpy/tqdm/dask, and `wind_factory.errors`,
 `wind_factory.versions`. Never the factory, the flights or the physics (they import it).
 """
 
+from .inprocess import InProcessRunner
 from .pool import PoolRunner
 from .seam import DEFAULT_DASK_TIMEOUT_S, DEFAULT_RUNNER, RUNNERS, Runner, TaskJob, check_dask_address
 
-__all__ = ["Runner", "TaskJob", "make_runner", "RUNNERS", "DEFAULT_RUNNER", "check_dask_address", "PoolRunner"]
+__all__ = ["Runner", "TaskJob", "make_runner", "RUNNERS", "DEFAULT_RUNNER", "check_dask_address",
+           "PoolRunner", "InProcessRunner"]
 
 
 def make_runner(runner: str = DEFAULT_RUNNER, *, workers: int, mp_context: str = "spawn",
                 dask_address: str | None = None, dask_timeout_s: float | None = None) -> Runner:
-    """The runner called `runner` ('multiprocessing' or 'dask'); nothing is started yet."""
+    """The runner called `runner` ('multiprocessing' or 'dask'); nothing is started yet.
+    'multiprocessing' with one worker runs in this process (`InProcessRunner`: same results,
+    no interpreter to spawn), with more a pool of `workers` processes."""
     if runner == "multiprocessing":
-        return PoolRunner(workers, mp_context)
+        return InProcessRunner() if workers == 1 else PoolRunner(workers, mp_context)
     if runner == "dask":
         from .dask_runner import DaskRunner
         return DaskRunner(workers=workers, address=dask_address,

@@ -111,7 +111,7 @@ def _stop_pool(ex: ProcessPoolExecutor) -> None:
 
 
 @contextlib.contextmanager
-def _deferred_signals():
+def deferred_signals():
     """SIGINT / SIGTERM held back while the pool's bookkeeping runs, delivered at safe points.
 
     The command line's handlers raise (KeyboardInterrupt) wherever the main thread is. Raised
@@ -214,7 +214,7 @@ class PoolRunner:
     def _one_pool(self, job: TaskJob, todo: set[int], on_result: OnResult,
                   progress: ProgressSink, scratch_dir: str) -> tuple[set[int], set[int]]:
         """Run `todo` on one pool until done or broken: (chunks started, chunks finished)."""
-        with _deferred_signals() as deliver:
+        with deferred_signals() as deliver:
             return self._run_pool(job, todo, on_result, progress, scratch_dir, deliver)
 
     def _run_pool(self, job: TaskJob, todo: set[int], on_result: OnResult, progress: ProgressSink,

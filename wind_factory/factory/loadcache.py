@@ -1,0 +1,130 @@
+"""The JSBSim load check's remembered verdicts: an aircraft whose files JSBSim loaded once is
+not loaded again in a subprocess on the next build (about 0.3 s of a small build's start-up).
+
+The verdict is keyed by what JSBSim read and what read it: the sha256 of every file under
+the aircraft's folder and the engine and systems folders JSBSim is given (relative names
+and contents), the folders and model name passed to it, and the JSBSim version and
+install place. Any change to any of these is a new key, so the check runs again. Only
+"loads" is remembered: an aircraft that fails is checked (and refused with JSBSim's own
+complaint) every time.
+
+The file: ``$XDG_CACHE_HOME/wind-factory/jsbsim-load-checks.json`` (else
+``~/.cache/wind-factory/``), a JSON object written atomically (`fileio.atomic_write_text`;
+two builds writing at once lose at most the other's entry). A file or entry that cannot be
+read as written here is ignored (the check runs and the file is rewritten); a cache that
+cannot be written is skipped silently. Folders too big to hash quickly (more than
+`MAX_FILES` files or `MAX_BYTES` bytes, e.g. an aircraft XML lying in a home folder) are
+not cached: the check runs every time.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import hashlib
+import json
+import os
+from importlib import metadata
+from pathlib import Path
+from typing import Sequence
+
+from ..fileio import atomic_write_text
+
+FORMAT = 1
+CACHE_FILE = "jsbsim-load-checks.json"
+MAX_ENTRIES = 256
+MAX_FILES = 5000
+MAX_BYTES = 64 << 20
+
+
+def cache_path() -> Path:
+    """Where the verdicts live (the XDG base directory rule: an absolute $XDG_CACHE_HOME,
+    else ~/.cache)."""
+    xdg = os.environ.get("XDG_CACHE_HOME", "")
+    base = Path(xdg) if xdg and os.path.isabs(xdg) else Path.home() / ".cache"
+    return base / "wind-factory" / CACHE_FILE
+
+
+def _jsbsim_identity() -> str:
+    """The JSBSim that checks: its version and where it is installed (no import of it)."""
+    try:
+        dist = metadata.distribution("jsbsim")
+        return f"{dist.version} {dist.locate_file('')}"
+    except metadata.PackageNotFoundError:
+        return "jsbsim not installed"
+
+
+def _hash_tree(h: "hashlib._Hash", root: Path, budget: list[int]) -> bool:
+    """Feed every file under `root` (sorted relative names, contents) into `h`; False when
+    the budget (files, bytes left) runs out."""
+    if root.is_file():
+        files = [root]
+        root = root.parent
+    elif root.is_dir():
+        files = []
+        for d, dirs, names in os.walk(root):
+            dirs.sort()
+            files.extend(Path(d) / n for n in sorted(names))
+            if len(files) > budget[0]:
+                return False
+    else:
+        h.update(b"missing\0" + str(root).encode() + b"\0")
+        return True
+    for p in files:
+        try:
+            size = p.stat().st_size
+            budget[0] -= 1
+            budget[1] -= size
+            if budget[0] < 0 or budget[1] < 0:
+                return False
+            h.update(p.relative_to(root).as_posix().encode() + b"\0")
+            h.update(hashlib.sha256(p.read_bytes()).digest())
+        except OSError:
+            return False
+    return True
+
+
+def verdict_key(args: Sequence[str], folders: Sequence[Path]) -> str | None:
+    """The key of a load check run with command-line `args` that reads the files under
+    `folders`; None when they are too big to hash (no caching)."""
+    h = hashlib.sha256(f"wind-factory load check {FORMAT}\0{_jsbsim_identity()}\0".encode())
+    h.update("\0".join(args).encode() + b"\0")
+    budget = [MAX_FILES, MAX_BYTES]
+    for folder in folders:
+        h.update(b"\1" + str(folder).encode() + b"\0")
+        if not _hash_tree(h, Path(folder), budget):
+            return None
+    return h.hexdigest()
+
+
+def _read() -> dict[str, dict]:
+    try:
+        doc = json.loads(cache_path().read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    ok = doc.get("ok") if isinstance(doc, dict) and doc.get("format") == FORMAT else None
+    return ok if isinstance(ok, dict) else {}
+
+
+def known_to_load(key: str | None) -> bool:
+    """True when `key`'s check passed before (a well-formed entry in the cache file)."""
+    if key is None:
+        return False
+    entry = _read().get(key)
+    return isinstance(entry, dict) and entry.get("verdict") == "loads"
+
+
+def remember_loads(key: str | None, aircraft: str) -> None:
+    """Record that the check of `key` passed (best effort: an unwritable cache is skipped)."""
+    if key is None:
+        return
+    entries = _read()
+    entries.pop(key, None)
+    entries[key] = {"verdict": "loads", "aircraft": aircraft,
+                    "checked_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
+    keep = dict(list(entries.items())[-MAX_ENTRIES:])
+    path = cache_path()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(path, json.dumps({"format": FORMAT, "ok": keep}, indent=1, sort_keys=False))
+    except OSError:
+        pass

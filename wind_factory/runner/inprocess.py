@@ -1,0 +1,66 @@
+"""The in-process runner: one worker, this process (the runner contract: `seam`).
+
+What a build with one local worker gets (`make_runner('multiprocessing', workers=1)`): the
+tasks run here, one after the other, on one state built once (``job.worker_state()``), so a
+small job does not pay for a spawned interpreter (about a second of imports, measured in
+benchmarks/bench_startup.py). The results are those of a one-process pool: the same job
+code on the same state, in the same order.
+
+What it gives up, documented here: a task that crashes the interpreter (a JSBSim abort)
+ends the run instead of being redone on a fresh process; the results already handed to
+``on_result`` are kept (the factory's parts: ``--resume`` finishes the build). The fault
+hook of `seam` (``WIND_FACTORY_FAULT_KILL_CHUNK``) does not fire here: there is no worker
+to kill but the client. A task that raises is a `BuildFailed`, as in the pool.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Iterable
+
+from ..errors import BuildFailed
+from .pool import deferred_signals
+from .seam import OnResult, ProgressSink, TaskJob
+
+
+class InProcessRunner:
+    """Tasks one after the other in this process, on one reused worker state."""
+
+    name = "multiprocessing"   # what the user asked for: one local worker
+    workers = 1
+
+    def open(self) -> None:
+        """Nothing to start."""
+
+    def close(self) -> None:
+        """Nothing left running."""
+
+    def describe(self) -> str:
+        return "1 worker (this process)"
+
+    def run(self, job: TaskJob, task_ids: Iterable[int], *, on_result: OnResult,
+            progress: ProgressSink, scratch_dir: str | Path) -> int:
+        """Run `task_ids` in order; returns 0 (no worker is ever restarted)."""
+        todo = sorted(set(task_ids))
+        if not todo:
+            return 0
+        try:
+            state = job.worker_state()
+        except Exception as e:  # as a pool whose worker cannot build its state
+            msg = " ".join(str(e).split())
+            raise BuildFailed(f"the {job.state_name} does not build: {type(e).__name__}: {msg}") from e
+        for task_id in todo:
+            def report(done: int, extra: int, task_id: int = task_id) -> None:
+                progress.set(task_id, done, extra)
+                progress.refresh()
+            try:
+                result = job.run_task(state, task_id, report)
+            except Exception as e:  # a bug in the solver or the job: stop, as the pool does
+                msg = " ".join(str(e).split())
+                raise BuildFailed(f"{job.task_name} {task_id} failed in a worker: "
+                                  f"{type(e).__name__}: {msg}") from e
+            with deferred_signals():  # a Ctrl-C waits until the result is on disk
+                on_result(task_id, result)
+                progress.set(task_id, *job.result_progress(result))
+            progress.refresh()
+        return 0
