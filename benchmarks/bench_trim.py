@@ -4,14 +4,27 @@ do_simple_trim (the library's own speed: IC ground velocity, wind in the gusts, 
 
     python benchmarks/bench_trim.py [--n 300] [--n-batched 20000] [--fidelity both|full|paper]
 
-Targets (issue 15): in-house batched >= 100,000 trims/s per core; in-house single-spec
-root-finder >= 1,000 trims/s; JSBSim root-finder >= 5x the bare loop at the full level (the
-default build's). Also printed: the JSBSim root-finder's evaluations per trim (run_ic + one
+Targets (issues 15, 23): in-house batched >= 100,000 trims/s per core; in-house single-spec
+root-finder >= 1,000 trims/s; JSBSim root-finder >= 10x the plain mode-1 loop on sideslip
+specs at the full level (the default build's; issue 15's was 5x the alternating loop).
+Also printed: the JSBSim root-finder's evaluations per trim (run_ic + one
 frozen pass each) and finite-difference Jacobians.
 
 Measured (issue 15, 2 shared cores, another job on the second): full level root 942-1006/s
 = 5.46-5.79x the bare loop (172-176/s), paper level 1022-1064/s = 7.8-8.2x; in-house root
 1511-1601/s; in-house batched 57,000-63,000/s (target missed). Before: 129/s = 0.71x.
+
+References, per lateral mode (issue 23), measured in the same run on the same specs:
+- sideslip specs: a plain ``simulation/do_simple_trim = 1`` loop (`plain_trim_loop`, mode 1,
+  full trim, as a user would write it: IC ground velocity, wind in the gusts, trim). This is
+  the reference the issue's goals are against.
+- crab specs: JSBSim has no crab trim; the closest is mode 5 (turn) with ``ic/phi`` = 0,
+  which gives beta = 0 and wings level (docs/jsbsim-behaviour.md), the mode the 'jsbsim'
+  method uses for crab specs: a plain mode-5 loop on the crab specs.
+- both together: the alternating mode-1 / mode-5 loop on the mixed specs (`bare_jsbsim_loop`,
+  the reference of issues 15-22).
+Every JSBSim method is timed on the sideslip specs, on the crab specs and on the mixed
+specs, and its ratio to each reference is printed beside it.
 """
 
 import argparse
@@ -29,19 +42,40 @@ from wind_factory.trim import make_solver  # noqa: E402
 from wind_factory.trim.crosscheck import crosscheck_specs  # noqa: E402
 
 
-def bare_jsbsim_loop(specs, model):
-    """JSBSim's own trim with nothing of ours around it but the wind set-up."""
+def _set_ic(fdm, s) -> None:
+    G, _ = ground_velocity_ned(s.airspeed_mps, s.gamma_rad, s.track_rad, s.wind)
+    fdm[P.ic_h.name] = s.altitude_m / FT_TO_M
+    fdm[P.ic_psi.name] = s.track_rad
+    fdm[P.ic_phi.name] = 0.0
+    fdm[P.ic_vn.name], fdm[P.ic_ve.name], fdm[P.ic_vd.name] = (G / FT_TO_M).tolist()
+    fdm[P.gust_n.name], fdm[P.gust_e.name], fdm[P.gust_d.name] = (s.wind / FT_TO_M).tolist()
+    fdm.run_ic()
+
+
+def plain_trim_loop(specs, model, mode):
+    """JSBSim's own trim in one `mode` for every spec, nothing of ours around it but the
+    wind set-up: (seconds, trims JSBSim reported as done)."""
     fdm = open_fdm(model)
     ok = 0
     t0 = time.perf_counter()
     for s in specs:
-        G, gs = ground_velocity_ned(s.airspeed_mps, s.gamma_rad, s.track_rad, s.wind)
-        fdm[P.ic_h.name] = s.altitude_m / FT_TO_M
-        fdm[P.ic_psi.name] = s.track_rad
-        fdm[P.ic_phi.name] = 0.0
-        fdm[P.ic_vn.name], fdm[P.ic_ve.name], fdm[P.ic_vd.name] = (G / FT_TO_M).tolist()
-        fdm[P.gust_n.name], fdm[P.gust_e.name], fdm[P.gust_d.name] = (s.wind / FT_TO_M).tolist()
-        fdm.run_ic()
+        _set_ic(fdm, s)
+        try:
+            fdm[P.trim_mode.name] = mode
+            ok += 1
+        except RuntimeError:
+            pass
+    return time.perf_counter() - t0, ok
+
+
+def bare_jsbsim_loop(specs, model):
+    """JSBSim's own trim with nothing of ours around it but the wind set-up: mode 1 on
+    sideslip specs, mode 5 (phi = 0) on crab specs, in the specs' order."""
+    fdm = open_fdm(model)
+    ok = 0
+    t0 = time.perf_counter()
+    for s in specs:
+        _set_ic(fdm, s)
         try:
             fdm[P.trim_mode.name] = 1 if s.lateral == "sideslip" else 5
             ok += 1
@@ -71,22 +105,36 @@ def main():
     print(f"{'inhouse-root':24s} {r_root[0]:10.0f} {r_root[1]:10.3f}   target >= 1000")
     r_slsqp = rate(make_solver(backend="inhouse", method="slsqp"), specs[: max(20, args.n // 5)])
     print(f"{'inhouse-slsqp':24s} {r_slsqp[0]:10.0f} {r_slsqp[1]:10.3f}")
+    sides = [sp for sp in specs if sp.lateral == "sideslip"]
+    crabs = [sp for sp in specs if sp.lateral == "crab"]
     for fidelity in (("full", "paper") if args.fidelity == "both" else (args.fidelity,)):
         model = "maraal_paper" if fidelity == "paper" else "maraal"
-        dt_bare, ok_bare = bare_jsbsim_loop(specs, model)
-        bare = len(specs) / dt_bare
-        print(f"-- JSBSim, {fidelity} level")
-        print(f"{'bare do_simple_trim':24s} {bare:10.0f} {ok_bare / len(specs):10.3f}   (reference)")
+        refs = {}
+        for what, sp, mode in (("sideslip", sides, 1), ("crab", crabs, 5), ("mixed", specs, None)):
+            dt, ok = bare_jsbsim_loop(sp, model) if mode is None else plain_trim_loop(sp, model, mode)
+            refs[what] = (len(sp) / dt, ok / len(sp))
+        print(f"-- JSBSim, {fidelity} level: references (JSBSim's own do_simple_trim, bare loops)")
+        print(f"{'plain mode 1, sideslip':24s} {refs['sideslip'][0]:10.0f} {refs['sideslip'][1]:10.3f}"
+              f"   (the goals' reference)")
+        print(f"{'plain mode 5, crab':24s} {refs['crab'][0]:10.0f} {refs['crab'][1]:10.3f}"
+              f"   (closest JSBSim mode to a crab: turn, phi = 0)")
+        print(f"{'alternating 1/5, mixed':24s} {refs['mixed'][0]:10.0f} {refs['mixed'][1]:10.3f}"
+              f"   (issues 15-22's bare loop)")
+        print(f"{'':24s} {'sideslip':>17s} {'crab':>17s} {'mixed':>17s}   ratio to its reference")
         for method in ("jsbsim", "root"):
             solver = make_solver(backend="jsbsim", fidelity=fidelity, method=method)
-            r = rate(solver, specs)
+            cells, ratios = [], []
+            for what, sp in (("sideslip", sides), ("crab", crabs), ("mixed", specs)):
+                r = rate(solver, sp)
+                cells.append(f"{r[0]:7.0f}/s {r[1]:6.3f}c")
+                ratios.append(f"{r[0] / refs[what][0]:5.2f}x")
             extra = ""
             if method == "root":
                 c = solver._counts
-                extra = (f"   target >= 5.0   ({c['evaluations'] / max(c['trims'], 1):.1f} evaluations and "
-                         f"{c['fd_jacobians'] / max(c['trims'], 1):.2f} FD Jacobians a trim)")
-            print(f"{'jsbsim-' + method:24s} {r[0]:10.0f} {r[1]:10.3f}   ratio to bare loop {r[0] / bare:.2f}" + extra)
-
+                extra = (f"   target >= 10x plain mode 1 ({c['evaluations'] / max(c['trims'], 1):.1f} "
+                         f"evaluations and {c['fd_jacobians'] / max(c['trims'], 1):.2f} FD Jacobians a trim)")
+            print(f"{'jsbsim-' + method:24s} " + " ".join(f"{x:>17s}" for x in cells)
+                  + "   " + " ".join(ratios) + extra)
 
 if __name__ == "__main__":
     main()

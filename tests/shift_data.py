@@ -10,36 +10,14 @@ import polars as pl
 from wind_factory import dataset as ds
 
 
-class InProcessEngine:
-    """The factory's runner seam (`wind_factory.runner.seam.Runner`) run in this
-    process: the job's own tasks, none of the workers' start-up (~1-2 s a build on a busy
-    machine, and these tests build 40+ small datasets)."""
-
-    name = "in-process (tests)"
-
-    def open(self) -> None:
-        pass
-
-    def close(self) -> None:
-        pass
-
-    def describe(self) -> str:
-        return "the test process"
-
-    def run(self, job, task_ids, *, on_result, progress, scratch_dir) -> int:
-        state = job.worker_state()
-        for t in sorted(task_ids):
-            on_result(t, job.run_task(state, t))
-        return 0
-
-
 def build_inhouse(path: Path, *, samples: int, seed: int) -> Path:
     from wind_factory.factory import BuildConfig, build_dataset
 
     chunk = min(samples, 5000)
+    # one worker: solved in this process (`wind_factory.runner.InProcessRunner`), none of a
+    # worker's start-up (~1-2 s a build on a busy machine; these tests build 40+ small datasets)
     build_dataset(BuildConfig(samples=samples, seed=seed, workers=1, backend="inhouse", fidelity="paper",
-                              method="batched", chunk_size=chunk, batch_size=chunk), path, progress=False,
-                  runner=InProcessEngine())
+                              method="batched", chunk_size=chunk, batch_size=chunk), path, progress=False)
     return path
 
 
