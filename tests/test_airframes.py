@@ -36,6 +36,7 @@ def built(request, tmp_path_factory):
     return name, rep
 
 
+@pytest.mark.slow
 def test_dataset_at_the_default_envelope_converges_and_rechecks(built):
     name, rep = built
     df = ds.read_dataset(rep.out)

@@ -73,6 +73,7 @@ def test_onnx_metadata(exported):
     assert meta["output_columns"] == list(OUTPUT_COLUMNS)
 
 
+@pytest.mark.slow
 def test_torchscript_in_fresh_process(exported, tmp_path):
     model, _, pt_path = exported
     x = _raw_inputs(500, seed=3)

@@ -130,6 +130,7 @@ def test_export_matches_eager_and_says_its_columns(frame, outputs, tmp_path):
         assert np.abs(em.predict(x[:1]) - ref[:1]).max() < 5e-5
 
 
+@pytest.mark.slow
 def test_train_autopilot_noise_then_predict_by_column_name(tmp_path, capsys):
     data = tmp_path / "trims.parquet"
     make_synthetic_trims(600, seed=4, failed_fraction=0.0).write_parquet(data)

@@ -150,6 +150,7 @@ def run_dir(trims, tmp_path_factory) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_run_outputs(run_dir, trims):
     metrics = json.loads((run_dir / "metrics.json").read_text())
     for key in ("rmse_mps", "mae_mps"):
@@ -172,6 +173,7 @@ def test_run_outputs(run_dir, trims):
     assert all(np.isfinite(h["train_mse"]) and np.isfinite(h["val_mse"]) for h in history)
 
 
+@pytest.mark.slow
 def test_run_figures(run_dir):
     pytest.importorskip("matplotlib")
     for name in ("fig4_mse.png", "fig5_estimated_vs_actual.png", "scatter_pred_vs_true.png"):
@@ -179,6 +181,7 @@ def test_run_figures(run_dir):
         assert data[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow
 def test_checkpoint_reproduces_test_metrics(run_dir, trims):
     model, ckpt = load_checkpoint(run_dir / "ckpt.pt")
     assert ckpt["arch"] == "cnn" and ckpt["model_args"]["outputs"] == "per-component"
@@ -258,6 +261,7 @@ def test_not_a_table(tmp_path, capsys):
     _one_line_error(capsys)
 
 
+@pytest.mark.slow
 def test_script_exit_code_without_traceback(tmp_path):
     proc = subprocess.run([sys.executable, str(REPO / "scripts" / "train_cnn.py"), "--data",
                            str(tmp_path / "missing.parquet"), "--out", str(tmp_path / "run")],

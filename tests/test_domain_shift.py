@@ -41,6 +41,7 @@ def data(tmp_path_factory):
 
 # --------------------------------------------------------------------------- sanity
 
+@pytest.mark.slow
 def test_same_source_different_seeds_is_not_flagged(data, tmp_path, capsys):
     out = tmp_path / "null"
     rc, stdout, err = run_cli(capsys, "--a", data["s0"], "--b", data["s1"], "--unpaired",
@@ -60,6 +61,7 @@ def test_same_source_different_seeds_is_not_flagged(data, tmp_path, capsys):
     assert (out / "report.md").is_file() and (out / "fig_marginals.png").is_file()
 
 
+@pytest.mark.slow
 def test_injected_throttle_shift_is_flagged_and_blamed_paired(data, tmp_path, capsys):
     out = tmp_path / "thr"
     rc, stdout, err = run_cli(capsys, "--a", data["s0"], "--b", data["thr"], "--skip-training",
@@ -93,6 +95,7 @@ def test_injected_throttle_shift_is_flagged_and_blamed_paired(data, tmp_path, ca
         assert not ks[f]["significant"]
 
 
+@pytest.mark.slow
 def test_injected_throttle_shift_unpaired_statistics_only_is_below_the_minimum_effect(data, tmp_path, capsys):
     # unpaired and without the CNN only the marginals speak; a 5 % throttle gain moves
     # throttle by 0.09 sigma (KS D ~0.04, AUC ~0.53): significant perhaps, not material.
@@ -109,6 +112,7 @@ def test_injected_throttle_shift_unpaired_statistics_only_is_below_the_minimum_e
     assert "no shift detected" in stdout
 
 
+@pytest.mark.slow
 def test_auc_gate_fails_on_a_large_shift(data, tmp_path, capsys):
     # throttle x 1.5 is far outside the spread the winds give it: AUC well above 0.5
     df = ds.read_dataset(data["s0"])
@@ -125,6 +129,7 @@ def test_auc_gate_fails_on_a_large_shift(data, tmp_path, capsys):
 
 # --------------------------------------------------------------------------- cost
 
+@pytest.mark.slow
 def test_cost_table_attribution_and_ratio_gate(data, tmp_path, capsys):
     out = tmp_path / "cost"
     rc, stdout, err = run_cli(capsys, "--a", data["s0"], "--b", data["thr"], "--epochs", "20",
@@ -206,6 +211,7 @@ def test_script_wrapper_help():
     assert r.returncode == 0 and "--fail-if-auc-above" in r.stdout and "--unpaired" in r.stdout
 
 
+@pytest.mark.slow
 def test_cost_of_no_shift_and_unpaired_cost(data, tmp_path, capsys):
     # one dataset against itself: the two models are the same, the gap is 0, nothing to blame
     rc, stdout, err = run_cli(capsys, "--a", data["s0"], "--b", data["s0"], "--epochs", "2", "--cv-folds", "2",

@@ -96,6 +96,7 @@ def replay(row: dict, settings: dict, *, start: bool = True, blade_angle: bool =
     return acc, fdm[rpm], get(fdm, P.engine(0, "thrust-lbs"))
 
 
+@pytest.mark.slow
 def test_a_stored_pa28_trim_replays_in_plain_jsbsim(stored):
     df, meta = stored
     for row in _governed_rows(df):
@@ -107,6 +108,7 @@ def test_a_stored_pa28_trim_replays_in_plain_jsbsim(stored):
 
 
 @pytest.mark.parametrize("left_out", ["start", "blade_angle", "engine_state"])
+@pytest.mark.slow
 def test_the_replay_fails_without_the_engine_start_and_state(stored, left_out):
     """Without the start-up the engine does not run (today's complaint: it stalls); without
     the row's blade angle or the engine's steady state the thrust is another one."""
@@ -117,6 +119,7 @@ def test_the_replay_fails_without_the_engine_start_and_state(stored, left_out):
         assert rpm != pytest.approx(row["engine0_rpm"], rel=1e-6)
 
 
+@pytest.mark.slow
 def test_the_metadata_records_the_engine_settings_and_hashes_the_engine_files(stored):
     df, meta = stored
     eng = meta["engines"]

@@ -116,6 +116,7 @@ def test_spec_columns_do_not_depend_on_chunking(reference, tmp_path):
     assert ds.comparable(df).equals(ds.comparable(ref))
 
 
+@pytest.mark.slow
 def test_killed_worker_chunk_is_redone(reference, tmp_path, monkeypatch):
     _, _, ref = reference
     monkeypatch.setenv("WIND_FACTORY_FAULT_KILL_CHUNK", "3")
@@ -189,8 +190,8 @@ def test_zero_arg_factory_and_more_workers_than_chunks(tmp_path):
 
 def test_workers_that_cannot_build_a_solver_fail_the_build(tmp_path):
     out = tmp_path / "b.parquet"
-    with pytest.raises(BuildFailed, match="workers died"):  # two workers: a process pool
-        _build(out, workers=2, samples=14, solver_factory=fakes.make_broken_in_worker)
+    with pytest.raises(BuildFailed, match="workers died"):  # 2 workers: a pool (of 1 for 1 chunk)
+        _build(out, workers=2, samples=7, solver_factory=fakes.make_broken_in_worker)
     assert not out.exists() and parts_dir_for(out).exists()
 
 

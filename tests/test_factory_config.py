@@ -105,6 +105,7 @@ def test_the_cli_checks_the_aircraft_once_and_builds_what_the_config_says(tmp_pa
     assert meta["sampling"]["wind_h_max_mps"] == 3.0 and meta["sampling_source"]["overridden"] == ["wind_h_max_mps"]
 
 
+@pytest.mark.slow
 def test_config_and_its_plan_give_the_same_dataset(tmp_path):
     a = build_dataset(FAKE, tmp_path / "a.parquet", progress=False)
     b = build_dataset(FAKE.resolve(), tmp_path / "b.parquet", progress=False)

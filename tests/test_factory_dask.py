@@ -62,6 +62,7 @@ def fake_reference(tmp_path_factory):
     return _build(FAKE, tmp_path_factory.mktemp("ref") / "fake.parquet").out
 
 
+@pytest.mark.slow
 def test_inhouse_multiprocessing_localcluster_and_scheduler_pair_give_one_dataset(dask_pair,
                                                                                   tmp_path):
     mp = _build(INHOUSE, tmp_path / "mp.parquet")
@@ -77,6 +78,7 @@ def test_inhouse_multiprocessing_localcluster_and_scheduler_pair_give_one_datase
     assert strip(ds.read_metadata(mp.out)) == strip(ds.read_metadata(pair.out))
 
 
+@pytest.mark.slow
 def test_jsbsim_on_the_scheduler_pair_equals_multiprocessing(dask_pair, tmp_path):
     """JSBSim (the default backend) on remote workers: each finds the aircraft itself. The
     default solver scope, one solver reused per worker: every trim starts from the canonical
@@ -90,6 +92,7 @@ def test_jsbsim_on_the_scheduler_pair_equals_multiprocessing(dask_pair, tmp_path
     assert ds.read_dataset(pair.out)["converged"].sum() >= 18
 
 
+@pytest.mark.slow
 def test_worker_killed_by_the_fault_hook_on_a_localcluster(fake_reference, tmp_path, monkeypatch):
     """The Dask runner counts the chunks that ran again: chunk 3, and any chunk the killed
     worker had finished whose result the client had not fetched yet (it lived in that
@@ -102,6 +105,7 @@ def test_worker_killed_by_the_fault_hook_on_a_localcluster(fake_reference, tmp_p
     assert _same(rep.out, fake_reference)
 
 
+@pytest.mark.slow
 def test_worker_process_killed_by_the_test_mid_build(dask_pair, tmp_path):
     """A `dask worker` process SIGKILLed while it runs a chunk: the scheduler gives the chunk
     to another worker (the nanny restarts the dead one); nothing lost or doubled."""
@@ -141,6 +145,7 @@ def test_worker_process_killed_by_the_test_mid_build(dask_pair, tmp_path):
         c.wait_for_workers(2, timeout=STARTUP_S)
 
 
+@pytest.mark.slow
 def test_a_chunk_that_raises_fails_the_build_keeping_parts(dask_pair, tmp_path):
     out = tmp_path / "c.parquet"
     with pytest.raises(BuildFailed, match="chunk 0 failed in a worker: RuntimeError: solver "
@@ -153,6 +158,7 @@ def test_a_chunk_that_raises_fails_the_build_keeping_parts(dask_pair, tmp_path):
                        solver_factory=fakes.make_broken_in_worker), tmp_path / "b.parquet")
 
 
+@pytest.mark.slow
 def test_unreachable_or_empty_scheduler_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys):
     from distributed import LocalCluster
     out = tmp_path / "sub" / "x.parquet"
@@ -178,6 +184,7 @@ def test_unreachable_or_empty_scheduler_is_one_line_exit_2_and_writes_nothing(tm
     assert "needs runner 'dask'" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_interrupted_dask_build_resumes_with_multiprocessing(tmp_path, processes):
     """The command line on a LocalCluster, SIGTERMed once some chunks are written: exit 143,
     finished parts kept, every process it started gone; --resume with the other runner
@@ -211,6 +218,7 @@ def test_interrupted_dask_build_resumes_with_multiprocessing(tmp_path, processes
     assert _same(out, ref.out) and not parts.exists()
 
 
+@pytest.mark.slow
 def test_interrupted_multiprocessing_build_resumes_on_the_scheduler_pair(fake_reference, dask_pair,
                                                                          tmp_path, monkeypatch):
     out = tmp_path / "r.parquet"

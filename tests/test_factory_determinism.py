@@ -24,6 +24,8 @@ import pytest
 from wind_factory import dataset as ds
 from wind_factory.factory import BuildConfig, build_dataset
 
+pytestmark = pytest.mark.slow  # 13 JSBSim builds of 4,000 trims
+
 SAMPLES = 4000
 CHUNK = 250
 SEED = 31

@@ -38,6 +38,7 @@ def two_workers(inhouse_solver, tmp_path_factory):
     return p
 
 
+@pytest.mark.slow
 def test_inhouse_dataset_is_sane(two_workers):
     df = ds.read_dataset(two_workers)
     assert df.height == N and df["sample_id"].to_list() == list(range(N))
@@ -56,6 +57,7 @@ def test_inhouse_dataset_is_sane(two_workers):
     assert m["method"] == "batched" and set(df["method"]) == {"inhouse-batched"} and not math.isnan(df["solve_time_s"].sum())
 
 
+@pytest.mark.slow
 def test_inhouse_one_worker_equals_two_workers_and_the_solver_in_process(two_workers, inhouse_solver,
                                                                          tmp_path):
     # the backend's own fidelity is the default: no fidelity given
@@ -90,6 +92,7 @@ def _jsbsim_build(path, **config):
     return ds.read_dataset(build_dataset(replace(JSBSIM, **config), path, progress=False).out)
 
 
+@pytest.mark.slow
 def test_jsbsim_chunk_scope_one_worker_equals_two_workers(jsbsim_solver, tmp_path):
     a = _jsbsim_build(tmp_path / "j1.parquet", workers=1, solver_scope="chunk")
     b = _jsbsim_build(tmp_path / "j2.parquet", workers=2, solver_scope="chunk")
@@ -98,6 +101,7 @@ def test_jsbsim_chunk_scope_one_worker_equals_two_workers(jsbsim_solver, tmp_pat
 
 
 @pytest.mark.parametrize("method", ["root", "jsbsim"])
+@pytest.mark.slow
 def test_jsbsim_worker_scope_one_worker_equals_two_workers(jsbsim_solver, tmp_path, method):
     # one solver reused per worker, different chunking: a trim depends on its spec alone
     a = _jsbsim_build(tmp_path / "j1.parquet", workers=1, method=method, chunk_size=24)

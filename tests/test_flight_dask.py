@@ -57,6 +57,7 @@ def _bytes(paths):
     return [p.read_bytes() for p in paths]
 
 
+@pytest.mark.slow
 def test_two_processes_and_a_killed_one_write_the_same_files(reference, tmp_path, monkeypatch):
     assert _bytes(fly_many(CONFIGS, tmp_path / "w2", workers=2)) == reference
     monkeypatch.setenv("WIND_FACTORY_FAULT_KILL_CHUNK", "2")
@@ -67,6 +68,7 @@ def test_two_processes_and_a_killed_one_write_the_same_files(reference, tmp_path
     assert rep.restarts == 1 and _bytes(rep.paths) == reference
 
 
+@pytest.mark.slow
 def test_a_localcluster_writes_the_same_files(reference, tmp_path):
     with DaskRunner(workers=2) as eng:
         rep = fly_to(CONFIGS, {c.flight_id: tmp_path / f"{c.flight_id}.parquet" for c in CONFIGS}, runner=eng)
@@ -74,6 +76,7 @@ def test_a_localcluster_writes_the_same_files(reference, tmp_path):
     assert rep.restarts == 0 and _bytes(rep.paths) == reference
 
 
+@pytest.mark.slow
 def test_the_command_line_on_a_scheduler_pair_with_a_killed_worker(reference, faulty_pair, tmp_path, capsys):
     """The README's cluster example: same files as one worker here, though the worker flying
     flight 1 was SIGKILLed half-way through it (the scheduler gave the flight to another)."""
@@ -97,6 +100,7 @@ def _mission_file(tmp_path):
     return p
 
 
+@pytest.mark.slow
 def test_unreachable_scheduler_is_one_line_exit_2_nothing_written(tmp_path, capsys):
     nobody = f"tcp://127.0.0.1:{free_port()}"
     for flights, out in (("2", tmp_path / "sub" / "many"), ("1", tmp_path / "sub" / "one.parquet")):

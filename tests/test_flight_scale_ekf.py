@@ -61,6 +61,7 @@ def test_converges_with_noise_within_its_sigma():
     assert np.all(np.abs(err) < [0.5, 0.5, 0.01])
 
 
+@pytest.mark.slow
 def test_scale_clamp_at_defaults_fails_a_pitot_reading_25_percent_high():
     """PX4's sanity check constrains the scale to [0.7, 1.2]: a pitot reading 25 % high is
     out of reach at its defaults (the scale sticks at 1.2 and the wind absorbs the rest), and

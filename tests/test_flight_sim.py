@@ -106,6 +106,7 @@ def test_same_seed_same_log_different_seed_different(sim, turbulent):
     assert not np.allclose(df["true_wind_n_mps"].to_numpy(), other["true_wind_n_mps"].to_numpy())
 
 
+@pytest.mark.slow
 def test_workers_give_the_same_files(tmp_path):
     """Flight k depends only on the seed and k: 1 worker and 2 workers write identical bytes."""
     mission = build_mission([{"track_deg": 0, "airspeed_mps": 25, "altitude_m": 150, "duration_s": 6}])

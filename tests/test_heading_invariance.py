@@ -73,6 +73,7 @@ def _errors(test: pl.DataFrame, model, columns) -> np.ndarray:
     return predict_mps(model, test.select(columns).to_numpy()) - test.select(WIND).to_numpy()
 
 
+@pytest.mark.slow
 def test_autopilot_heading_frame_is_heading_invariant(data, trained):
     _, _, test = data
     model, ckpt = trained["autopilot"]
@@ -82,6 +83,7 @@ def test_autopilot_heading_frame_is_heading_invariant(data, trained):
     assert horizontal_rmse(err) < 1.0   # and it is an estimator, not a constant (mean: ~4 m/s)
 
 
+@pytest.mark.slow
 def test_paper_inputs_fail_the_check(data, trained):
     """Trained at one heading, the paper's inputs (no heading) give a good estimate near
     that heading and none elsewhere: the check must fail."""

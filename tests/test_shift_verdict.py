@@ -57,6 +57,7 @@ def null_run(sets, tmp_path_factory):
 
 # --------------------------------------------------------------------------- item 7
 
+@pytest.mark.slow
 def test_the_reported_pair_is_significant_but_not_a_shift(null_run):
     rc, stdout, err, out = null_run
     assert rc == 0, err  # --fail-if-shifted passes: no shift
@@ -93,6 +94,7 @@ def _ratio_flag(model, a_path, b_path, gain=1.0):
     return cost_criterion(t.ratio, t.pvalue, th, th.alpha / 3), t  # 3 criteria: KS, classifier, cost
 
 
+@pytest.mark.slow
 def test_same_distribution_pairs_are_flagged_at_most_once_in_twenty(seeds, null_run, tmp_path):
     """20 disjoint pairs of seeds (404, 405), (406, 407), ...: the statistics through the whole pipeline (KS, classifier, the
     verdict without training, so at alpha / 2 where a trained run would use alpha / 3), and
@@ -120,6 +122,7 @@ def test_same_distribution_pairs_are_flagged_at_most_once_in_twenty(seeds, null_
     assert thr_flagged >= PAIRS // 2, thr_flagged
 
 
+@pytest.mark.slow
 def test_five_percent_throttle_gain_is_a_shift_the_auc_gate_misses(sets, tmp_path, capsys):
     a, b = sets[404], sets["404x1.05"]
     base = ["--a", a, "--b", b, "--skip-training", "--no-figures"]
@@ -138,6 +141,7 @@ def test_five_percent_throttle_gain_is_a_shift_the_auc_gate_misses(sets, tmp_pat
         "option": "--fail-if-shifted", "what": "verdict", "threshold": None, "value": True, "failed": True}
 
 
+@pytest.mark.slow
 def test_fail_if_shifted_on_the_cost_alone_unpaired(sets, null_run, tmp_path, capsys):
     """Unpaired, the 5 % throttle error is below every distribution floor (0.09 sigma of
     throttle); the CNN trained on A pays for it, and the gate trips on that."""
