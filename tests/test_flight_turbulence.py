@@ -46,6 +46,7 @@ def integral_time(x: np.ndarray) -> float:
     return -DT / np.log(r1)
 
 
+@pytest.mark.slow
 def test_intensity_matches_mil_f_8785c(light):
     ref = dryden_low_altitude(H, setting("light").w20_mps)
     sig = light.std(axis=0)
@@ -55,6 +56,7 @@ def test_intensity_matches_mil_f_8785c(light):
     assert abs(light.mean(axis=0)).max() < 0.3       # zero mean (Culp's model is not)
 
 
+@pytest.mark.slow
 def test_integral_scales_match_mil_f_8785c(light):
     ref = dryden_low_altitude(H, setting("light").w20_mps).integral_time_s(V)
     tau = [integral_time(light[:, k]) for k in range(3)]
