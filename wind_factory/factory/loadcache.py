@@ -36,11 +36,14 @@ MAX_FILES = 5000
 MAX_BYTES = 64 << 20
 
 
-def cache_path() -> Path:
+def cache_path() -> Path | None:
     """Where the verdicts live (the XDG base directory rule: an absolute $XDG_CACHE_HOME,
-    else ~/.cache)."""
+    else ~/.cache); None when there is no home folder to put it in (no caching)."""
     xdg = os.environ.get("XDG_CACHE_HOME", "")
-    base = Path(xdg) if xdg and os.path.isabs(xdg) else Path.home() / ".cache"
+    try:
+        base = Path(xdg) if xdg and os.path.isabs(xdg) else Path.home() / ".cache"
+    except RuntimeError:  # no $HOME and no password entry
+        return None
     return base / "wind-factory" / CACHE_FILE
 
 
@@ -97,8 +100,9 @@ def verdict_key(args: Sequence[str], folders: Sequence[Path]) -> str | None:
 
 
 def _read() -> dict[str, dict]:
+    path = cache_path()
     try:
-        doc = json.loads(cache_path().read_text(encoding="utf-8"))
+        doc = json.loads(path.read_text(encoding="utf-8")) if path is not None else None
     except (OSError, ValueError):
         return {}
     ok = doc.get("ok") if isinstance(doc, dict) and doc.get("format") == FORMAT else None
@@ -123,6 +127,8 @@ def remember_loads(key: str | None, aircraft: str) -> None:
                     "checked_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
     keep = dict(list(entries.items())[-MAX_ENTRIES:])
     path = cache_path()
+    if path is None:
+        return
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         atomic_write_text(path, json.dumps({"format": FORMAT, "ok": keep}, indent=1, sort_keys=False))
