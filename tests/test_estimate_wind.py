@@ -36,6 +36,7 @@ def unseen_logs(tmp_path_factory):
     return d
 
 
+@pytest.mark.slow
 def test_baselines_calm_noise_free(logs, tmp_path):
     """Calm air, no noise: the pieces' total wind is the steady wind; the wind triangle's
     horizontal error is V (1 - cos alpha) plus the small sideslip of a coordinated flight
@@ -61,6 +62,7 @@ def test_baselines_calm_noise_free(logs, tmp_path):
     assert (out / "wind.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_train_and_use_a_windowed_model(logs, unseen_logs, tmp_path):
     run = tmp_path / "run"
     assert train_main(["--flights", str(logs), "--out", str(run), "--epochs", "2", "--val-fraction", "0.25",
@@ -118,6 +120,7 @@ def test_a_real_ground_log_has_no_steady_segment(tmp_path, capsys):
     assert "no steady segment" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_a_trim_model_is_fed_its_columns_by_name(logs, tmp_path):
     """Any exported trim model (here the paper's Table 2 network, untrained: what matters is
     the plumbing) gets its metadata's input_columns from the log per sample; the method

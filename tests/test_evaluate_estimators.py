@@ -42,6 +42,7 @@ def run(tmp_path_factory):
     return data, out, rep
 
 
+@pytest.mark.slow
 def test_report_shape_and_figures(run):
     _, _, rep = run
     r = json.loads((rep / "report.json").read_text())

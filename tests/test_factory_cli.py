@@ -163,6 +163,7 @@ def _wait_for_part(parts: Path, proc: subprocess.Popen, timeout=60.0):
     raise AssertionError("no part appeared")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 def test_signal_then_resume_equals_an_undisturbed_run(tmp_path, sig):
     args = ["--samples", "120", "--chunk-size", "6", "--workers", "2", "--no-progress", *FAKE]
@@ -202,6 +203,7 @@ def test_signal_then_resume_equals_an_undisturbed_run(tmp_path, sig):
     assert ds.comparable(a).equals(ds.comparable(b))
 
 
+@pytest.mark.slow
 def test_worker_kill_via_cli_equals_undisturbed_run(tmp_path):
     args = ["--samples", "48", "--chunk-size", "6", "--workers", "2", "--no-progress", *FAKE]
     ref = _cli([*args, "--out", "ref.parquet"], tmp_path)

@@ -32,6 +32,7 @@ def paths(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_report_sections(paths, tmp_path, capsys):
     out = tmp_path / "rep"
     args = [f"--{k.replace('_', '-')}={v}" for k, v in paths.items()]
