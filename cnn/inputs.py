@@ -13,6 +13,11 @@
                               estimated without an airspeed sensor)
 ``autopilot_no_heading``      the same without a magnetometer heading: only the GNSS track
                               orients the estimate
+``autopilot_turning``         ``autopilot`` plus the gyro body rates p, q, r (PX4
+                              ``vehicle_angular_velocity``, ArduPilot IMU): in a steady
+                              coordinated turn they are omega (-sin theta, sin phi cos theta,
+                              cos phi cos theta), 0 on a straight trim; for a trim CNN trained
+                              on straight and turning trims (``--lateral coordinated``)
 ============================  =============================================================
 
 The controls are the deflection columns ``*_rad`` (command x nominal gain: what the
@@ -48,6 +53,7 @@ DEFAULT_INPUT_SET = "paper"
 _CONTROLS = ("elevator_rad", "aileron_rad", "rudder_rad", "throttle")
 _AUTOPILOT = ("airspeed_mps", "v_n_mps", "v_e_mps", "v_d_mps", "phi_rad", "theta_rad", "psi_rad",
               "altitude_m", *_CONTROLS)
+_RATES = ("p_radps", "q_radps", "r_radps")
 
 
 class InputSetError(InputError):
@@ -77,6 +83,8 @@ INPUT_SETS: dict[str, InputSet] = {s.name: s for s in (
              "autopilot without an airspeed sensor"),
     InputSet("autopilot_no_heading", tuple(c for c in _AUTOPILOT if c != "psi_rad"), "track",
              "autopilot without a magnetometer heading (GNSS track only)"),
+    InputSet("autopilot_turning", _AUTOPILOT + _RATES, "heading",
+             "autopilot plus the gyro body rates p, q, r (straight and turning trims)"),
 )}
 
 

@@ -453,7 +453,8 @@ def parse_args(argv: Sequence[str] | None = None) -> TrainConfig:
     p.add_argument("--inputs", choices=sorted(INPUT_SETS), default=DEFAULT_INPUT_SET,
                    help="named input set (cnn.inputs): paper (default, the paper's 8), autopilot (what an "
                         "autopilot logs: TAS, GNSS velocity NED, attitude, heading, altitude, controls), "
-                        "autopilot_no_airspeed, autopilot_no_heading")
+                        "autopilot_no_airspeed, autopilot_no_heading, autopilot_turning (autopilot "
+                        "plus the gyro rates p, q, r)")
     p.add_argument("--frame", choices=FRAMES, default=None,
                    help="axes the network estimates the wind in (default: the input set's: ned for paper, "
                         "heading for autopilot, track without a heading); the model rotates back to NED")

@@ -1,6 +1,11 @@
 """Windows of flight logs for the windowed CNN (`cnn.windowed`): ``[inputs x n samples]``
 cut from the steady segments a log's detector finds, at the model's rate.
 
+Which pieces (``pieces``): ``straight`` (default) the straight steady segments
+(`segments.detect_flight`); ``all`` every piece `segments.detect_kinds` labels: straight
+segments, steady turns and orbits (training on flights that turn: loiter and survey
+missions, whose straight stretches are few or none).
+
 The log (50 Hz) is block-averaged down to the model's rate (10 Hz by default: each model
 sample is the mean of 5 log samples; headings through the mean of their sines and cosines),
 which is the anti-aliasing. A window lies entirely inside one detected segment. Its target
@@ -17,7 +22,7 @@ import polars as pl
 
 from cnn.windowed import WINDOW_COLUMNS
 from wind_factory.flight.log import flights
-from wind_factory.flight.segments import DetectorConfig, Segment, detect_flight
+from wind_factory.flight.segments import DetectorConfig, Segment, detect_flight, detect_kinds
 
 STEADY_WIND = ("true_wind_steady_n_mps", "true_wind_steady_e_mps", "true_wind_steady_d_mps")
 TOTAL_WIND = ("true_wind_n_mps", "true_wind_e_mps", "true_wind_d_mps")
@@ -25,6 +30,8 @@ TOTAL_WIND = ("true_wind_n_mps", "true_wind_e_mps", "true_wind_d_mps")
 #: turbulence: what its signals carry), or of the steady wind alone
 TARGETS = {"total": TOTAL_WIND, "steady": STEADY_WIND}
 DEFAULT_DETECTOR = DetectorConfig()
+#: which detected pieces windows are cut from (see the module docstring)
+PIECES = ("straight", "all")
 
 
 def log_rate_hz(f: pl.DataFrame) -> float:
@@ -61,9 +68,21 @@ class FlightWindows:
     k: int                           # log samples per model sample
 
 
+def detected_pieces(f: pl.DataFrame, detector: DetectorConfig = DEFAULT_DETECTOR,
+                    pieces: str = "straight") -> list[Segment]:
+    """The pieces of one flight windows are cut from (`PIECES`)."""
+    if pieces == "straight":
+        return detect_flight(f, detector)[0]
+    if pieces == "all":
+        return detect_kinds(f, detector)[0]
+    raise ValueError(f"unknown pieces {pieces!r} (known: {', '.join(PIECES)})")
+
+
 def prepare_flight(f: pl.DataFrame, model_rate_hz: float, segments: list[Segment] | None = None,
-                   detector: DetectorConfig = DEFAULT_DETECTOR, target: str = "total") -> FlightWindows:
-    """One flight (sorted by time) at the model rate, with its detected segments."""
+                   detector: DetectorConfig = DEFAULT_DETECTOR, target: str = "total",
+                   pieces: str = "straight") -> FlightWindows:
+    """One flight (sorted by time) at the model rate, with its detected segments (``segments``
+    given, or the detector's ``pieces``)."""
     k = block_factor(log_rate_hz(f), model_rate_hz)
     x = np.stack([f[c].to_numpy().astype(float) for c in WINDOW_COLUMNS])
     xd = decimate(x, k, angle_rows=(WINDOW_COLUMNS.index("psi_rad"),))
@@ -71,7 +90,7 @@ def prepare_flight(f: pl.DataFrame, model_rate_hz: float, segments: list[Segment
     if all(c in f.columns for c in TARGETS[target]):
         w = decimate(np.stack([f[c].to_numpy() for c in TARGETS[target]]), k).T
     if segments is None:
-        segments = detect_flight(f, detector)[0]
+        segments = detected_pieces(f, detector, pieces)
     # nearest model samples (a piece of 30 s stays 300 samples at 10 Hz; its edges move by
     # at most half a model sample, 0.05 s)
     spans = [(int(round(s.i_start / k)), min(xd.shape[1], int(round(s.i_end / k)))) for s in segments]
@@ -97,17 +116,19 @@ def windows(fw: FlightWindows, n: int, stride: int, spans: list[tuple[int, int]]
 
 
 def dataset(df: pl.DataFrame, model_rate_hz: float, n: int, stride: int,
-            detector: DetectorConfig = DEFAULT_DETECTOR,
-            target: str = "total") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Training windows of every flight of ``df``: (X, y, flight id per window)."""
+            detector: DetectorConfig = DEFAULT_DETECTOR, target: str = "total",
+            pieces: str = "straight") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Training windows of every flight of ``df`` inside its ``pieces``: (X, y, flight id per
+    window)."""
     X, Y, F = [], [], []
     for fid, f in flights(df):
-        fw = prepare_flight(f, model_rate_hz, detector=detector, target=target)
+        fw = prepare_flight(f, model_rate_hz, detector=detector, target=target, pieces=pieces)
         x, y, _ = windows(fw, n, stride)
         if len(x):
             X.append(x)
             Y.append(y)
             F.append(np.full(len(x), fid, dtype=np.int64))
     if not X:
-        raise ValueError("no window fits in the detected segments of these flights")
+        raise ValueError(f"no window fits in the detected {'segments' if pieces == 'straight' else 'pieces'} "
+                         "of these flights")
     return np.concatenate(X), np.concatenate(Y), np.concatenate(F)

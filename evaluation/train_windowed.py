@@ -9,7 +9,9 @@ lowest validation loss is kept); the test flights are other files altogether
 for the training logs at every epoch (seed noise_seed + epoch: augmentation; the
 per-flight biases would otherwise be learnt), and once, with its own seed, for
 validation. Windows
-come from the segments the detector finds in each noisy copy, as at estimation time.
+come from the segments the detector finds in each noisy copy, as at estimation time;
+``--pieces all`` takes them from every piece it labels (straight, turn, orbit:
+`flight_windows.PIECES`), for flights that turn (loiter, survey).
 
 Writes ``RUN/model.onnx`` (input ``inputs_si`` float32 [N, 12, n], output ``wind_ned_mps``
 [N, 3]; metadata key ``wind_factory``: kind 'windowed', input_columns, output_columns,
@@ -36,7 +38,7 @@ from wind_factory.fileio import atomic_path, atomic_write_text
 from wind_factory.flight.log import read_log
 from wind_factory.flight.noise import apply_noise, check_profile
 
-from .flight_windows import dataset
+from .flight_windows import PIECES, dataset
 
 ONNX_INPUT, ONNX_OUTPUT, METADATA_KEY = "inputs_si", "wind_ned_mps", "wind_factory"
 
@@ -151,6 +153,9 @@ def build_parser() -> Parser:
     p.add_argument("--stride-s", type=positive_float, default=2.0, help="stride between training windows [s]")
     p.add_argument("--target", choices=("total", "steady"), default="total",
                    help="window target: mean total wind flown through (default) or the steady wind")
+    p.add_argument("--pieces", choices=PIECES, default="straight",
+                   help="windows from the straight segments (default) or from every detected piece "
+                        "(straight, turn, orbit)")
     p.add_argument("--epochs", type=positive_int, default=30)
     p.add_argument("--batch-size", type=positive_int, default=128)
     p.add_argument("--lr", type=positive_float, default=1e-3)
@@ -180,16 +185,17 @@ def main(argv: list[str] | None = None) -> int:
     va = df.filter(pl.col("flight_id").is_in(val_ids.tolist()))
     def train_set(epoch: int):
         X, y, _ = dataset(apply_noise(tr, args.noise, seed=args.noise_seed + epoch), cfg.rate_hz, n, stride,
-                          target=args.target)
+                          target=args.target, pieces=args.pieces)
         return X, y
     Xv, yv, _ = dataset(apply_noise(va, args.noise, seed=args.noise_seed + 100_000), cfg.rate_hz, n, stride,
-                        target=args.target)
+                        target=args.target, pieces=args.pieces)
     print(f"{len(train_ids)} training flights, {len(val_ids)} validation flights ({len(Xv)} windows); "
           f"a fresh '{args.noise}' noise draw every epoch")
     model, hist = fit(train_set, (Xv, yv), config=cfg, epochs=args.epochs, batch_size=args.batch_size,
                       lr=args.lr, weight_decay=args.weight_decay, seed=args.seed)
     out.mkdir(parents=True, exist_ok=True)
-    meta = model_metadata(model, noise=args.noise, target=args.target, train_flights=train_ids.tolist(),
+    meta = model_metadata(model, noise=args.noise, target=args.target, pieces=args.pieces,
+                          train_flights=train_ids.tolist(),
                           val_flights=val_ids.tolist())
     with atomic_path(out / "model.onnx") as tmp:
         export_onnx(model, tmp, meta)
