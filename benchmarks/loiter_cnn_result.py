@@ -80,8 +80,9 @@ def main(argv: list[str] | None = None) -> int:
         comparisons[m] = {}
         for name, ref in (("north", best), ("east", best), ("down", best_down)):
             d = next(x for x in boot["components"][name]["differences"] if x["a"] == m and x["b"] == ref)
+            lo, hi = d["interval_95_mps"]
             comparisons[m][name] = {"against": ref, "minus_best_mps": d["difference_mps"],
-                                    "interval_95_mps": d["interval_95_mps"], "verdict": verdict(*d["interval_95_mps"])}
+                                    "interval_95_mps": [lo, hi], "verdict": verdict(lo, hi)}
     doc = {"run": json.loads(a.run.read_text()), "orbits": seg.height,
            "flights": int(seg["flight_id"].n_unique()), "truth": "the orbit's mean total wind (true_wind_*)",
            "rmse_per_orbit_mps": rmse, "best_classical": best, "best_classical_down": best_down,
