@@ -104,7 +104,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--inputs", choices=sorted(INPUT_SETS), default=d["inputs"],
                    help="named input set (cnn.inputs): paper (default, the paper's 8), autopilot (what an "
                         "autopilot logs: TAS, GNSS velocity NED, attitude, heading, altitude, controls), "
-                        "autopilot_no_airspeed, autopilot_no_heading")
+                        "autopilot_no_airspeed, autopilot_no_heading, autopilot_turning (autopilot "
+                        "plus the gyro rates p, q, r)")
     p.add_argument("--frame", choices=FRAMES, default=d["frame"],
                    help="axes the network estimates the wind in (default: the input set's: ned for paper, "
                         "heading for autopilot, track without a heading); the model rotates back to NED")
