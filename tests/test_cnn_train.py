@@ -130,7 +130,7 @@ def test_baselines():
                          [("cnn", "per-component"), ("cnn", "joint"), ("mlp", "per-component")])
 def test_packed_training_layout_is_the_model(arch, outputs):
     from cnn.model import build_model
-    from cnn.train import _PackedDense
+    from cnn.fit import _PackedDense
 
     torch.manual_seed(4)
     model = build_model(arch, outputs=outputs)
