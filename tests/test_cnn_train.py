@@ -129,8 +129,8 @@ def test_baselines():
 @pytest.mark.parametrize("arch,outputs",
                          [("cnn", "per-component"), ("cnn", "joint"), ("mlp", "per-component")])
 def test_packed_training_layout_is_the_model(arch, outputs):
-    from cnn.model import build_model
     from cnn.fit import _PackedDense
+    from cnn.model import build_model
 
     torch.manual_seed(4)
     model = build_model(arch, outputs=outputs)
