@@ -151,6 +151,8 @@ def test_strict_mode_exits_1_when_a_goal_is_missed(res, tmp_path, capsys):
     for c in met["conditions"].values():
         for g in c["goals"]:
             g["met"] = True
+    if "speed" in met:  # the simulation-speed goal counts too
+        met["speed"]["met"] = True
     p = tmp_path / "met.json"
     p.write_text(json.dumps(met))
     assert main(["--json", str(p), "--strict"]) == 0
