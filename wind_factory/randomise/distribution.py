@@ -17,12 +17,12 @@ whatever else is drawn.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.special import ndtr, ndtri
 
 from ..errors import InputError
 
@@ -30,8 +30,14 @@ DISTRIBUTIONS = ("uniform", "normal")
 MODES = ("scale", "offset", "value")
 #: the normal's truncation [standard deviations]
 TRUNCATE_SD = 3.0
-_P_LO = float(ndtr(-TRUNCATE_SD))
-_P_HI = float(ndtr(TRUNCATE_SD))
+
+
+@functools.lru_cache(maxsize=1)
+def _truncation() -> tuple[float, float]:
+    """(P(Z < -TRUNCATE_SD), P(Z < TRUNCATE_SD)) of a standard normal: scipy.special imported
+    when a normal is first drawn (a third of a trim build's start-up otherwise)."""
+    from scipy.special import ndtr
+    return float(ndtr(-TRUNCATE_SD)), float(ndtr(TRUNCATE_SD))
 
 
 class DistributionError(InputError):
@@ -88,7 +94,9 @@ class Distribution:
         u = np.asarray(u, dtype=float)
         if self.dist == "uniform":
             return a + (b - a) * u
-        return a + b * ndtri(_P_LO + (_P_HI - _P_LO) * u)
+        from scipy.special import ndtri
+        p_lo, p_hi = _truncation()
+        return a + b * ndtri(p_lo + (p_hi - p_lo) * u)
 
     def draw(self, nominal, u):
         """The value for uniform(s) u in (0, 1) (floats or arrays)."""
@@ -111,6 +119,7 @@ class Distribution:
         if self.dist == "uniform":
             return (a + b) / 2, (b - a) / math.sqrt(12.0)
         t = TRUNCATE_SD
-        z = _P_HI - _P_LO
+        p_lo, p_hi = _truncation()
+        z = p_hi - p_lo
         phi = math.exp(-t * t / 2) / math.sqrt(2 * math.pi)
         return a, b * math.sqrt(1.0 - 2 * t * phi / z)

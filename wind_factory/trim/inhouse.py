@@ -27,7 +27,6 @@ import time
 from typing import Sequence
 
 import numpy as np
-from scipy.optimize import minimize
 
 from ..model import atmosphere
 from ..model.airframe import Airframe, load_airframe
@@ -179,6 +178,8 @@ class InhouseSolver:
 
         def u_positive(z):
             return eq.body_velocity(z[None], sa)[0, 0]
+
+        from scipy.optimize import minimize  # the paper's SLSQP only: not paid by every build
 
         sol = minimize(cost_and_grad, z0, jac=True, method="SLSQP",
                        bounds=list(zip(lo[0], hi[0], strict=True)),
