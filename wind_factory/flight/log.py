@@ -120,6 +120,12 @@ RATE_AND_COMMAND_COLUMNS: tuple[str, ...] = ("p_radps", "q_radps", "r_radps", "e
 #: perturb (`sensors.profile.PERTURBABLE_COLUMNS`) and the rates and commands
 MEASURED_COLUMNS: tuple[str, ...] = tuple(c for c in SCHEMA
                                           if c in PERTURBABLE_COLUMNS or c in RATE_AND_COMMAND_COLUMNS)
+#: the autopilot's commands and the deflections they give: what a user's log often lacks. A log
+#: may be written without them (``without_controls``: a simulated log thinned to what such a
+#: log holds, benchmarks/thin_logs.py) and read without them; of the methods only the trim CNN
+#: needs them (`flight.logs.requirements`)
+CONTROL_COLUMNS: tuple[str, ...] = ("elevator_cmd", "aileron_cmd", "rudder_cmd", "throttle", "elevator_rad",
+                                    "aileron_rad", "rudder_rad")
 DERIVED_COLUMNS: tuple[str, ...] = ("track_rad", "gamma_rad", "ground_speed_mps", "u_b_mps", "v_b_mps",
                                     "w_b_mps")
 TRUTH_COLUMNS: tuple[str, ...] = tuple(c for c in SCHEMA if c.startswith("true_"))
@@ -137,8 +143,16 @@ class LogError(InputError):
     """A file that is not a flight log of this schema (one line)."""
 
 
-def validate(schema: Mapping[str, Any], *, where: str) -> None:
+def validate(schema: Mapping[str, Any], *, where: str, without_controls: bool = False) -> None:
+    """`LogError` unless ``schema`` holds every `SCHEMA` column with its dtype (but for
+    `CONTROL_COLUMNS` with ``without_controls``, which must then be absent, all of them)."""
+    if without_controls:
+        kept = [c for c in CONTROL_COLUMNS if c in schema]
+        if kept:
+            raise LogError(f"{where}: a log without controls holds control column(s) {', '.join(kept)}")
     for col, dtype in SCHEMA.items():
+        if without_controls and col in CONTROL_COLUMNS:
+            continue
         if col not in schema:
             raise LogError(f"{where}: not a flight log: missing column {col!r}")
         if schema[col] != dtype:
@@ -153,14 +167,16 @@ def frame(columns: Mapping[str, Any]) -> pl.DataFrame:
     return pl.DataFrame({c: columns[c] for c in SCHEMA}, schema=SCHEMA)
 
 
-def log_bytes(df: pl.DataFrame, metadata: Mapping[str, Any]) -> bytes:
+def log_bytes(df: pl.DataFrame, metadata: Mapping[str, Any], *, without_controls: bool = False) -> bytes:
     """The Parquet file of the log, in memory: what `write_log` writes (a worker's result,
     written by the client as it is: 7 MB for a default-mission flight where the frame
-    pickles to 11 MB, and no encoding left for the client to do)."""
-    validate(df.schema, where="log to write")
+    pickles to 11 MB, and no encoding left for the client to do). ``without_controls``: a log
+    that has none of `CONTROL_COLUMNS` (`validate`)."""
+    validate(df.schema, where="log to write", without_controls=without_controls)
     meta = {"log_version": LOG_VERSION, **dict(metadata)}
     buf = io.BytesIO()
-    df.select(list(SCHEMA)).write_parquet(buf, metadata={METADATA_KEY: json.dumps(meta, sort_keys=True)})
+    df.select([c for c in SCHEMA if c in df.columns]).write_parquet(
+        buf, metadata={METADATA_KEY: json.dumps(meta, sort_keys=True)})
     return buf.getvalue()
 
 
@@ -173,9 +189,10 @@ def write_log_bytes(data: bytes, path: str | os.PathLike) -> Path:
     return Path(path)
 
 
-def write_log(df: pl.DataFrame, path: str | os.PathLike, metadata: Mapping[str, Any]) -> Path:
+def write_log(df: pl.DataFrame, path: str | os.PathLike, metadata: Mapping[str, Any], *,
+              without_controls: bool = False) -> Path:
     """Write atomically (`wind_factory.fileio.atomic_path`: a file that exists is complete)."""
-    return write_log_bytes(log_bytes(df, metadata), path)
+    return write_log_bytes(log_bytes(df, metadata, without_controls=without_controls), path)
 
 
 def log_files(path: str | os.PathLike) -> list[Path]:
@@ -195,7 +212,8 @@ def log_files(path: str | os.PathLike) -> list[Path]:
 def read_log(path: str | os.PathLike, *, require_truth: bool = True) -> pl.DataFrame:
     """One or many flight logs (a file or a folder of them) as one frame. A log from a real
     flight (`flight.ulog`) lacks the truth: ``require_truth=False`` accepts that, checking
-    the measured columns only."""
+    the measured columns only, of which `CONTROL_COLUMNS` may be missing (a log that lacks
+    them, `log_bytes`'s ``without_controls``)."""
     frames = []
     for f in log_files(path):
         try:
@@ -206,7 +224,7 @@ def read_log(path: str | os.PathLike, *, require_truth: bool = True) -> pl.DataF
             validate(schema, where=str(f))
         else:
             for col in ("flight_id", "time_s") + MEASURED_COLUMNS:
-                if col not in schema:
+                if col not in schema and col not in CONTROL_COLUMNS:
                     raise LogError(f"{f}: not a flight log: missing column {col!r}")
         frames.append(pl.read_parquet(f))
     return pl.concat(frames, how="diagonal_relaxed") if len(frames) > 1 else frames[0]
