@@ -14,10 +14,14 @@ def build_inhouse(path: Path, *, samples: int, seed: int) -> Path:
     from wind_factory.factory import BuildConfig, build_dataset
 
     chunk = min(samples, 5000)
-    # one worker: solved in this process (`wind_factory.runner.InProcessRunner`), none of a
-    # worker's start-up (~1-2 s a build on a busy machine; these tests build 40+ small datasets)
+    # solved in this process (`wind_factory.runner.InProcessRunner`), none of a worker's
+    # start-up (~1-2 s a build on a busy machine; these tests build 40+ small datasets); the
+    # in-house batched solve has no JSBSim state to carry
+    from wind_factory.runner import InProcessRunner
+
     build_dataset(BuildConfig(samples=samples, seed=seed, workers=1, backend="inhouse", fidelity="paper",
-                              method="batched", chunk_size=chunk, batch_size=chunk), path, progress=False)
+                              method="batched", chunk_size=chunk, batch_size=chunk), path, progress=False,
+                  runner=InProcessRunner())
     return path
 
 

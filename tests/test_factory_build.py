@@ -20,15 +20,16 @@ from wind_factory.factory import (
 )
 from wind_factory.factory.aircraft import REPO_ROOT, resolve_aircraft
 from wind_factory.factory.work import ChunkJob, solve_rows
+from wind_factory.runner import InProcessRunner
 
 N = 60
 CONFIG = BuildConfig(samples=N, chunk_size=7, batch_size=3, aircraft="maraal", backend="fake",
                      fidelity="full", solver_factory=fakes.make_fake_solver)
 
 
-def _build(path, *, resume=False, overwrite=False, **config):
+def _build(path, *, resume=False, overwrite=False, runner=None, **config):
     return build_dataset(replace(CONFIG, **config), path, resume=resume, overwrite=overwrite,
-                         progress=False)
+                         progress=False, runner=runner)
 
 
 @pytest.fixture(scope="module")
@@ -195,16 +196,17 @@ def test_workers_that_cannot_build_a_solver_fail_the_build(tmp_path):
     assert not out.exists() and parts_dir_for(out).exists()
 
 
-def test_one_worker_solves_in_this_process_as_a_pool_does(reference, tmp_path):
-    """One worker: no process spawned (a solver that cannot build in a child builds here),
-    the same rows as the 2-process pool's; a solver that cannot build fails the build."""
+def test_the_in_process_runner_solves_here_as_a_pool_does(reference, tmp_path):
+    """InProcessRunner, when passed: no process spawned (a solver that cannot build in a child
+    builds here), the same rows as the 2-process pool's; a solver that cannot build fails."""
     _, _, ref = reference
-    rep = _build(tmp_path / "w1.parquet", workers=1, solver_factory=fakes.make_broken_in_worker)
+    rep = _build(tmp_path / "w1.parquet", workers=1, solver_factory=fakes.make_broken_in_worker,
+                 runner=InProcessRunner())
     assert rep.where == "1 worker (this process)" and rep.worker_restarts == 0
     assert ds.comparable(ds.read_dataset(rep.out)).equals(ds.comparable(ref))
     out = tmp_path / "b.parquet"
     with pytest.raises(BuildFailed, match="the solver does not build: RuntimeError: fake: second"):
-        _build(out, workers=1, solver_factory=fakes.make_probe_only_solver)
+        _build(out, workers=1, solver_factory=fakes.make_probe_only_solver, runner=InProcessRunner())
     assert not out.exists() and parts_dir_for(out).exists()
 
 

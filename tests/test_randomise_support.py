@@ -11,6 +11,7 @@ import tomllib
 import pytest
 
 from wind_factory.factory.aircraft import REPO_ROOT
+from wind_factory.jsbsim.properties import Declared, P
 from wind_factory.model.airframe import load_airframe
 from wind_factory.randomise import load_randomise
 from wind_factory.randomise.support import as_randomise_toml, out_of_support_values
@@ -31,13 +32,15 @@ def test_rule_by_hand(spec):
     propeller fraction U[0, 1] is at its physical limit and stays at 1; Oswald's e
     (0.85 x [0.88, 1.10] -> 1.03) is clipped to 1."""
     oos = out_of_support_values(spec)
+    cd0, cm0, oswald = (P.declared("maraal", Declared.aero(c)).name for c in ("CD0", "Cm0", "oswald_e"))
+    frac = P.declared("maraal", Declared.propeller_fraction).name
     nominal = {p.path: p.nominal for p in spec.parameters}
-    assert oos.values["maraal/aero/CD0"] == pytest.approx(1.5 * nominal["maraal/aero/CD0"], rel=1e-12)
+    assert oos.values[cd0] == pytest.approx(1.5 * nominal[cd0], rel=1e-12)
     assert oos.values["payload/mass-kg"] == pytest.approx(3.75, rel=1e-12)
-    assert oos.values["maraal/aero/Cm0"] == pytest.approx(nominal["maraal/aero/Cm0"] + 0.03, abs=1e-12)
-    assert oos.values["maraal/thrust/propeller-fraction"] == 1.0
-    assert oos.values["maraal/aero/oswald-e"] == 1.0
-    assert set(oos.clipped) == {"maraal/thrust/propeller-fraction", "maraal/aero/oswald-e"}
+    assert oos.values[cm0] == pytest.approx(nominal[cm0] + 0.03, abs=1e-12)
+    assert oos.values[frac] == 1.0
+    assert oos.values[oswald] == 1.0
+    assert set(oos.clipped) == {frac, oswald}
     for p in spec.parameters:          # every other parameter lies outside its support
         lo, hi = oos.support[p.path]
         if p.path not in oos.clipped:
@@ -51,7 +54,7 @@ def test_committed_file_is_the_rules_output(spec):
     drawn = load_randomise(OOS, load_airframe("maraal"))           # and it loads as a randomisation
     assert {p.path: p.distribution.pair[0] for p in drawn.parameters} == out_of_support_values(spec).values
     edited = tomllib.loads(text)
-    edited["randomise"]["maraal/aero/CD0"]["value"] = [0.04, 0.04]
+    edited["randomise"][P.declared("maraal", Declared.aero("CD0")).name]["value"] = [0.04, 0.04]
     assert {k: v["value"][0] for k, v in edited["randomise"].items()} != out_of_support_values(spec).values
 
 

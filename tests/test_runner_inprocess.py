@@ -1,6 +1,6 @@
-"""One local worker runs in the client's process (`wind_factory.runner.InProcessRunner`):
-the command line's signal handling and --resume hold there as they do for a pool
-(tests/test_factory_cli.py checks them with 2 workers)."""
+"""One local worker: a pool process by default, `wind_factory.runner.InProcessRunner` when a
+caller asks for it; the command line's signal handling and --resume hold with one worker as
+they do for two (tests/test_factory_cli.py checks them with 2 workers)."""
 
 import os
 import re
@@ -34,9 +34,12 @@ def _cli(args, cwd):
                           cwd=cwd, env=_env(), capture_output=True, text=True, timeout=120)
 
 
-def test_one_local_worker_is_this_process():
-    assert isinstance(make_runner("multiprocessing", workers=1), InProcessRunner)
+def test_one_local_worker_is_a_pool_process_unless_asked():
+    """One worker is a fresh process by default (the same bits as any pool: see make_runner);
+    InProcessRunner only when a caller passes it."""
+    assert isinstance(make_runner("multiprocessing", workers=1), PoolRunner)
     assert isinstance(make_runner("multiprocessing", workers=2), PoolRunner)
+    assert isinstance(InProcessRunner(), InProcessRunner)
 
 
 @pytest.mark.slow

@@ -8,8 +8,8 @@ The steps, each in its own module: the config is resolved (`config`: aircraft fo
 load-checked once, sampling settled, the solver built once); the output is checked
 (nothing is written until all input is known to be good); the parts folder
 ``<out>.parts/`` gets the manifest (`parts`); a runner (`runner`: `pool.PoolRunner`, N local
-worker processes, `inprocess.InProcessRunner` for one, or `dask_runner.DaskRunner`, a Dask
-cluster) solves the chunks not on disk yet (`work`), and this process writes each finished
+worker processes, or `dask_runner.DaskRunner`, a Dask cluster; `inprocess.InProcessRunner`
+when a caller passes it) solves the chunks not on disk yet (`work`), and this process writes each finished
 chunk as a part, atomically; the parts are assembled in sample order into `out` (atomically,
 with the metadata of `provenance`); the parts folder is removed.
 

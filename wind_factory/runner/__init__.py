@@ -28,10 +28,14 @@ __all__ = ["Runner", "TaskJob", "make_runner", "RUNNERS", "DEFAULT_RUNNER", "che
 def make_runner(runner: str = DEFAULT_RUNNER, *, workers: int, mp_context: str = "spawn",
                 dask_address: str | None = None, dask_timeout_s: float | None = None) -> Runner:
     """The runner called `runner` ('multiprocessing' or 'dask'); nothing is started yet.
-    'multiprocessing' with one worker runs in this process (`InProcessRunner`: same results,
-    no interpreter to spawn), with more a pool of `workers` processes."""
+    'multiprocessing' is a pool of `workers` fresh processes, one worker included: in the
+    client's own process (`InProcessRunner`, which a caller may pass to `build_dataset`
+    itself) the rows are not always bit-identical to a pool's. Seen in the full test suite
+    (JSBSim rows, one worker in the pytest process against two pool workers: fail reasons and
+    values at round-off), not reproduced in a fresh process, cause not found: the client's
+    process state (its earlier JSBSim and library use) reaches the trims."""
     if runner == "multiprocessing":
-        return InProcessRunner() if workers == 1 else PoolRunner(workers, mp_context)
+        return PoolRunner(workers, mp_context)
     if runner == "dask":
         from .dask_runner import DaskRunner
         return DaskRunner(workers=workers, address=dask_address,

@@ -1,10 +1,13 @@
 """The in-process runner: one worker, this process (the runner contract: `seam`).
 
-What a build with one local worker gets (`make_runner('multiprocessing', workers=1)`): the
-tasks run here, one after the other, on one state built once (``job.worker_state()``), so a
-small job does not pay for a spawned interpreter (about a second of imports, measured in
-benchmarks/bench_startup.py). The results are those of a one-process pool: the same job
-code on the same state, in the same order.
+What a caller gets who passes it (``build_dataset(config, out, runner=InProcessRunner())``;
+`make_runner` never picks it): the tasks run here, one after the other, on one state built
+once (``job.worker_state()``), so a small job does not pay for a spawned interpreter (about
+a second of imports, measured in benchmarks/bench_startup.py). The same job code on the same
+state in the same order; but this process's own state can reach JSBSim trims: in the full
+test suite JSBSim rows solved here differed at round-off (and in two failure reasons) from a
+pool's, which a fresh process did not reproduce (see `make_runner`). For JSBSim datasets
+that must equal a pool's bit for bit, use the pool.
 
 What it gives up, documented here: a task that crashes the interpreter (a JSBSim abort)
 ends the run instead of being redone on a fresh process; the results already handed to
