@@ -209,6 +209,7 @@ def test_all_rows_flag_on_the_training_data(run, tmp_path):
     assert scored["held_out"] is True and scored["n"] == n_ok and scored["reason"].startswith("--all-rows")
 
 
+@pytest.mark.slow
 def test_same_draws_leave_the_training_samples_out(tmp_path):
     """A larger dataset of the same seed and ranges holds the training samples under the same
     sample_ids (sample i depends only on seed and i): its hash differs, and the rows of the

@@ -99,6 +99,7 @@ def test_one_worker_equals_two_workers(reference, tmp_path):
     assert ds.comparable(df).equals(ds.comparable(ref))
 
 
+@pytest.mark.slow
 def test_chunk_scoped_solver_makes_a_leaky_solver_reproducible(tmp_path):
     kw = dict(solver_factory=fakes.make_leaky_solver, samples=40, chunk_size=5)
     a = ds.read_dataset(_build(tmp_path / "a.parquet", workers=1, **kw).out)
@@ -189,6 +190,7 @@ def test_zero_arg_factory_and_more_workers_than_chunks(tmp_path):
     assert ds.read_metadata(rep.out)["method"] == "fake0"
 
 
+@pytest.mark.slow
 def test_workers_that_cannot_build_a_solver_fail_the_build(tmp_path):
     out = tmp_path / "b.parquet"
     with pytest.raises(BuildFailed, match="workers died"):  # 2 workers: a pool (of 1 for 1 chunk)

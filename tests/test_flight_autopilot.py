@@ -47,6 +47,7 @@ def check_holds(df: pl.DataFrame) -> None:
     assert np.degrees(e["true_beta_rad"].abs().max()) < 0.5
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mode", ["tecs", "classic"])
 def test_default_mission_calm_air(sim, mode):
     df, _ = sim.fly(FlightConfig(wind_ned_mps=(4.0, -3.0, 0.5), longitudinal=mode))

@@ -54,6 +54,7 @@ def test_units_signs_and_the_autopilots_wind(binlog):
     assert df["r_radps"].to_numpy()[-1] == pytest.approx(fx.OMEGA, rel=1e-6)
 
 
+@pytest.mark.slow
 def test_estimate_wind_reads_a_bin_end_to_end(binlog, tmp_path, capsys):
     """estimate_wind --log F.bin: the straight leg gives pieces; the wind triangle on exact
     kinematics (alpha = beta = 0) returns the set wind to the formats' quantisation, and the

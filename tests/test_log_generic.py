@@ -87,6 +87,7 @@ def tables(tmp_path_factory):
     return d
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mapping", ["deg.toml", "quat.toml"])
 def test_a_mapping_with_degrees_or_a_quaternion_gives_the_same_results(tables, tmp_path, mapping, capsys):
     """The same flight in schema names (no mapping) and through a mapping (ms, km/h, feet, an

@@ -110,6 +110,7 @@ def test_a_log_feeding_no_method_is_refused(flown, tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow
 def test_the_logs_own_noise_is_never_doubled(flown, user_csv, tmp_path, capsys):
     """A log written with typical noise (metadata: noise 'typical', seed 3) is used as it is:
     each piece's triangle wind is the mean of the triangle on the file's own rows (computed here

@@ -46,6 +46,7 @@ def spec():
     return load_randomise(EXAMPLE, load_airframe("maraal"), inhouse=True)
 
 
+@pytest.mark.slow
 def test_columns_within_distributions_and_reproducible(tmp_path, spec):
     a, meta = _build(tmp_path, "a", samples=30, backend="inhouse", randomise=str(EXAMPLE))
     b, _ = _build(tmp_path, "b", samples=30, backend="inhouse", randomise=str(EXAMPLE), chunk_size=30)
@@ -130,6 +131,7 @@ def _nominal_file(tmp_path, fidelity):
     return f
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("backend", ["inhouse", "jsbsim"])
 def test_nominal_rows_equal_a_build_without_randomise(tmp_path, backend):
     fid = "paper" if backend == "inhouse" else "full"

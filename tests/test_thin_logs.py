@@ -81,6 +81,7 @@ def test_a_noisy_log_is_not_thinned(logs, tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow
 def test_estimate_wind_takes_the_thinned_log(logs, tmp_path, capsys):
     """estimate_wind reads the thinned log as the noise-free simulated log it is: ``--noise
     field`` is accepted (a real log would be refused) and recorded; an exported trim CNN (the
