@@ -1,5 +1,5 @@
 """The project stands alone: no tracked file cites material a clone does not have (the
-``../shared`` folder beside the checkout, its notes, or numbered "errata" items), and every
+``../`` + ``shared`` folder beside the checkout, its notes, or numbered "errata" items), and every
 citation of the project's own account (``docs/<name>.md §N``) names a section that exists.
 
 The checks read ``git ls-files`` (this file aside: it spells out the patterns); each is shown to
@@ -63,7 +63,7 @@ def test_every_docs_citation_names_an_existing_section():
 
 
 def test_checks_fail_on_planted_citations():
-    planted = ("see ../" + "shared/notes/x.md; Errata" + " item 3; (errata" + " 6); "
+    planted = ("see ../" + "shared" + "/notes/x.md; Errata" + " item 3; (errata" + " 6); "
                "jsbsim" + "-facts.md")
     assert len(forbidden_citations(planted)) >= 4
     docs = doc_sections()
