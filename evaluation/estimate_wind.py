@@ -187,6 +187,13 @@ def log_methods(f: pl.DataFrame) -> list[str]:
             if c.startswith("wind_n_mps_") and all(f"wind_{k}_mps_{c[11:]}" in f.columns for k in "ed")]
 
 
+def _column_means(w: np.ndarray) -> np.ndarray:
+    """Per column, the mean of the finite values (NaN for a column with none: a method with
+    no vertical estimate): np.nanmean's arithmetic, without its empty-slice warning."""
+    count = np.isfinite(w).sum(axis=0)
+    return np.where(count > 0, np.nansum(w, axis=0) / np.maximum(count, 1), np.nan)
+
+
 def _orbit_fit_row(piece: Segment, vel: np.ndarray, pitot: np.ndarray | None) -> dict:
     """The orbit fit's columns for one piece (NaN on a piece that is not a whole orbit)."""
     nan = dict(wind_n_mps_orbit_fit=np.nan, wind_e_mps_orbit_fit=np.nan, wind_d_mps_orbit_fit=np.nan,
@@ -243,7 +250,7 @@ def estimate_flight(f: pl.DataFrame, pieces: list[Segment], models: list[Model],
             true_v = f["true_airspeed_mps"].to_numpy()[sl]
             row["true_airspeed_scale"] = float(pitot[sl].mean() / true_v.mean())
         for method, w in per_sample.items():
-            mean = np.nanmean(w[sl], axis=0) if np.isfinite(w[sl]).any() else np.full(3, np.nan)
+            mean = _column_means(w[sl])
             for c, v in zip(COMPONENT_LETTERS, mean, strict=False):
                 row[f"wind_{c}_mps_{method}"] = float(v)
         for method, w in win.items():
