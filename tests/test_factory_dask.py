@@ -110,7 +110,7 @@ def test_worker_process_killed_by_the_test_mid_build(dask_pair, tmp_path):
     """A `dask worker` process SIGKILLed while it runs a chunk: the scheduler gives the chunk
     to another worker (the nanny restarts the dead one); nothing lost or doubled."""
     from distributed import Client
-    cfg = replace(FAKE, samples=28, solver_factory=fakes.make_slow_fake_solver)  # 0.7 s a chunk
+    cfg = replace(FAKE, samples=28, solver_factory=fakes.make_slower_fake_solver)  # ~2 s a chunk
     ref = _build(replace(cfg, solver_factory=fakes.make_fake_solver), tmp_path / "ref.parquet")
     out = tmp_path / "kill.parquet"
     box: dict = {}

@@ -85,6 +85,13 @@ def make_slow_fake_solver(**kwargs) -> FakeSolver:
     return FakeSolver(delay_s=0.1, **kwargs)
 
 
+def make_slower_fake_solver(**kwargs) -> FakeSolver:
+    """The fake taking 0.3 s per trim (same rows): a chunk of 7 lasts ~2 s, so a worker seen
+    running one is still running it when a test's SIGKILL lands (at 0.1 s a trim the chunk
+    could finish in between on a busy machine, and nothing was left to run again)."""
+    return FakeSolver(delay_s=0.3, **kwargs)
+
+
 def make_leaky_solver(**kwargs) -> FakeSolver:
     """A fake whose results depend (at round-off) on how many trims it solved before, like
     a solver that leaks state between solves."""
