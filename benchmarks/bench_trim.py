@@ -55,29 +55,24 @@ def _set_ic(fdm, s) -> None:
 def plain_trim_loop(specs, model, mode):
     """JSBSim's own trim in one `mode` for every spec, nothing of ours around it but the
     wind set-up: (seconds, trims JSBSim reported as done)."""
-    fdm = open_fdm(model)
-    ok = 0
-    t0 = time.perf_counter()
-    for s in specs:
-        _set_ic(fdm, s)
-        try:
-            fdm[P.trim_mode.name] = mode
-            ok += 1
-        except RuntimeError:
-            pass
-    return time.perf_counter() - t0, ok
+    return _trim_loop(specs, model, lambda s: mode)
 
 
 def bare_jsbsim_loop(specs, model):
     """JSBSim's own trim with nothing of ours around it but the wind set-up: mode 1 on
     sideslip specs, mode 5 (phi = 0) on crab specs, in the specs' order."""
+    return _trim_loop(specs, model, lambda s: 1 if s.lateral == "sideslip" else 5)
+
+
+def _trim_loop(specs, model, mode_of):
+    """(seconds, trims JSBSim reported as done) of JSBSim's own trim, mode ``mode_of(spec)``."""
     fdm = open_fdm(model)
     ok = 0
     t0 = time.perf_counter()
     for s in specs:
         _set_ic(fdm, s)
         try:
-            fdm[P.trim_mode.name] = 1 if s.lateral == "sideslip" else 5
+            fdm[P.trim_mode.name] = mode_of(s)
             ok += 1
         except RuntimeError:
             pass

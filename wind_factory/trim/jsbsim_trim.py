@@ -205,6 +205,19 @@ class JSBSimSolver:
     def _fail(self, spec: TrimSpec, method: str, reason: str, t0: float) -> TrimResult:
         return _fail(spec, method, reason, t0, self._engine_states(nan=True))
 
+    def flown_controls(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """(surface positions [rad], NaN where a surface does not respond; the commands that
+        fly this state) as the FDM holds them now. JSBSim's trim moves the trim commands, ours
+        the primary ones, and the FCS sums them: a surface's position is in general not a
+        linear function of its command (c172x: elevator -28..+23 deg, a bias, a clip)."""
+        fdm = self.fdm
+        pos = tuple(get(fdm, p) if ok else math.nan for p, ok in
+                    zip((P.elevator_pos, P.aileron_pos, P.rudder_pos), self.surfaces_respond, strict=True))
+        cmd = tuple(get(fdm, c) + get(fdm, t) for c, t in ((P.elevator_cmd, P.pitch_trim_cmd),
+                                                          (P.aileron_cmd, P.roll_trim_cmd),
+                                                          (P.rudder_cmd, P.yaw_trim_cmd)))
+        return pos, cmd
+
     # -- what the turn path (`turning_jsbsim`) uses besides `fast_path` --------------------
     def failed(self, spec: TrimSpec, method: str, reason: str, t0: float) -> TrimResult:
         """The non-converged result of `spec` (engines as NaN), timed from ``t0``."""
@@ -368,14 +381,7 @@ class JSBSimSolver:
             ]
             # (messages formatted only for the check that fails)
             reason = next((msg() for ok, msg in checks if not ok), None)
-        de, da, dr = (g(p) if ok else math.nan for p, ok in
-                      zip((P.elevator_pos, P.aileron_pos, P.rudder_pos), self.surfaces_respond, strict=True))
-        # the commands that fly this state (JSBSim's trim moves the trim commands, ours the
-        # primary ones; the FCS sums them): a surface's position is in general not a linear
-        # function of its command (c172x: elevator -28..+23 deg, a bias, a clip)
-        ce, ca, cr = (g(c) + g(t) for c, t in ((P.elevator_cmd, P.pitch_trim_cmd),
-                                               (P.aileron_cmd, P.roll_trim_cmd),
-                                               (P.rudder_cmd, P.yaw_trim_cmd)))
+        (de, da, dr), (ce, ca, cr) = self.flown_controls()
         v_b = np.array([g(P.u), g(P.v), g(P.w)])
         return TrimResult(
             spec=spec, method=method, converged=reason is None, fail_reason=reason,

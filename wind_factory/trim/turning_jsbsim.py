@@ -190,11 +190,7 @@ def verify(solver, spec: TrimSpec, z, t0: float, reason: str | None, tolerances,
              lambda: f"alpha {math.degrees(g(P.alpha)):.2f} deg outside the airframe's alpha limits"),
         ]
         reason = next((msg() for ok, msg in checks if not ok), None)
-    de, da, dr = (g(p) if ok else math.nan for p, ok in
-                  zip((P.elevator_pos, P.aileron_pos, P.rudder_pos), solver.surfaces_respond, strict=True))
-    ce, ca, cr = (g(c) + g(t) for c, t in ((P.elevator_cmd, P.pitch_trim_cmd),
-                                           (P.aileron_cmd, P.roll_trim_cmd),
-                                           (P.rudder_cmd, P.yaw_trim_cmd)))
+    (de, da, dr), (ce, ca, cr) = solver.flown_controls()
     return TrimResult(
         spec=spec, method="jsbsim-root", converged=reason is None, fail_reason=reason,
         elevator_rad=de, aileron_rad=da, rudder_rad=dr, throttle=g(P.throttle_pos),
