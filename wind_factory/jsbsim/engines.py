@@ -182,7 +182,8 @@ def start_engines(fdm, engines: list[EngineInfo] | None = None) -> None:
             put(fdm, P.engine(e.index, "constant-speed-mode"), 1)
 
 
-def steady_state(fdm, engines: list[EngineInfo] | None = None, *, max_calls: int = 8) -> bool:
+def steady_state(fdm, engines: list[EngineInfo] | None = None, *, max_calls: int = 8,
+                 presolve: bool = False) -> bool:
     """Engines at the current commands in steady state at the frozen flight state (True
     when every engine converged). Call with integration suspended, after start_engines().
 
@@ -193,7 +194,10 @@ def steady_state(fdm, engines: list[EngineInfo] | None = None, *, max_calls: int
     mixture set_controls wrote).
 
     Propeller engines: `_propeller_steady_state`. Other engines (turbines): JSBSim's
-    ``GetSteadyState``, called until the thrust repeats bit for bit."""
+    ``GetSteadyState``, called until the thrust repeats bit for bit.
+
+    ``presolve``: propeller engines start their RPM solve from JSBSim's ``GetSteadyState``
+    (`_rpm_solve`): the same steady state and the same test that it is one, ~3x cheaper."""
     if engines is None:
         engines = propulsion_info(fdm)
     fdm.run()
@@ -216,11 +220,11 @@ def steady_state(fdm, engines: list[EngineInfo] | None = None, *, max_calls: int
                 break
             prev = cur
     if props:
-        ok = _propeller_steady_state(fdm, props) and ok
+        ok = _propeller_steady_state(fdm, props, presolve=presolve) and ok
     return ok
 
 
-def _propeller_steady_state(fdm, engines: list[EngineInfo]) -> bool:
+def _propeller_steady_state(fdm, engines: list[EngineInfo], *, presolve: bool = False) -> bool:
     """Propeller RPM (and a constant-speed propeller's blade angle) in steady state.
 
     The rigid body is frozen (JSBSim's integrators set to none, fuel frozen) while time
@@ -235,6 +239,7 @@ def _propeller_steady_state(fdm, engines: list[EngineInfo]) -> bool:
     by a bracketed secant (Illinois) over [min, max] pitch, each try an RPM solve.
     Afterwards the governor is switched back on (at dt = 0 it does not move the blade).
     A long time simulation from a state so found keeps RPM and blade angle.
+    ``presolve``: see `_rpm_solve`.
     """
     saved = [fdm[x.name] for x in P.integrators]
     for x in P.integrators:
@@ -244,10 +249,10 @@ def _propeller_steady_state(fdm, engines: list[EngineInfo]) -> bool:
     gov = [e for e in engines if e.governed]
     try:
         if not gov:
-            return _rpm_solve(fdm, [e.index for e in engines])
+            return _rpm_solve(fdm, [e.index for e in engines], presolve=presolve)
         for e in gov:
             put(fdm, P.engine(e.index, "constant-speed-mode"), 0)
-        return _governed_solve(fdm, engines, gov)
+        return _governed_solve(fdm, engines, gov, presolve=presolve)
     finally:
         for e in gov:
             put(fdm, P.engine(e.index, "constant-speed-mode"), 1)
@@ -262,11 +267,21 @@ def _rpms(fdm, idx) -> list[float]:
     return [fdm[P.engine(i, "propeller-rpm").name] for i in idx]
 
 
-def _rpm_solve(fdm, idx, *, max_steps: int = 80, rtol: float = 1e-13) -> bool:
+def _rpm_solve(fdm, idx, *, max_steps: int = 80, rtol: float = 1e-13, presolve: bool = False) -> bool:
     """Newton steps in time on the propeller RPM of engines ``idx`` at fixed blade angles
     (see _propeller_steady_state); True when the last step moved no RPM by more than
     ``rtol`` (relative). Plain floats: a handful of engines, and this runs at every
-    evaluation of the accelerations."""
+    evaluation of the accelerations.
+
+    ``presolve``: first JSBSim's ``GetSteadyState`` (in C++: the engines alone, 0.5-s Euler
+    steps until the thrust has repeated to 1e-4 lbf 120 times, ~20 us from near a steady
+    state). The manifold-pressure lag (1 s) halves its error at each 0.5-s step, which is
+    most of the ~45-90 steps (fdm.run(), ~10 us each) the Newton steps take alone; from
+    GetSteadyState's state they take 1-3. The Newton steps still end the solve, so the test
+    of a steady state is the same; where GetSteadyState does not converge (a limit cycle)
+    they start from wherever it stopped."""
+    if presolve:
+        fdm.get_propulsion().get_steady_state()
     names = [P.engine(i, "propeller-rpm").name for i in idx]
     n = len(names)
     r = [fdm[x] for x in names]
@@ -303,7 +318,8 @@ def _rpm_solve(fdm, idx, *, max_steps: int = 80, rtol: float = 1e-13) -> bool:
     return False
 
 
-def _governed_solve(fdm, engines: list[EngineInfo], gov: list[EngineInfo], *, max_iter: int = 40) -> bool:
+def _governed_solve(fdm, engines: list[EngineInfo], gov: list[EngineInfo], *, max_iter: int = 40,
+                    presolve: bool = False) -> bool:
     all_idx = [e.index for e in engines]
     target = np.array([e.governor_rpm(fdm[P.engine_fcs(e.index, "advance-pos-norm").name]) for e in gov])
     lo_p = np.array([e.min_pitch_deg for e in gov])
@@ -313,7 +329,7 @@ def _governed_solve(fdm, engines: list[EngineInfo], gov: list[EngineInfo], *, ma
     def g(pitch: np.ndarray) -> tuple[np.ndarray, bool]:
         for e, p in zip(gov, pitch, strict=True):
             put(fdm, P.engine(e.index, "blade-angle"), float(p))
-        ok = _rpm_solve(fdm, all_idx)
+        ok = _rpm_solve(fdm, all_idx, presolve=presolve)
         return np.array(_rpms(fdm, all_idx))[gidx] - target, ok
 
     # fine stop first (highest RPM): a governor that cannot reach its RPM there sits on it

@@ -375,3 +375,33 @@ class Frozen:
 def snapshot(fdm, props) -> dict[str, float]:
     """Read several properties in SI, keyed by the Prop attribute name."""
     return {name: get(fdm, prop) for name, prop in props.items()}
+
+
+def restart(fz: Frozen, state: FrozenState) -> None:
+    """`Frozen.start` WITHOUT the reset: the IC items of ``state`` (the same zero baseline
+    and writes as `Frozen.set_ic`, body-axis velocity), its commands and wind, run_ic();
+    the engines are not started again and keep what they hold (running, propeller RPM,
+    manifold pressure), so that their steady state at a nearby state is found from there.
+    What else the reset clears (one-frame lags, the IC wind's round-off) is carried too:
+    the result depends on the sequence of states since the last `Frozen.start`, so a
+    caller that evaluates a sequence fixed by one case from one start gets results that
+    depend on that case alone (a trim's own evaluations), and verifies the end point from
+    a full `Frozen.start`. The airframe parameters are those the last start wrote."""
+    plan = fz._writes()
+    for set_ in plan["ic_zero"]:
+        set_(0.0)
+    ic = state.initial_state()
+    head = (ic.latitude_deg, ic.longitude_deg, ic.altitude_m, ic.phi_rad, ic.theta_rad, ic.psi_rad)
+    for (set_, f), v in zip(plan["ic_head"], head, strict=True):
+        set_(v / f)
+    for (set_, f), v in zip(plan["ic_body"], (ic.u_b_mps, ic.v_b_mps, ic.w_b_mps), strict=True):
+        set_(v / f)
+    for (set_, f), v in zip(plan["ic_tail"], (ic.p_radps, ic.q_radps, ic.r_radps), strict=True):
+        set_(v / f)
+    fz.set_controls(elevator_cmd=state.elevator_cmd, aileron_cmd=state.aileron_cmd,
+                    rudder_cmd=state.rudder_cmd, throttle=state.throttle)
+    fz.set_wind(state.wind_ned_mps)
+    fz.fdm.run_ic()
+    fz.set_wind(state.wind_ned_mps)
+    for set_ in plan["wind_ic"]:
+        set_(0.0)

@@ -35,7 +35,7 @@ from ..jsbsim.properties import P, get, put
 from ..jsbsim.units import FT_TO_M
 from ..model.airframe import ControlLimits, load_airframe, paper_model_name
 from ..model.frames import ground_velocity_ned, ned_to_body_components, wrap_angle
-from . import envelope, turning_jsbsim
+from . import envelope, jsbsim_engines, turning_jsbsim
 from . import equations as eq
 from . import jsbsim_fast as fast
 from .envelope import LevelPolar
@@ -259,6 +259,8 @@ class JSBSimSolver:
             z0 = eq.initial_guess(self._guess_airframe, sa, rho)
         else:
             z0 = envelope.polar_guess(polar, spec, sa, float(rho[0]))
+        if self.steady_engines:   # engines with a state of their own: `jsbsim_engines`
+            return jsbsim_engines.solve(self, spec, sa, z0, lo, hi, t0, limit)
 
         def fun(z, idx):
             check_time(t0, limit)

@@ -1,0 +1,175 @@
+"""The JSBSim root-finder for airframes whose engines have a state of their own (propeller
+RPM, manifold pressure: JSBSim's pa28, c172x), issue 23.
+
+The residual is the one the solver had: JSBSim's settled accelerations at a frozen state
+with the engines in true steady state (`engines.steady_state`), scaled. Two things make an
+evaluation cheaper without changing that function:
+
+- the engines' steady state starts from JSBSim's own ``GetSteadyState`` (``presolve``:
+  C++, the engines alone), and the Newton steps in time that end it (and test it) then take
+  1-3 steps instead of ~45-90 (the manifold-pressure lag halves at each of them);
+- within one trim the state is imposed without a reset (`state.restart`): the engines keep
+  the steady state of the evaluation before, a nearby one.
+
+Nothing of a trim survives into the next: every trim starts from `JSBSimSolver._start` (a
+reset and the canonical IC), and its evaluations are a sequence fixed by its spec. The end
+point is evaluated again from a full `Frozen.start` (a reset: nothing of the path), the
+engines brought to steady state from there, and `JSBSimSolver._verify` checks it on the
+settled accelerations, as before; a steady state whose Newton steps in time did not
+converge fails the trim (the old path did not look).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..jsbsim import engines as jeng
+from ..jsbsim import state as jst
+from ..jsbsim.fdmexec import suspended
+from . import equations as eq
+from .jsbsim_fast import ROOT_TOL, TimeLimit, check_time
+from .spec import TrimResult, TrimSpec
+
+if TYPE_CHECKING:
+    from .jsbsim_trim import JSBSimSolver
+
+
+#: forward-difference step of the Jacobian (as `equations.bounded_newton`)
+FD_STEP = 1e-7
+#: the Jacobian's columns that change the attitude (a new IC: run_ic), and the one that
+#: changes what the engines see (their steady state again); the surfaces' columns need
+#: neither (commands set on the state the FDM holds, then settled)
+_ATTITUDE_COLS = (0, 1)
+_THROTTLE_COL = 5
+
+
+class Evaluations:
+    """The scaled residual of one trim and its forward-difference Jacobian, each
+    evaluation carried from the one before (`state.restart`). ``counts``: the solver's
+    counters (evaluations, forward-difference Jacobians)."""
+
+    def __init__(self, fz: jst.Frozen, make_state, counts: dict[str, int]) -> None:
+        self.fz = fz
+        self.make_state = make_state    # unknowns -> FrozenState
+        self.counts = counts
+        self._at: np.ndarray | None = None   # the unknowns the FDM holds (after `residual`)
+
+    def _settled(self, *, engines: bool) -> tuple[np.ndarray, bool]:
+        fz = self.fz
+        with suspended(fz.fdm):
+            ok = jeng.steady_state(fz.fdm, fz.engines, presolve=True) if engines else True
+            fz.settle()
+            acc = fz.read_accelerations()
+        self.counts["evaluations"] += 1
+        return np.array(acc) / eq.RESIDUAL_SCALE, ok
+
+    def residual(self, z: np.ndarray) -> np.ndarray:
+        """The settled accelerations at z with the engines in steady state, scaled."""
+        jst.restart(self.fz, self.make_state(z))
+        f, _ = self._settled(engines=True)
+        self._at = np.array(z, dtype=float)
+        return f
+
+    def jacobian(self, z: np.ndarray, f: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """Forward differences d f_i / d z_j at z (f: the residual there; stepping inward at
+        the upper bound). A surface's column sets the commands on the state the FDM holds
+        (no run_ic; the engines as they are: a surface does not change what they see)."""
+        if self._at is None or not np.array_equal(self._at, z):
+            f = self.residual(z)
+        self.counts["fd_jacobians"] += 1
+        fz = self.fz
+        J = np.empty((6, 6))
+        order = [j for j in range(6) if j not in _ATTITUDE_COLS] + list(_ATTITUDE_COLS)
+        for j in order:
+            h = FD_STEP if z[j] + FD_STEP <= hi[j] else -FD_STEP
+            zp = np.array(z, dtype=float)
+            zp[j] += h
+            st = self.make_state(zp)
+            if j in _ATTITUDE_COLS:
+                jst.restart(fz, st)
+            else:
+                fz.set_controls(elevator_cmd=st.elevator_cmd, aileron_cmd=st.aileron_cmd,
+                                rudder_cmd=st.rudder_cmd, throttle=st.throttle)
+            fp, _ = self._settled(engines=j in _ATTITUDE_COLS or j == _THROTTLE_COL)
+            J[:, j] = (fp - f) / h
+        self._at = None   # the FDM holds the last perturbation
+        return J
+
+
+def newton(ev: Evaluations, z0: np.ndarray, lo: np.ndarray, hi: np.ndarray, *, tol: float = ROOT_TOL,
+           max_iter: int = 30) -> eq.NewtonResult:
+    """`equations.bounded_newton` for one trim (the same damping: at most 6 halvings until
+    the residual norm falls; box clipping; the stall rule; Broyden's update of the Jacobian
+    after every step, a new forward-difference one after a poor step), on `Evaluations`."""
+    z = np.clip(np.array(z0, dtype=float).reshape(6), lo, hi)
+    f = ev.residual(z)
+    J = None
+    need_J = True
+    stall = iters = 0
+    conv = False
+    for _ in range(max_iter):
+        rmax = float(np.max(np.abs(f)))
+        if rmax < tol:
+            conv = True
+            break
+        if not np.isfinite(rmax):
+            break
+        if need_J:
+            J = ev.jacobian(z, f, hi)
+        step = np.array(eq._newton_step_one(J, f.tolist()))
+        r0 = float(np.linalg.norm(f))
+        lam = 1.0
+        znew = np.clip(z + step, lo, hi)
+        fnew = ev.residual(znew)
+        for _ in range(6):
+            if np.linalg.norm(fnew) < r0:
+                break
+            lam *= 0.5
+            znew = np.clip(z + lam * step, lo, hi)
+            fnew = ev.residual(znew)
+        r1 = float(np.linalg.norm(fnew))
+        at_bound = bool(np.any((znew <= lo) | (znew >= hi)))
+        stall = stall + 1 if at_bound and r1 > 0.9 * r0 else 0
+        J = eq._broyden(J[None], z[None], znew[None], f[None], fnew[None])[0]
+        need_J = r1 > 0.25 * r0 or lam < 1.0
+        z, f = znew, fnew
+        iters += 1
+        if stall >= 3:
+            break
+    conv = conv or float(np.max(np.abs(f))) < tol
+    return eq.NewtonResult(z=z[None], residual=f[None], converged=np.array([conv]),
+                           iterations=np.array([iters]), n_evaluations=0)
+
+
+def solve(solver: "JSBSimSolver", spec: TrimSpec, sa: eq.SpecArrays, z0: np.ndarray, lo: np.ndarray,
+          hi: np.ndarray, t0: float, limit: float | None) -> TrimResult:
+    """`JSBSimSolver._solve_root`'s Newton for an airframe with engine states, from ``z0`` (1, 6),
+    the FDM at the trim's start (`JSBSimSolver._start`); verified like JSBSim's own trim."""
+    fz = solver._frozen
+    vg = sa.v_ground_ned_mps[0].tolist()
+    solver._counts["trims"] += 1
+
+    def make_state(z):
+        check_time(t0, limit)
+        return solver._state(spec, vg, z)
+
+    try:
+        nr = newton(Evaluations(fz, make_state, solver._counts), z0, lo[0], hi[0])
+    except TimeLimit:
+        return solver._fail(spec, "jsbsim-root", f"time limit {limit:g} s reached", t0)
+    z = nr.z[0]
+    reason = None
+    if not nr.converged[0]:
+        reason = eq.saturation_reason(z, lo[0], hi[0], eq.UNKNOWNS[spec.lateral]) or \
+            f"no trim found (scaled residual {np.max(np.abs(nr.residual[0])):.2e})"
+    # the end point from a reset (nothing of the path), the engines in steady state from
+    # there; `_verify` settles and checks it
+    fz.start(solver._state(spec, vg, z), canonical=False)
+    with suspended(fz.fdm):
+        steady = jeng.steady_state(fz.fdm, fz.engines, presolve=True)
+    solver._counts["evaluations"] += 1
+    if reason is None and not steady:
+        reason = "engines not in steady state at the trim (the RPM solve did not converge)"
+    return solver._verify(spec, "jsbsim-root", t0, reason, iterations=int(nr.iterations[0]))
