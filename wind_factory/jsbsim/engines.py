@@ -224,6 +224,29 @@ def steady_state(fdm, engines: list[EngineInfo] | None = None, *, max_calls: int
     return ok
 
 
+def near_steady_state(fdm, engines: list[EngineInfo], *, load: bool = True) -> None:
+    """The engines brought to steady state at the current commands and frozen flight state
+    from a nearby steady state they hold (a root-finder's residual within one trim; a
+    verification calls `steady_state`). Call with integration suspended. ``load``: run the
+    models twice first (as `steady_state`: the commands into the engines; not needed after
+    a run_ic, which runs them twice).
+
+    JSBSim's ``GetSteadyState`` alone (the engines at 0.5-s Euler steps until the thrust has
+    repeated to 1e-4 lbf 120 times; the airframe's forces are not run again: call a frozen
+    pass after). From near a steady state of an engine whose steps contract there (fixed-pitch
+    propellers, and constant-speed ones in manual pitch) the 120 repeats leave it at the
+    fixed point of the Euler map, which is the steady state, to round-off; `steady_state`'s
+    Newton steps in time, which test that, are left to the verification. A constant-speed
+    propeller's governor hunts in GetSteadyState: airframes with one get `steady_state`."""
+    if any(e.governed for e in engines):
+        steady_state(fdm, engines, presolve=True)
+        return
+    if load:
+        fdm.run()
+        fdm.run()
+    fdm.get_propulsion().get_steady_state()
+
+
 def _propeller_steady_state(fdm, engines: list[EngineInfo], *, presolve: bool = False) -> bool:
     """Propeller RPM (and a constant-speed propeller's blade angle) in steady state.
 

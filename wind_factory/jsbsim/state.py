@@ -405,3 +405,38 @@ def restart(fz: Frozen, state: FrozenState) -> None:
     fz.set_wind(state.wind_ned_mps)
     for set_ in plan["wind_ic"]:
         set_(0.0)
+
+
+#: `carried_accelerations`' settling tolerance [m/s^2, rad/s^2]: passes until no
+#: acceleration moves by more than this (the one-frame lags contract by ~1e-2 a pass for
+#: c172x, ~3e-3 for pa28, so what is left is ~1e-15, below a root-finder's 1e-11 x g)
+CARRIED_SETTLE_ATOL = 1e-13
+
+
+def carried_accelerations(fz: Frozen, state: FrozenState, *, ic: bool = True, engines: bool = True,
+                          max_passes: int = 40) -> list[float]:
+    """A root-finder's residual within one trim, carried from the evaluation before: the
+    state imposed (`restart`; ``ic`` False: only its commands, on the state the FDM holds),
+    the engines brought to steady state from the one they hold (``engines``:
+    `engines.near_steady_state`; False: they keep theirs), then frozen passes until the
+    accelerations move by at most CARRIED_SETTLE_ATOL (`Frozen.settle` waits for a repeat
+    bit for bit, ~3 passes more; with one pass only, the one-frame lags would carry a share
+    of the evaluation before, which differs between a residual and its finite differences).
+    Verify a root from a full `Frozen.start`, settled (`engines.steady_state`)."""
+    if ic:
+        restart(fz, state)
+    else:
+        fz.set_controls(elevator_cmd=state.elevator_cmd, aileron_cmd=state.aileron_cmd,
+                        rudder_cmd=state.rudder_cmd, throttle=state.throttle)
+    with suspended(fz.fdm):
+        if engines:
+            eng.near_steady_state(fz.fdm, fz.engines, load=not ic)
+        prev = None
+        for _ in range(max_passes):
+            fz.fdm.run()
+            cur = fz.read_accelerations()
+            if prev is not None and max(abs(a - b) for a, b in zip(cur, prev, strict=True)) \
+                    <= CARRIED_SETTLE_ATOL:
+                break
+            prev = cur
+        return cur

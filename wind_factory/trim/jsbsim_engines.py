@@ -47,8 +47,8 @@ _THROTTLE_COL = 5
 
 class Evaluations:
     """The scaled residual of one trim and its forward-difference Jacobian, each
-    evaluation carried from the one before (`state.restart`). ``counts``: the solver's
-    counters (evaluations, forward-difference Jacobians)."""
+    evaluation carried from the one before (`state.carried_accelerations`: the engines in
+    steady state from the one they hold, settled). ``counts``: the solver's counters."""
 
     def __init__(self, fz: jst.Frozen, make_state, counts: dict[str, int]) -> None:
         self.fz = fz
@@ -56,44 +56,30 @@ class Evaluations:
         self.counts = counts
         self._at: np.ndarray | None = None   # the unknowns the FDM holds (after `residual`)
 
-    def _settled(self, *, engines: bool) -> tuple[np.ndarray, bool]:
-        fz = self.fz
-        with suspended(fz.fdm):
-            ok = jeng.steady_state(fz.fdm, fz.engines, presolve=True) if engines else True
-            fz.settle()
-            acc = fz.read_accelerations()
+    def _pass(self, z: np.ndarray, *, ic: bool, engines: bool) -> np.ndarray:
+        acc = jst.carried_accelerations(self.fz, self.make_state(z), ic=ic, engines=engines)
         self.counts["evaluations"] += 1
-        return np.array(acc) / eq.RESIDUAL_SCALE, ok
+        return np.array(acc) / eq.RESIDUAL_SCALE
 
     def residual(self, z: np.ndarray) -> np.ndarray:
         """The settled accelerations at z with the engines in steady state, scaled."""
-        jst.restart(self.fz, self.make_state(z))
-        f, _ = self._settled(engines=True)
+        f = self._pass(z, ic=True, engines=True)
         self._at = np.array(z, dtype=float)
         return f
 
     def jacobian(self, z: np.ndarray, f: np.ndarray, hi: np.ndarray) -> np.ndarray:
         """Forward differences d f_i / d z_j at z (f: the residual there; stepping inward at
-        the upper bound). A surface's column sets the commands on the state the FDM holds
-        (no run_ic; the engines as they are: a surface does not change what they see)."""
+        the upper bound), each column as `_ATTITUDE_COLS` says."""
         if self._at is None or not np.array_equal(self._at, z):
             f = self.residual(z)
         self.counts["fd_jacobians"] += 1
-        fz = self.fz
         J = np.empty((6, 6))
-        order = [j for j in range(6) if j not in _ATTITUDE_COLS] + list(_ATTITUDE_COLS)
-        for j in order:
+        for j in [j for j in range(6) if j not in _ATTITUDE_COLS] + list(_ATTITUDE_COLS):
             h = FD_STEP if z[j] + FD_STEP <= hi[j] else -FD_STEP
             zp = np.array(z, dtype=float)
             zp[j] += h
-            st = self.make_state(zp)
-            if j in _ATTITUDE_COLS:
-                jst.restart(fz, st)
-            else:
-                fz.set_controls(elevator_cmd=st.elevator_cmd, aileron_cmd=st.aileron_cmd,
-                                rudder_cmd=st.rudder_cmd, throttle=st.throttle)
-            fp, _ = self._settled(engines=j in _ATTITUDE_COLS or j == _THROTTLE_COL)
-            J[:, j] = (fp - f) / h
+            attitude = j in _ATTITUDE_COLS
+            J[:, j] = (self._pass(zp, ic=attitude, engines=attitude or j == _THROTTLE_COL) - f) / h
         self._at = None   # the FDM holds the last perturbation
         return J
 
