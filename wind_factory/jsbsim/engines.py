@@ -236,15 +236,67 @@ def near_steady_state(fdm, engines: list[EngineInfo], *, load: bool = True) -> N
     pass after). From near a steady state of an engine whose steps contract there (fixed-pitch
     propellers, and constant-speed ones in manual pitch) the 120 repeats leave it at the
     fixed point of the Euler map, which is the steady state, to round-off; `steady_state`'s
-    Newton steps in time, which test that, are left to the verification. A constant-speed
-    propeller's governor hunts in GetSteadyState: airframes with one get `steady_state`."""
-    if any(e.governed for e in engines):
-        steady_state(fdm, engines, presolve=True)
-        return
+    Newton steps in time, which test that, are left to the verification.
+
+    A constant-speed propeller's governor hunts in GetSteadyState: it is flown in manual
+    pitch (as `steady_state` does) at the blade angle that gives its governor's RPM, found by
+    secant steps from the angle it holds (`_governed_near`); where they do not settle
+    within a few steps, `steady_state` itself."""
     if load:
         fdm.run()
         fdm.run()
-    fdm.get_propulsion().get_steady_state()
+    gov = [e for e in engines if e.governed]
+    if not gov:
+        fdm.get_propulsion().get_steady_state()
+    elif not _governed_near(fdm, gov):
+        steady_state(fdm, engines, presolve=True)
+
+
+def _governed_near(fdm, gov: list[EngineInfo], *, max_iter: int = 8) -> bool:
+    """`near_steady_state` for airframes with constant-speed propellers ``gov``: in manual
+    pitch, secant steps on the blade angles from the ones the engines hold (first slope
+    -100 rpm/deg, as `_governed_solve`), each a GetSteadyState, until every RPM is its
+    governor's to 1e-12 (relative, as `_governed_solve`) or the blade is at a stop that
+    cannot reach it; the governors back on after. False when that took more than
+    ``max_iter`` steps."""
+    prop = fdm.get_propulsion()
+    target = np.array([e.governor_rpm(fdm[P.engine_fcs(e.index, "advance-pos-norm").name]) for e in gov])
+    lo_p = np.array([e.min_pitch_deg for e in gov])
+    hi_p = np.array([e.max_pitch_deg for e in gov])
+    blade = [P.engine(e.index, "blade-angle").name for e in gov]
+    rpm = [P.engine(e.index, "propeller-rpm").name for e in gov]
+    mode = [P.engine(e.index, "constant-speed-mode").name for e in gov]
+
+    def g(pitch: np.ndarray) -> np.ndarray:
+        for name, v in zip(blade, pitch, strict=True):
+            fdm[name] = float(v)
+        prop.get_steady_state()
+        return np.array([fdm[x] for x in rpm]) - target
+
+    def done(p: np.ndarray, gp: np.ndarray) -> bool:
+        return bool(np.all((np.abs(gp) <= 1e-12 * target) | ((p <= lo_p) & (gp <= 0))
+                           | ((p >= hi_p) & (gp >= 0))))
+
+    for x in mode:
+        fdm[x] = 0
+    try:
+        p = np.clip(np.array([fdm[x] for x in blade]), lo_p, hi_p)
+        gp = g(p)
+        slope = np.full(len(gov), -100.0)
+        for _ in range(max_iter):
+            if done(p, gp):
+                return True
+            new = np.clip(p - gp / slope, lo_p, hi_p)
+            gn = g(new)
+            dp = new - p
+            moved = dp != 0.0
+            slope = np.where(moved, (gn - gp) / np.where(moved, dp, 1.0), slope)
+            slope = np.where(slope < 0.0, slope, -100.0)   # the RPM falls with the blade angle
+            p, gp = new, gn
+        return done(p, gp)
+    finally:
+        for x in mode:
+            fdm[x] = 1
 
 
 def _propeller_steady_state(fdm, engines: list[EngineInfo], *, presolve: bool = False) -> bool:
