@@ -21,6 +21,7 @@ converge fails the trim (the old path did not look).
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -38,6 +39,10 @@ if TYPE_CHECKING:
 
 #: forward-difference step of the Jacobian (as `equations.bounded_newton`)
 FD_STEP = 1e-7
+#: frozen passes of a difference's evaluation: it starts from the settled residual, so the
+#: one-frame lags' transient is the perturbation's own (~1e-2 of its effect after the first
+#: pass, contracting by ~1e-2 a pass for c172x): after 3 passes ~1e-6 of the difference
+FD_PASSES = 3
 #: the Jacobian's columns that change the attitude (a new IC: run_ic), and the one that
 #: changes what the engines see (their steady state again); the surfaces' columns need
 #: neither (commands set on the state the FDM holds, then settled)
@@ -45,87 +50,101 @@ _ATTITUDE_COLS = (0, 1)
 _THROTTLE_COL = 5
 
 
+_INV_SCALE = [1.0 / float(k) for k in eq.RESIDUAL_SCALE]
+
+
 class Evaluations:
     """The scaled residual of one trim and its forward-difference Jacobian, each
     evaluation carried from the one before (`state.carried_accelerations`: the engines in
-    steady state from the one they hold, settled). ``counts``: the solver's counters."""
+    steady state from the one they hold, settled). Python floats (numpy's per-call overhead
+    on 6-vectors costs more than the arithmetic). ``counts``: the solver's counters."""
 
     def __init__(self, fz: jst.Frozen, make_state, counts: dict[str, int]) -> None:
         self.fz = fz
         self.make_state = make_state    # unknowns -> FrozenState
         self.counts = counts
-        self._at: np.ndarray | None = None   # the unknowns the FDM holds (after `residual`)
+        self._at: list[float] | None = None   # the unknowns the FDM holds (after `residual`)
 
-    def _pass(self, z: np.ndarray, *, ic: bool, engines: bool) -> np.ndarray:
-        acc = jst.carried_accelerations(self.fz, self.make_state(z), ic=ic, engines=engines)
+    def _pass(self, z: list[float], *, ic: bool, engines: bool, max_passes: int = 40) -> list[float]:
+        acc = jst.carried_accelerations(self.fz, self.make_state(z), ic=ic, engines=engines,
+                                        max_passes=max_passes)
         self.counts["evaluations"] += 1
-        return np.array(acc) / eq.RESIDUAL_SCALE
+        return [a * k for a, k in zip(acc, _INV_SCALE, strict=True)]
 
-    def residual(self, z: np.ndarray) -> np.ndarray:
+    def residual(self, z: list[float]) -> list[float]:
         """The settled accelerations at z with the engines in steady state, scaled."""
         f = self._pass(z, ic=True, engines=True)
-        self._at = np.array(z, dtype=float)
+        self._at = list(z)
         return f
 
-    def jacobian(self, z: np.ndarray, f: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    def jacobian(self, z: list[float], f: list[float], hi: list[float]) -> np.ndarray:
         """Forward differences d f_i / d z_j at z (f: the residual there; stepping inward at
         the upper bound), each column as `_ATTITUDE_COLS` says."""
-        if self._at is None or not np.array_equal(self._at, z):
+        if self._at != list(z):
             f = self.residual(z)
         self.counts["fd_jacobians"] += 1
         J = np.empty((6, 6))
         for j in [j for j in range(6) if j not in _ATTITUDE_COLS] + list(_ATTITUDE_COLS):
             h = FD_STEP if z[j] + FD_STEP <= hi[j] else -FD_STEP
-            zp = np.array(z, dtype=float)
+            zp = list(z)
             zp[j] += h
             attitude = j in _ATTITUDE_COLS
-            J[:, j] = (self._pass(zp, ic=attitude, engines=attitude or j == _THROTTLE_COL) - f) / h
+            fp = self._pass(zp, ic=attitude, engines=attitude or j == _THROTTLE_COL, max_passes=FD_PASSES)
+            J[:, j] = [(a - b) / h for a, b in zip(fp, f, strict=True)]
         self._at = None   # the FDM holds the last perturbation
         return J
 
 
-def newton(ev: Evaluations, z0: np.ndarray, lo: np.ndarray, hi: np.ndarray, *, tol: float = ROOT_TOL,
-           max_iter: int = 30) -> eq.NewtonResult:
+def _norm(v: list[float]) -> float:
+    return math.sqrt(sum(x * x for x in v))
+
+
+def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int = 30) -> eq.NewtonResult:
     """`equations.bounded_newton` for one trim (the same damping: at most 6 halvings until
     the residual norm falls; box clipping; the stall rule; Broyden's update of the Jacobian
     after every step, a new forward-difference one after a poor step), on `Evaluations`."""
-    z = np.clip(np.array(z0, dtype=float).reshape(6), lo, hi)
+    lo, hi = [float(v) for v in lo], [float(v) for v in hi]
+    z = [min(max(float(v), a), b) for v, a, b in zip(np.ravel(z0), lo, hi, strict=True)]
     f = ev.residual(z)
     J = None
     need_J = True
     stall = iters = 0
     conv = False
     for _ in range(max_iter):
-        rmax = float(np.max(np.abs(f)))
+        rmax = max(abs(v) for v in f)
         if rmax < tol:
             conv = True
             break
-        if not np.isfinite(rmax):
+        if not math.isfinite(rmax):
             break
         if need_J:
             J = ev.jacobian(z, f, hi)
-        step = np.array(eq._newton_step_one(J, f.tolist()))
-        r0 = float(np.linalg.norm(f))
+        step = eq._newton_step_one(J, f)
+        r0 = _norm(f)
         lam = 1.0
-        znew = np.clip(z + step, lo, hi)
+        znew = [min(max(a + s, zl), zh) for a, s, zl, zh in zip(z, step, lo, hi, strict=True)]
         fnew = ev.residual(znew)
         for _ in range(6):
-            if np.linalg.norm(fnew) < r0:
+            if _norm(fnew) < r0:
                 break
             lam *= 0.5
-            znew = np.clip(z + lam * step, lo, hi)
+            znew = [min(max(a + lam * s, zl), zh) for a, s, zl, zh in zip(z, step, lo, hi, strict=True)]
             fnew = ev.residual(znew)
-        r1 = float(np.linalg.norm(fnew))
-        at_bound = bool(np.any((znew <= lo) | (znew >= hi)))
+        r1 = _norm(fnew)
+        at_bound = any(v <= zl or v >= zh for v, zl, zh in zip(znew, lo, hi, strict=True))
         stall = stall + 1 if at_bound and r1 > 0.9 * r0 else 0
-        J = eq._broyden(J[None], z[None], znew[None], f[None], fnew[None])[0]
+        # Broyden's rank-one update (`equations._broyden`, one system)
+        dz = np.subtract(znew, z)
+        dzz = float(dz @ dz)
+        if dzz > 0.0:
+            J = J + np.outer((np.subtract(fnew, f) - J @ dz) / dzz, dz)
         need_J = r1 > 0.25 * r0 or lam < 1.0
         z, f = znew, fnew
         iters += 1
         if stall >= 3:
             break
-    conv = conv or float(np.max(np.abs(f))) < tol
-    return eq.NewtonResult(z=z[None], residual=f[None], converged=np.array([conv]),
+    conv = conv or max(abs(v) for v in f) < tol
+    return eq.NewtonResult(z=np.array([z]), residual=np.array([f]), converged=np.array([conv]),
                            iterations=np.array([iters]), n_evaluations=0)
 
 
