@@ -409,8 +409,8 @@ def restart(fz: Frozen, state: FrozenState) -> None:
 
 #: `carried_accelerations`' settling tolerance [m/s^2, rad/s^2]: passes until no
 #: acceleration moves by more than this (the one-frame lags contract by ~1e-2 a pass for
-#: c172x, ~3e-3 for pa28, so what is left is ~1e-15, below a root-finder's 1e-11 x g)
-CARRIED_SETTLE_ATOL = 1e-13
+#: c172x, ~3e-3 for pa28, so what is left is ~1e-13, below a root-finder's 1e-11 x g)
+CARRIED_SETTLE_ATOL = 1e-11
 
 
 def carried_accelerations(fz: Frozen, state: FrozenState, *, ic: bool = True, engines: bool = True,

@@ -22,6 +22,7 @@ converge fails the trim (the old path did not look).
 from __future__ import annotations
 
 import math
+import weakref
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -29,7 +30,10 @@ import numpy as np
 from ..jsbsim import engines as jeng
 from ..jsbsim import state as jst
 from ..jsbsim.fdmexec import suspended
+from ..model.airframe import ControlLimits
+from . import envelope
 from . import equations as eq
+from .envelope import LevelPolar
 from .jsbsim_fast import ROOT_TOL, TimeLimit, check_time
 from .spec import TrimResult, TrimSpec
 
@@ -99,38 +103,51 @@ def _norm(v: list[float]) -> float:
     return math.sqrt(sum(x * x for x in v))
 
 
-def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int = 30) -> eq.NewtonResult:
+#: a root-finder that stops at a residual just below ROOT_TOL leaves ~ROOT_TOL / J of
+#: the unknowns: below ROOT_TOL x POLISH one step more (kept where it lowers the residual),
+#: so that the point is the root's to round-off whatever path led there (a small command,
+#: ~1e-4, otherwise moves by ~1e-8 of itself between two paths)
+POLISH = 1e-2
+
+
+def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int = 30,
+           J0: np.ndarray | None = None) -> eq.NewtonResult:
     """`equations.bounded_newton` for one trim (the same damping: at most 6 halvings until
     the residual norm falls; box clipping; the stall rule; Broyden's update of the Jacobian
-    after every step, a new forward-difference one after a poor step), on `Evaluations`."""
+    after every step, a new forward-difference one after a poor step), on `Evaluations`;
+    converged below ``tol``, then polished (`POLISH`). ``J0``: the first step's Jacobian
+    (None: forward differences at z0)."""
     lo, hi = [float(v) for v in lo], [float(v) for v in hi]
     z = [min(max(float(v), a), b) for v, a, b in zip(np.ravel(z0), lo, hi, strict=True)]
     f = ev.residual(z)
-    J = None
-    need_J = True
+    J = J0
+    need_J = J0 is None
     stall = iters = 0
     conv = False
-    for _ in range(max_iter):
+    for _ in range(max_iter + 1):
         rmax = max(abs(v) for v in f)
         if rmax < tol:
-            conv = True
+            if conv or rmax < tol * POLISH:
+                break
+            conv = True   # one step more
+        elif not math.isfinite(rmax) or iters >= max_iter:
             break
-        if not math.isfinite(rmax):
-            break
-        if need_J:
+        if need_J and not conv:
             J = ev.jacobian(z, f, hi)
         step = eq._newton_step_one(J, f)
         r0 = _norm(f)
         lam = 1.0
         znew = [min(max(a + s, zl), zh) for a, s, zl, zh in zip(z, step, lo, hi, strict=True)]
         fnew = ev.residual(znew)
-        for _ in range(6):
+        for _ in range(0 if conv else 6):
             if _norm(fnew) < r0:
                 break
             lam *= 0.5
             znew = [min(max(a + lam * s, zl), zh) for a, s, zl, zh in zip(z, step, lo, hi, strict=True)]
             fnew = ev.residual(znew)
         r1 = _norm(fnew)
+        if conv and not r1 < r0:   # the polishing step did not lower the residual
+            break
         at_bound = any(v <= zl or v >= zh for v, zl, zh in zip(znew, lo, hi, strict=True))
         stall = stall + 1 if at_bound and r1 > 0.9 * r0 else 0
         # Broyden's rank-one update (`equations._broyden`, one system)
@@ -148,12 +165,64 @@ def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int 
                            iterations=np.array([iters]), n_evaluations=0)
 
 
+#: the level polar's Jacobians per solver (`polar_jacobians`), with the polar they belong to
+_POLAR_J: "weakref.WeakKeyDictionary[JSBSimSolver, tuple[LevelPolar, np.ndarray]]" = \
+    weakref.WeakKeyDictionary()
+
+
+def polar_jacobians(solver: "JSBSimSolver", polar: LevelPolar) -> np.ndarray:
+    """The forward-difference Jacobian (n, 6, 6) at each trim of the level polar, built once
+    per solver from the airframe alone (as the polar), so that a trim's first step needs
+    none of its own."""
+    got = _POLAR_J.get(solver)
+    if got is not None and got[0] is polar:
+        return got[1]
+    out = np.empty((polar.airspeed_mps.size, 6, 6))
+    for i, V in enumerate(polar.airspeed_mps):
+        spec = envelope.level_spec(float(V), polar.altitude_m)
+        sa = eq.SpecArrays.from_specs([spec])
+        _, hi = eq.bounds(ControlLimits(*solver.limits), sa)
+        solver._start(spec, sa.v_ground_ned_mps[0], phi_rad=0.0, theta_rad=spec.gamma_rad,
+                      psi_rad=spec.track_rad)
+        vg = sa.v_ground_ned_mps[0].tolist()
+        ev = Evaluations(solver._frozen, lambda z, spec=spec, vg=vg: solver._state(spec, vg, z),
+                         solver._counts)
+        z = [float(v) for v in polar.z[i]]
+        out[i] = ev.jacobian(z, ev.residual(z), hi[0].tolist())
+    _POLAR_J[solver] = (polar, out)
+    return out
+
+
+def _polar_jacobian(solver: "JSBSimSolver", polar: LevelPolar, spec: TrimSpec,
+                    rho: float) -> np.ndarray | None:
+    """The level polar's Jacobian at the spec's equivalent airspeed (interpolated, as
+    `envelope.polar_guess` interpolates its unknowns); None without a polar of two trims."""
+    if polar.airspeed_mps.size < 2:
+        return None
+    Js = polar_jacobians(solver, polar)
+    Ve = spec.airspeed_mps * math.sqrt(rho / polar.rho)
+    Vs = polar.airspeed_mps
+    k = int(np.clip(np.searchsorted(Vs, Ve) - 1, 0, Vs.size - 2))
+    w = float(np.clip((Ve - Vs[k]) / (Vs[k + 1] - Vs[k]), 0.0, 1.0))
+    return (1.0 - w) * Js[k] + w * Js[k + 1]
+
+
 def solve(solver: "JSBSimSolver", spec: TrimSpec, sa: eq.SpecArrays, z0: np.ndarray, lo: np.ndarray,
-          hi: np.ndarray, t0: float, limit: float | None) -> TrimResult:
+          hi: np.ndarray, t0: float, limit: float | None, *, polar: LevelPolar | None = None,
+          rho: float = math.nan) -> TrimResult:
     """`JSBSimSolver._solve_root`'s Newton for an airframe with engine states, from ``z0`` (1, 6),
-    the FDM at the trim's start (`JSBSimSolver._start`); verified like JSBSim's own trim."""
+    the FDM at the trim's start (`JSBSimSolver._start`); verified like JSBSim's own trim.
+    ``polar``: the level polar z0 was read from at density ``rho`` (its Jacobian there then
+    makes the first step: `polar_jacobians`)."""
     fz = solver._frozen
     vg = sa.v_ground_ned_mps[0].tolist()
+    J0 = None
+    if polar is not None:
+        built = (got := _POLAR_J.get(solver)) is not None and got[0] is polar
+        J0 = _polar_jacobian(solver, polar, spec, rho)
+        if not built:   # building them ran trims of their own: this trim's start again
+            solver._start(spec, sa.v_ground_ned_mps[0], phi_rad=0.0, theta_rad=spec.gamma_rad,
+                          psi_rad=spec.track_rad)
     solver._counts["trims"] += 1
 
     def make_state(z):
@@ -161,7 +230,7 @@ def solve(solver: "JSBSimSolver", spec: TrimSpec, sa: eq.SpecArrays, z0: np.ndar
         return solver._state(spec, vg, z)
 
     try:
-        nr = newton(Evaluations(fz, make_state, solver._counts), z0, lo[0], hi[0])
+        nr = newton(Evaluations(fz, make_state, solver._counts), z0, lo[0], hi[0], J0=J0)
     except TimeLimit:
         return solver._fail(spec, "jsbsim-root", f"time limit {limit:g} s reached", t0)
     z = nr.z[0]

@@ -260,7 +260,7 @@ class JSBSimSolver:
         else:
             z0 = envelope.polar_guess(polar, spec, sa, float(rho[0]))
         if self.steady_engines:   # engines with a state of their own: `jsbsim_engines`
-            return jsbsim_engines.solve(self, spec, sa, z0, lo, hi, t0, limit)
+            return jsbsim_engines.solve(self, spec, sa, z0, lo, hi, t0, limit, polar=polar, rho=float(rho[0]))
 
         def fun(z, idx):
             check_time(t0, limit)
