@@ -91,7 +91,15 @@ def main():
     ap.add_argument("--n", type=int, default=300)
     ap.add_argument("--n-batched", type=int, default=20000)
     ap.add_argument("--fidelity", default="both", choices=("both", "paper", "full"))
+    ap.add_argument("--aircraft", default=None,
+                    help="an airframe with engine states (pa28, c172x): engine_airframe_bench only")
+    ap.add_argument("--reps", type=int, default=3, help="--aircraft: repetitions (best of)")
+    ap.add_argument("--cpu", action="store_true", help="--aircraft: process CPU time, not wall time")
     args = ap.parse_args()
+    if args.aircraft is not None:
+        engine_airframe_bench(args.aircraft, args.n, args.reps, clock=time.process_time if args.cpu
+                              else time.perf_counter)
+        return
     specs = crosscheck_specs(args.n, seed=1)
     print(f"{'method':24s} {'trims/s':>10s} {'converged':>10s}")
     r_batched = rate(make_solver(backend="inhouse", method="batched"),
@@ -131,6 +139,73 @@ def main():
                          f"evaluations and {c['fd_jacobians'] / max(c['trims'], 1):.2f} FD Jacobians a trim)")
             print(f"{'jsbsim-' + method:24s} " + " ".join(f"{x:>17s}" for x in cells)
                   + "   " + " ".join(ratios) + extra)
+
+
+# -- airframes whose engines have a state of their own (issue 23) -------------------------
+def engine_airframe_bench(aircraft: str, n: int, reps: int = 3, clock=time.perf_counter) -> None:
+    """Sideslip specs from the airframe's own envelope (what ``scripts/build_dataset.py
+    --aircraft NAME`` samples, seed 0): the plain mode-1 loop (as `plain_trim_loop`), the
+    same loop with the engines started (``propulsion/set-running = -1`` after the IC: without
+    it JSBSim's trim fails on every spec of a piston airframe, faster than it trims), and the
+    root-finder's ``solve_many``, side by side, best of ``reps`` runs each, timed by ``clock``
+    (``--cpu``: process time, steadier on a shared machine); the ratios to both loops, the
+    evaluations and forward-difference Jacobians a trim (`JSBSimSolver._counts`; the level
+    polar and its Jacobians are built before the timing)."""
+    from wind_factory.factory.config import BuildConfig
+    from wind_factory.factory.sampling import sample_specs
+
+    plan = BuildConfig(aircraft=aircraft, samples=n).resolve()
+    specs = sample_specs(plan.sampling, 0, range(n))
+    solver = make_solver(backend="jsbsim", aircraft=aircraft, method="root")
+    solver.solve(_mid_level_spec(solver))   # the level polar and its Jacobians, built once
+    best = {"plain": 0.0, "running": 0.0, "root": 0.0}
+    done = {}
+    for _ in range(reps):
+        for what in ("plain", "running"):
+            dt, done[what] = _engine_trim_loop(specs, aircraft, what == "running", clock)
+            best[what] = max(best[what], n / dt)
+        c0 = dict(solver._counts)
+        t0 = clock()
+        res = solver.solve_many(specs)
+        best["root"] = max(best["root"], n / (clock() - t0))
+        done["root"] = sum(r.converged for r in res)
+        counts = {k: solver._counts[k] - c0[k] for k in c0}
+    print(f"-- {aircraft}: {n} sideslip specs of its own envelope, best of {reps} "
+          f"({'CPU' if clock is time.process_time else 'wall'} time)")
+    print(f"{'method':28s} {'trims/s':>10s} {'done':>10s}")
+    print(f"{'plain mode 1':28s} {best['plain']:10.0f} {done['plain'] / n:10.3f}   (as plain_trim_loop)")
+    print(f"{'plain mode 1, engines run':28s} {best['running']:10.0f} {done['running'] / n:10.3f}"
+          f"   (propulsion/set-running = -1)")
+    print(f"{'jsbsim-root':28s} {best['root']:10.0f} {done['root'] / n:10.3f}   "
+          f"{best['root'] / best['plain']:.2f}x plain, {best['root'] / best['running']:.2f}x engines run"
+          f"   target >= 3x plain mode 1 ({counts['evaluations'] / n:.1f} evaluations and "
+          f"{counts['fd_jacobians'] / n:.2f} FD Jacobians a trim)")
+
+
+def _mid_level_spec(solver):
+    """A level spec at the middle of the solver's level polar (built by this call)."""
+    from wind_factory.trim.envelope import level_spec
+    band = solver.level_polar().band_mps
+    return level_spec(0.5 * (band[0] + band[1]))
+
+
+def _engine_trim_loop(specs, model, running, clock):
+    """`plain_trim_loop` in mode 1 timed by ``clock``, with the engines started after the IC
+    where ``running``: (seconds, trims JSBSim reported as done)."""
+    fdm = open_fdm(model)
+    ok = 0
+    t0 = clock()
+    for s in specs:
+        _set_ic(fdm, s)
+        if running:
+            fdm[P.set_running.name] = -1
+        try:
+            fdm[P.trim_mode.name] = 1
+            ok += 1
+        except RuntimeError:
+            pass
+    return clock() - t0, ok
+
 
 if __name__ == "__main__":
     main()
