@@ -1,0 +1,164 @@
+"""The JSBSim root-finder for airframes whose engines have a state of their own (pa28: a
+constant-speed propeller; c172x: fixed pitch), `wind_factory.trim.jsbsim_engines`, and the
+cheaper engine steady state it uses (issue 23).
+
+References are independent of the code under test: `state.evaluate` on a FRESH FDM with
+the old steady state (`engines.steady_state` without ``presolve``: a reset, the Newton
+steps in time from the engine start) and the governor RPM from the propeller file
+(min + (max - min) x advance). Each comparison has a case beside it that the same check
+rejects, so that it can fail."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from wind_factory.jsbsim import engines as jeng
+from wind_factory.jsbsim import state as jst
+from wind_factory.jsbsim.fdmexec import open_fdm, suspended
+from wind_factory.jsbsim.properties import P, get
+from wind_factory.trim import TrimSpec, make_solver
+from wind_factory.trim import equations as eq
+
+#: a trim of each airframe in its envelope (the sampled envelopes: pa28 37-54 m/s, gamma
+#: -6.2..0.2 deg; c172x 27-54 m/s, -1.6..1.2 deg), a crosswind and a vertical wind
+SPECS = {
+    "pa28": [TrimSpec(airspeed_mps=45.0, altitude_m=800.0, gamma_rad=-0.05, wind_ned_mps=(1.0, 3.0, 0.1)),
+             TrimSpec(airspeed_mps=40.0, altitude_m=1500.0, gamma_rad=-0.02, wind_ned_mps=(-2.0, 1.0, -0.1))],
+    "c172x": [TrimSpec(airspeed_mps=40.0, altitude_m=800.0, gamma_rad=0.01, wind_ned_mps=(1.0, 2.5, 0.3)),
+              TrimSpec(airspeed_mps=30.0, altitude_m=1500.0, gamma_rad=-0.01,
+                       wind_ned_mps=(-2.0, 1.0, -0.4))],
+}
+#: accelerations [m/s^2, rad/s^2]: two evaluations of one state whose engine steady states
+#: agree to ~1e-12 (relative RPM) and whose passes settle to ~1e-13 differ by ~1e-11
+SAME_TOL = 1e-9
+
+
+@pytest.fixture(scope="module", params=sorted(SPECS))
+def solved(request):
+    name = request.param
+    solver = make_solver(backend="jsbsim", aircraft=name, method="root")
+    return name, solver, solver.solve_many(SPECS[name])
+
+
+def _state(solver, r, **changes):
+    sa = eq.SpecArrays.from_specs([r.spec])
+    st = solver._state(r.spec, sa.v_ground_ned_mps[0].tolist(), solver.unknowns(r))
+    return dataclasses.replace(st, **changes)
+
+
+def _fresh(name, st):
+    """The settled accelerations at st with the engines in steady state the old way, on a new FDM."""
+    fdm = open_fdm(name)
+    return jst.evaluate(fdm, st, steady_engines=True, engines=jeng.propulsion_info(fdm))
+
+
+def test_root_trims_converge_and_recheck_on_a_fresh_fdm(solved):
+    """Every trim converges, and the stored state re-evaluated on a fresh FDM (old steady
+    state) has accelerations below SAME_TOL (the root-finder stops below 1e-11 g ~ 1e-10);
+    the same state with the throttle 1e-5 off does not (thrust ~1e-5 of full power: ~1e-5 g)."""
+    name, solver, res = solved
+    for r in res:
+        assert r.converged, (name, r.fail_reason)
+        assert np.max(np.abs(_fresh(name, _state(solver, r)))) < SAME_TOL, name
+    r = res[0]
+    off = _fresh(name, _state(solver, r, throttle=r.throttle + 1e-5))
+    assert np.max(np.abs(off)) > 100 * SAME_TOL, (name, off)
+
+
+def test_a_trim_depends_on_its_spec_alone(solved):
+    """Solved after another spec on the same solver, or first on a new solver, a trim is
+    the same bit for bit (the determinism rule: nothing carried from one trim to the next);
+    the other spec's own trim differs (the comparison sees a change)."""
+    name, solver, res = solved
+    a, b = SPECS[name]
+    again = solver.solve_many([b, a])[1]
+    fresh = make_solver(backend="jsbsim", aircraft=name, method="root").solve(a)
+    for other in (again, fresh):
+        assert solver.unknowns(other).tolist() == solver.unknowns(res[0]).tolist(), name
+        assert other.residuals == res[0].residuals and other.engines == res[0].engines, name
+    assert solver.unknowns(res[1]).tolist() != solver.unknowns(res[0]).tolist()
+
+
+def test_carried_accelerations_are_the_fresh_steady_ones(solved):
+    """`state.carried_accelerations` at a trimmed state, carried from a state with another
+    throttle and attitude (the engines start from that state's steady state), agrees with a
+    fresh FDM's old-style evaluation to SAME_TOL; carried without bringing the engines to
+    steady state (``engines=False``) it does not (the throttle moved by 0.05)."""
+    name, solver, res = solved
+    r = res[0]
+    st = _state(solver, r)
+    before = _state(solver, r, throttle=r.throttle + 0.05, theta_rad=r.theta_rad + 0.01)
+    ref = _fresh(name, st)
+    fz = solver._frozen
+    for engines, ok in ((True, True), (False, False)):
+        fz.start(before, canonical=False)
+        with suspended(fz.fdm):
+            jeng.steady_state(fz.fdm, fz.engines)
+        acc = np.array(jst.carried_accelerations(fz, st, engines=engines))
+        assert (np.max(np.abs(acc - ref)) < SAME_TOL) == ok, (name, engines, acc - ref)
+
+
+def test_presolved_steady_state_is_the_old_one(solved):
+    """`engines.steady_state` with ``presolve`` (JSBSim's GetSteadyState first) ends at the
+    RPM and blade angle of the old solve (1e-10 relative, 1e-8 deg: both end on RPM steps
+    below 1e-13 and, for a governed propeller, the pitch search's 1e-12); at a throttle 0.01
+    higher the RPM or the blade angle moves by far more than that."""
+    name, solver, res = solved
+    fz = solver._frozen
+    rpm, blade = P.engine(0, "propeller-rpm"), P.engine(0, "blade-angle")
+
+    def steady(st, presolve):
+        fz.start(st, canonical=False)
+        with suspended(fz.fdm):
+            ok = jeng.steady_state(fz.fdm, fz.engines, presolve=presolve)
+        return ok, get(fz.fdm, rpm), get(fz.fdm, blade)
+
+    st = _state(solver, res[0])
+    ok0, r0, b0 = steady(st, False)
+    ok1, r1, b1 = steady(st, True)
+    assert ok0 and ok1
+    assert abs(r1 - r0) <= 1e-10 * r0 and abs(b1 - b0) <= 1e-8, (name, r1 - r0, b1 - b0)
+    _, r2, b2 = steady(dataclasses.replace(st, throttle=st.throttle + 0.01), True)
+    assert abs(r2 - r0) > 1e-6 * r0 or abs(b2 - b0) > 1e-4, (name, r2, b2)
+
+
+@pytest.mark.parametrize("throttle, governs", [(0.9, True), (0.5, False)])
+def test_a_constant_speed_propeller_near_steady_state(throttle, governs):
+    """pa28's constant-speed propeller, `engines.near_steady_state` from a steady state at
+    another throttle: at high power the RPM is the governor's 2700 (propC8v: 700 + (2700 -
+    700) x advance 1) to 1e-12 with the blade off its fine stop (11 deg); at low power the
+    governor cannot reach it: the blade sits on the stop, the RPM below 2700. Each state
+    agrees with `steady_state` (the old pitch search) to 1e-8 deg. (Below ~0.35 the old
+    search's RPM steps do not settle in their 80 steps at this state: no reference there.)"""
+    solver = make_solver(backend="jsbsim", aircraft="pa28", method="root")
+    e = solver.engines[0]
+    assert e.governed and e.governor_rpm(1.0) == 2700.0 and e.min_pitch_deg == 11.0
+    spec = TrimSpec(airspeed_mps=45.0, altitude_m=800.0)
+    sa = eq.SpecArrays.from_specs([spec])
+    st = solver._state(spec, sa.v_ground_ned_mps[0].tolist(), [0.03, 0.0, 0.0, 0.0, 0.0, 0.5])
+    fz = solver._frozen
+    fz.start(dataclasses.replace(st, throttle=0.7), canonical=False)
+    with suspended(fz.fdm):
+        jeng.steady_state(fz.fdm, fz.engines)
+    jst.restart(fz, dataclasses.replace(st, throttle=throttle))
+    with suspended(fz.fdm):
+        jeng.near_steady_state(fz.fdm, fz.engines, load=False)
+    rpm, blade = get(fz.fdm, P.engine(0, "propeller-rpm")), get(fz.fdm, P.engine(0, "blade-angle"))
+    if governs:
+        assert abs(rpm - 2700.0) <= 1e-12 * 2700.0 * 1.01 and blade > 11.0 + 0.1, (rpm, blade)
+    else:
+        assert rpm < 2700.0 - 1.0 and blade == 11.0, (rpm, blade)
+    fz.start(dataclasses.replace(st, throttle=throttle), canonical=False)
+    with suspended(fz.fdm):
+        assert jeng.steady_state(fz.fdm, fz.engines)
+    assert abs(get(fz.fdm, P.engine(0, "blade-angle")) - blade) <= 1e-8
+
+
+def test_a_climb_beyond_full_power_fails_with_its_reason():
+    """pa28 at 40 m/s climbing 15 deg needs more than full throttle: not converged, the
+    reason names the throttle or the residual left (never a silent row)."""
+    solver = make_solver(backend="jsbsim", aircraft="pa28", method="root")
+    r = solver.solve(TrimSpec(airspeed_mps=40.0, altitude_m=800.0, gamma_rad=0.26))
+    assert not r.converged
+    assert "throttle saturated" in r.fail_reason or "no trim found" in r.fail_reason, r.fail_reason
