@@ -1,22 +1,33 @@
 """The JSBSim root-finder for airframes whose engines have a state of their own (propeller
-RPM, manifold pressure: JSBSim's pa28, c172x), issue 23.
+RPM, manifold pressure: JSBSim's pa28, c172x, c310), issue 23.
 
-The residual is the one the solver had: JSBSim's settled accelerations at a frozen state
-with the engines in true steady state (`engines.steady_state`), scaled. Two things make an
-evaluation cheaper without changing that function:
+The root is the one the solver had: JSBSim's settled accelerations at a frozen state with
+the engines in true steady state vanish (to ROOT_TOL, scaled). What makes a trim cheaper:
 
-- the engines' steady state starts from JSBSim's own ``GetSteadyState`` (``presolve``:
-  C++, the engines alone), and the Newton steps in time that end it (and test it) then take
-  1-3 steps instead of ~45-90 (the manifold-pressure lag halves at each of them);
-- within one trim the state is imposed without a reset (`state.restart`): the engines keep
-  the steady state of the evaluation before, a nearby one.
+- within one trim each evaluation is carried from the one before (`state.restart`: no
+  reset), so the engines start from a nearby steady state, and JSBSim's own
+  ``GetSteadyState`` (C++, the engines alone) brings them to this one
+  (`engines.near_steady_state`; a constant-speed propeller: secant steps on its blade angle
+  from the one it holds, `engines._governed_near`): ~20-100 us instead of ~1-3 ms of Newton
+  steps in time from an engine start (the manifold-pressure lag halves at each of them);
+- passes until no acceleration moves by 1e-11 (`state.carried_accelerations`) instead of a
+  bit-for-bit repeat; the Jacobian's differences at most 3 passes (`FD_PASSES`), the
+  surfaces' without run_ic or engine solve;
+- the first step from the level polar's Jacobian (`polar_jacobians`, once per solver, from
+  the airframe alone, as the polar and the guess), Broyden's update after: ~9-11
+  evaluations a trim instead of ~13-14 (a poor step still gets forward differences);
+- the Newton on Python floats, and one polishing step below ROOT_TOL x `POLISH`, so that
+  the point is the root's to round-off whatever path led there.
 
 Nothing of a trim survives into the next: every trim starts from `JSBSimSolver._start` (a
-reset and the canonical IC), and its evaluations are a sequence fixed by its spec. The end
-point is evaluated again from a full `Frozen.start` (a reset: nothing of the path), the
-engines brought to steady state from there, and `JSBSimSolver._verify` checks it on the
-settled accelerations, as before; a steady state whose Newton steps in time did not
-converge fails the trim (the old path did not look).
+reset and the canonical IC), and its evaluations are a sequence fixed by its spec (the
+polar's Jacobians depend on the airframe alone). The end point is evaluated again from a
+full `Frozen.start` (a reset: nothing of the path), the engines brought to steady state
+from there by `engines.steady_state` (with ``presolve``: GetSteadyState, then the same
+Newton steps in time as before, which test it), and `JSBSimSolver._verify` checks it on the
+settled accelerations, as before; a steady state whose Newton steps did not settle fails
+the trim (the old path did not look; with ``presolve`` they settle where the old ones
+did not, pa28 near idle).
 """
 
 from __future__ import annotations
