@@ -224,7 +224,7 @@ def steady_state(fdm, engines: list[EngineInfo] | None = None, *, max_calls: int
     return ok
 
 
-def near_steady_state(fdm, engines: list[EngineInfo], *, load: bool = True) -> None:
+def near_steady_state(fdm, engines: list[EngineInfo], *, load: bool = True, memo: dict | None = None) -> None:
     """The engines brought to steady state at the current commands and frozen flight state
     from a nearby steady state they hold (a root-finder's residual within one trim; a
     verification calls `steady_state`). Call with integration suspended. ``load``: run the
@@ -240,19 +240,20 @@ def near_steady_state(fdm, engines: list[EngineInfo], *, load: bool = True) -> N
 
     A constant-speed propeller's governor hunts in GetSteadyState: it is flown in manual
     pitch (as `steady_state` does) at the blade angle that gives its governor's RPM, found by
-    secant steps from the angle it holds (`_governed_near`); where they do not settle
-    within a few steps, `steady_state` itself."""
+    secant steps from the angle it holds (`_governed_near`; ``memo``: a dict the caller keeps
+    over the evaluations of ONE trim, in which the last RPM-to-blade slope is kept for the
+    next first step); where they do not settle within a few steps, `steady_state` itself."""
     if load:
         fdm.run()
         fdm.run()
     gov = [e for e in engines if e.governed]
     if not gov:
         fdm.get_propulsion().get_steady_state()
-    elif not _governed_near(fdm, gov):
+    elif not _governed_near(fdm, gov, memo=memo):
         steady_state(fdm, engines, presolve=True)
 
 
-def _governed_near(fdm, gov: list[EngineInfo], *, max_iter: int = 8) -> bool:
+def _governed_near(fdm, gov: list[EngineInfo], *, max_iter: int = 8, memo: dict | None = None) -> bool:
     """`near_steady_state` for airframes with constant-speed propellers ``gov``: in manual
     pitch, secant steps on the blade angles from the ones the engines hold (first slope
     -100 rpm/deg, as `_governed_solve`), each a GetSteadyState, until every RPM is its
@@ -282,9 +283,11 @@ def _governed_near(fdm, gov: list[EngineInfo], *, max_iter: int = 8) -> bool:
     try:
         p = np.clip(np.array([fdm[x] for x in blade]), lo_p, hi_p)
         gp = g(p)
-        slope = np.full(len(gov), -100.0)
+        slope = np.full(len(gov), -100.0) if memo is None else memo.get("slope", np.full(len(gov), -100.0))
         for _ in range(max_iter):
             if done(p, gp):
+                if memo is not None:
+                    memo["slope"] = slope
                 return True
             new = np.clip(p - gp / slope, lo_p, hi_p)
             gn = g(new)

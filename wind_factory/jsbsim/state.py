@@ -414,7 +414,7 @@ CARRIED_SETTLE_ATOL = 1e-11
 
 
 def carried_accelerations(fz: Frozen, state: FrozenState, *, ic: bool = True, engines: bool = True,
-                          max_passes: int = 40) -> list[float]:
+                          max_passes: int = 40, memo: dict | None = None) -> list[float]:
     """A root-finder's residual within one trim, carried from the evaluation before: the
     state imposed (`restart`; ``ic`` False: only its commands, on the state the FDM holds),
     the engines brought to steady state from the one they hold (``engines``:
@@ -422,7 +422,8 @@ def carried_accelerations(fz: Frozen, state: FrozenState, *, ic: bool = True, en
     accelerations move by at most CARRIED_SETTLE_ATOL (`Frozen.settle` waits for a repeat
     bit for bit, ~3 passes more; with one pass only, the one-frame lags would carry a share
     of the evaluation before, which differs between a residual and its finite differences).
-    Verify a root from a full `Frozen.start`, settled (`engines.steady_state`)."""
+    Verify a root from a full `Frozen.start`, settled (`engines.steady_state`). ``memo``:
+    `engines.near_steady_state`'s, kept over ONE trim's evaluations."""
     if ic:
         restart(fz, state)
     else:
@@ -430,7 +431,7 @@ def carried_accelerations(fz: Frozen, state: FrozenState, *, ic: bool = True, en
                         rudder_cmd=state.rudder_cmd, throttle=state.throttle)
     with suspended(fz.fdm):
         if engines:
-            eng.near_steady_state(fz.fdm, fz.engines, load=not ic)
+            eng.near_steady_state(fz.fdm, fz.engines, load=not ic, memo=memo)
         prev = None
         for _ in range(max_passes):
             fz.fdm.run()

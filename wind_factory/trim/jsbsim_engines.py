@@ -79,10 +79,11 @@ class Evaluations:
         self.make_state = make_state    # unknowns -> FrozenState
         self.counts = counts
         self._at: list[float] | None = None   # the unknowns the FDM holds (after `residual`)
+        self._memo: dict = {}   # `engines.near_steady_state`'s, this trim's only
 
     def _pass(self, z: list[float], *, ic: bool, engines: bool, max_passes: int = 40) -> list[float]:
         acc = jst.carried_accelerations(self.fz, self.make_state(z), ic=ic, engines=engines,
-                                        max_passes=max_passes)
+                                        max_passes=max_passes, memo=self._memo)
         self.counts["evaluations"] += 1
         return [a * k for a, k in zip(acc, _INV_SCALE, strict=True)]
 
