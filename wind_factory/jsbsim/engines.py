@@ -182,7 +182,8 @@ def start_engines(fdm, engines: list[EngineInfo] | None = None) -> None:
             put(fdm, P.engine(e.index, "constant-speed-mode"), 1)
 
 
-def steady_state(fdm, engines: list[EngineInfo] | None = None, *, max_calls: int = 8) -> bool:
+def steady_state(fdm, engines: list[EngineInfo] | None = None, *, max_calls: int = 8,
+                 presolve: bool = False) -> bool:
     """Engines at the current commands in steady state at the frozen flight state (True
     when every engine converged). Call with integration suspended, after start_engines().
 
@@ -193,7 +194,10 @@ def steady_state(fdm, engines: list[EngineInfo] | None = None, *, max_calls: int
     mixture set_controls wrote).
 
     Propeller engines: `_propeller_steady_state`. Other engines (turbines): JSBSim's
-    ``GetSteadyState``, called until the thrust repeats bit for bit."""
+    ``GetSteadyState``, called until the thrust repeats bit for bit.
+
+    ``presolve``: propeller engines start their RPM solve from JSBSim's ``GetSteadyState``
+    (`_rpm_solve`): the same steady state and the same test that it is one, ~3x cheaper."""
     if engines is None:
         engines = propulsion_info(fdm)
     fdm.run()
@@ -216,11 +220,89 @@ def steady_state(fdm, engines: list[EngineInfo] | None = None, *, max_calls: int
                 break
             prev = cur
     if props:
-        ok = _propeller_steady_state(fdm, props) and ok
+        ok = _propeller_steady_state(fdm, props, presolve=presolve) and ok
     return ok
 
 
-def _propeller_steady_state(fdm, engines: list[EngineInfo]) -> bool:
+def near_steady_state(fdm, engines: list[EngineInfo], *, load: bool = True, memo: dict | None = None) -> None:
+    """The engines brought to steady state at the current commands and frozen flight state
+    from a nearby steady state they hold (a root-finder's residual within one trim; a
+    verification calls `steady_state`). Call with integration suspended. ``load``: run the
+    models twice first (as `steady_state`: the commands into the engines; not needed after
+    a run_ic, which runs them twice).
+
+    JSBSim's ``GetSteadyState`` alone (the engines at 0.5-s Euler steps until the thrust has
+    repeated to 1e-4 lbf 120 times; the airframe's forces are not run again: call a frozen
+    pass after). From near a steady state of an engine whose steps contract there (fixed-pitch
+    propellers, and constant-speed ones in manual pitch) the 120 repeats leave it at the
+    fixed point of the Euler map, which is the steady state, to round-off; `steady_state`'s
+    Newton steps in time, which test that, are left to the verification.
+
+    A constant-speed propeller's governor hunts in GetSteadyState: it is flown in manual
+    pitch (as `steady_state` does) at the blade angle that gives its governor's RPM, found by
+    secant steps from the angle it holds (`_governed_near`; ``memo``: a dict the caller keeps
+    over the evaluations of ONE trim, in which the last RPM-to-blade slope is kept for the
+    next first step); where they do not settle within a few steps, `steady_state` itself."""
+    if load:
+        fdm.run()
+        fdm.run()
+    gov = [e for e in engines if e.governed]
+    if not gov:
+        fdm.get_propulsion().get_steady_state()
+    elif not _governed_near(fdm, gov, memo=memo):
+        steady_state(fdm, engines, presolve=True)
+
+
+def _governed_near(fdm, gov: list[EngineInfo], *, max_iter: int = 8, memo: dict | None = None) -> bool:
+    """`near_steady_state` for airframes with constant-speed propellers ``gov``: in manual
+    pitch, secant steps on the blade angles from the ones the engines hold (first slope
+    -100 rpm/deg, as `_governed_solve`), each a GetSteadyState, until every RPM is its
+    governor's to 1e-12 (relative, as `_governed_solve`) or the blade is at a stop that
+    cannot reach it; the governors back on after. False when that took more than
+    ``max_iter`` steps."""
+    prop = fdm.get_propulsion()
+    target = np.array([e.governor_rpm(fdm[P.engine_fcs(e.index, "advance-pos-norm").name]) for e in gov])
+    lo_p = np.array([e.min_pitch_deg for e in gov])
+    hi_p = np.array([e.max_pitch_deg for e in gov])
+    blade = [P.engine(e.index, "blade-angle").name for e in gov]
+    rpm = [P.engine(e.index, "propeller-rpm").name for e in gov]
+    mode = [P.engine(e.index, "constant-speed-mode").name for e in gov]
+
+    def g(pitch: np.ndarray) -> np.ndarray:
+        for name, v in zip(blade, pitch, strict=True):
+            fdm[name] = float(v)
+        prop.get_steady_state()
+        return np.array([fdm[x] for x in rpm]) - target
+
+    def done(p: np.ndarray, gp: np.ndarray) -> bool:
+        return bool(np.all((np.abs(gp) <= 1e-12 * target) | ((p <= lo_p) & (gp <= 0))
+                           | ((p >= hi_p) & (gp >= 0))))
+
+    for x in mode:
+        fdm[x] = 0
+    try:
+        p = np.clip(np.array([fdm[x] for x in blade]), lo_p, hi_p)
+        gp = g(p)
+        slope = np.full(len(gov), -100.0) if memo is None else memo.get("slope", np.full(len(gov), -100.0))
+        for _ in range(max_iter):
+            if done(p, gp):
+                if memo is not None:
+                    memo["slope"] = slope
+                return True
+            new = np.clip(p - gp / slope, lo_p, hi_p)
+            gn = g(new)
+            dp = new - p
+            moved = dp != 0.0
+            slope = np.where(moved, (gn - gp) / np.where(moved, dp, 1.0), slope)
+            slope = np.where(slope < 0.0, slope, -100.0)   # the RPM falls with the blade angle
+            p, gp = new, gn
+        return done(p, gp)
+    finally:
+        for x in mode:
+            fdm[x] = 1
+
+
+def _propeller_steady_state(fdm, engines: list[EngineInfo], *, presolve: bool = False) -> bool:
     """Propeller RPM (and a constant-speed propeller's blade angle) in steady state.
 
     The rigid body is frozen (JSBSim's integrators set to none, fuel frozen) while time
@@ -235,6 +317,7 @@ def _propeller_steady_state(fdm, engines: list[EngineInfo]) -> bool:
     by a bracketed secant (Illinois) over [min, max] pitch, each try an RPM solve.
     Afterwards the governor is switched back on (at dt = 0 it does not move the blade).
     A long time simulation from a state so found keeps RPM and blade angle.
+    ``presolve``: see `_rpm_solve`.
     """
     saved = [fdm[x.name] for x in P.integrators]
     for x in P.integrators:
@@ -244,10 +327,10 @@ def _propeller_steady_state(fdm, engines: list[EngineInfo]) -> bool:
     gov = [e for e in engines if e.governed]
     try:
         if not gov:
-            return _rpm_solve(fdm, [e.index for e in engines])
+            return _rpm_solve(fdm, [e.index for e in engines], presolve=presolve)
         for e in gov:
             put(fdm, P.engine(e.index, "constant-speed-mode"), 0)
-        return _governed_solve(fdm, engines, gov)
+        return _governed_solve(fdm, engines, gov, presolve=presolve)
     finally:
         for e in gov:
             put(fdm, P.engine(e.index, "constant-speed-mode"), 1)
@@ -262,11 +345,21 @@ def _rpms(fdm, idx) -> list[float]:
     return [fdm[P.engine(i, "propeller-rpm").name] for i in idx]
 
 
-def _rpm_solve(fdm, idx, *, max_steps: int = 80, rtol: float = 1e-13) -> bool:
+def _rpm_solve(fdm, idx, *, max_steps: int = 80, rtol: float = 1e-13, presolve: bool = False) -> bool:
     """Newton steps in time on the propeller RPM of engines ``idx`` at fixed blade angles
     (see _propeller_steady_state); True when the last step moved no RPM by more than
     ``rtol`` (relative). Plain floats: a handful of engines, and this runs at every
-    evaluation of the accelerations."""
+    evaluation of the accelerations.
+
+    ``presolve``: first JSBSim's ``GetSteadyState`` (in C++: the engines alone, 0.5-s Euler
+    steps until the thrust has repeated to 1e-4 lbf 120 times, ~20 us from near a steady
+    state). The manifold-pressure lag (1 s) halves its error at each 0.5-s step, which is
+    most of the ~45-90 steps (fdm.run(), ~10 us each) the Newton steps take alone; from
+    GetSteadyState's state they take 1-3. The Newton steps still end the solve, so the test
+    of a steady state is the same; where GetSteadyState does not converge (a limit cycle)
+    they start from wherever it stopped."""
+    if presolve:
+        fdm.get_propulsion().get_steady_state()
     names = [P.engine(i, "propeller-rpm").name for i in idx]
     n = len(names)
     r = [fdm[x] for x in names]
@@ -303,7 +396,8 @@ def _rpm_solve(fdm, idx, *, max_steps: int = 80, rtol: float = 1e-13) -> bool:
     return False
 
 
-def _governed_solve(fdm, engines: list[EngineInfo], gov: list[EngineInfo], *, max_iter: int = 40) -> bool:
+def _governed_solve(fdm, engines: list[EngineInfo], gov: list[EngineInfo], *, max_iter: int = 40,
+                    presolve: bool = False) -> bool:
     all_idx = [e.index for e in engines]
     target = np.array([e.governor_rpm(fdm[P.engine_fcs(e.index, "advance-pos-norm").name]) for e in gov])
     lo_p = np.array([e.min_pitch_deg for e in gov])
@@ -313,7 +407,7 @@ def _governed_solve(fdm, engines: list[EngineInfo], gov: list[EngineInfo], *, ma
     def g(pitch: np.ndarray) -> tuple[np.ndarray, bool]:
         for e, p in zip(gov, pitch, strict=True):
             put(fdm, P.engine(e.index, "blade-angle"), float(p))
-        ok = _rpm_solve(fdm, all_idx)
+        ok = _rpm_solve(fdm, all_idx, presolve=presolve)
         return np.array(_rpms(fdm, all_idx))[gidx] - target, ok
 
     # fine stop first (highest RPM): a governor that cannot reach its RPM there sits on it

@@ -1,0 +1,261 @@
+"""The JSBSim root-finder for airframes whose engines have a state of their own (propeller
+RPM, manifold pressure: JSBSim's pa28, c172x, c310), issue 23.
+
+The root is the one the solver had: JSBSim's settled accelerations at a frozen state with
+the engines in true steady state vanish (to ROOT_TOL, scaled). What makes a trim cheaper:
+
+- within one trim each evaluation is carried from the one before (`state.restart`: no
+  reset), so the engines start from a nearby steady state, and JSBSim's own
+  ``GetSteadyState`` (C++, the engines alone) brings them to this one
+  (`engines.near_steady_state`; a constant-speed propeller: secant steps on its blade angle
+  from the one it holds, `engines._governed_near`): ~20-100 us instead of ~1-3 ms of Newton
+  steps in time from an engine start (the manifold-pressure lag halves at each of them);
+- passes until no acceleration moves by 1e-11 (`state.carried_accelerations`) instead of a
+  bit-for-bit repeat; the Jacobian's differences at most 3 passes (`FD_PASSES`), the
+  surfaces' without run_ic or engine solve;
+- the first step from the level polar's Jacobian (`polar_jacobians`, once per solver, from
+  the airframe alone, as the polar and the guess), Broyden's update after: ~9-11
+  evaluations a trim instead of ~13-14 (a poor step still gets forward differences);
+- the Newton on Python floats, and one polishing step below ROOT_TOL x `POLISH`, so that
+  the point is the root's to round-off whatever path led there.
+
+Nothing of a trim survives into the next: every trim starts from `JSBSimSolver._start` (a
+reset and the canonical IC), and its evaluations are a sequence fixed by its spec (the
+polar's Jacobians depend on the airframe alone). The end point is evaluated again from a
+full `Frozen.start` (a reset: nothing of the path), the engines brought to steady state
+from there by `engines.steady_state` (with ``presolve``: GetSteadyState, then the same
+Newton steps in time as before, which test it), and `JSBSimSolver._verify` checks it on the
+settled accelerations, as before; a steady state whose Newton steps did not settle fails
+the trim (the old path did not look; with ``presolve`` they settle where the old ones
+did not, pa28 near idle).
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..jsbsim import engines as jeng
+from ..jsbsim import state as jst
+from ..jsbsim.fdmexec import suspended
+from ..model.airframe import ControlLimits
+from . import envelope
+from . import equations as eq
+from .envelope import LevelPolar
+from .jsbsim_fast import ROOT_TOL, TimeLimit, check_time
+from .spec import TrimResult, TrimSpec
+
+if TYPE_CHECKING:
+    from .jsbsim_trim import JSBSimSolver
+
+
+#: forward-difference step of the Jacobian (as `equations.bounded_newton`)
+FD_STEP = 1e-7
+#: frozen passes of a difference's evaluation: it starts from the settled residual, so the
+#: one-frame lags' transient is the perturbation's own (~1e-2 of its effect after the first
+#: pass, contracting by ~1e-2 a pass for c172x): after 3 passes ~1e-6 of the difference
+FD_PASSES = 3
+#: the Jacobian's columns that change the attitude (a new IC: run_ic), and the one that
+#: changes what the engines see (their steady state again); the surfaces' columns need
+#: neither (commands set on the state the FDM holds, then settled)
+_ATTITUDE_COLS = (0, 1)
+_THROTTLE_COL = 5
+
+
+_INV_SCALE = [1.0 / float(k) for k in eq.RESIDUAL_SCALE]
+
+
+class Evaluations:
+    """The scaled residual of one trim and its forward-difference Jacobian, each
+    evaluation carried from the one before (`state.carried_accelerations`: the engines in
+    steady state from the one they hold, settled). Python floats (numpy's per-call overhead
+    on 6-vectors costs more than the arithmetic). ``counts``: the solver's counters."""
+
+    def __init__(self, fz: jst.Frozen, make_state, counts: dict[str, int]) -> None:
+        self.fz = fz
+        self.make_state = make_state    # unknowns -> FrozenState
+        self.counts = counts
+        self._at: list[float] | None = None   # the unknowns the FDM holds (after `residual`)
+        self._memo: dict = {}   # `engines.near_steady_state`'s, this trim's only
+
+    def _pass(self, z: list[float], *, ic: bool, engines: bool, max_passes: int = 40) -> list[float]:
+        acc = jst.carried_accelerations(self.fz, self.make_state(z), ic=ic, engines=engines,
+                                        max_passes=max_passes, memo=self._memo)
+        self.counts["evaluations"] += 1
+        return [a * k for a, k in zip(acc, _INV_SCALE, strict=True)]
+
+    def residual(self, z: list[float]) -> list[float]:
+        """The settled accelerations at z with the engines in steady state, scaled."""
+        f = self._pass(z, ic=True, engines=True)
+        self._at = list(z)
+        return f
+
+    def jacobian(self, z: list[float], f: list[float], hi: list[float]) -> np.ndarray:
+        """Forward differences d f_i / d z_j at z (f: the residual there; stepping inward at
+        the upper bound), each column as `_ATTITUDE_COLS` says."""
+        if self._at != list(z):
+            f = self.residual(z)
+        self.counts["fd_jacobians"] += 1
+        J = np.empty((6, 6))
+        for j in [j for j in range(6) if j not in _ATTITUDE_COLS] + list(_ATTITUDE_COLS):
+            h = FD_STEP if z[j] + FD_STEP <= hi[j] else -FD_STEP
+            zp = list(z)
+            zp[j] += h
+            attitude = j in _ATTITUDE_COLS
+            fp = self._pass(zp, ic=attitude, engines=attitude or j == _THROTTLE_COL, max_passes=FD_PASSES)
+            J[:, j] = [(a - b) / h for a, b in zip(fp, f, strict=True)]
+        self._at = None   # the FDM holds the last perturbation
+        return J
+
+
+def _norm(v: list[float]) -> float:
+    return math.sqrt(sum(x * x for x in v))
+
+
+#: a root-finder that stops at a residual just below ROOT_TOL leaves ~ROOT_TOL / J of
+#: the unknowns: below ROOT_TOL x POLISH one step more (kept where it lowers the residual),
+#: so that the point is the root's to round-off whatever path led there (a small command,
+#: ~1e-4, otherwise moves by ~1e-8 of itself between two paths)
+POLISH = 1e-2
+
+
+def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int = 30,
+           J0: np.ndarray | None = None) -> eq.NewtonResult:
+    """`equations.bounded_newton` for one trim (the same damping: at most 6 halvings until
+    the residual norm falls; box clipping; the stall rule; Broyden's update of the Jacobian
+    after every step, a new forward-difference one after a poor step), on `Evaluations`;
+    converged below ``tol``, then polished (`POLISH`). ``J0``: the first step's Jacobian
+    (None: forward differences at z0)."""
+    lo, hi = [float(v) for v in lo], [float(v) for v in hi]
+    z = [min(max(float(v), a), b) for v, a, b in zip(np.ravel(z0), lo, hi, strict=True)]
+    f = ev.residual(z)
+    J = J0
+    need_J = J0 is None
+    stall = iters = 0
+    conv = False
+    for _ in range(max_iter + 1):
+        rmax = max(abs(v) for v in f)
+        if rmax < tol:
+            if conv or rmax < tol * POLISH:
+                break
+            conv = True   # one step more
+        elif not math.isfinite(rmax) or iters >= max_iter:
+            break
+        if need_J and not conv:
+            J = ev.jacobian(z, f, hi)
+        step = eq._newton_step_one(J, f)
+        r0 = _norm(f)
+        lam = 1.0
+        znew = [min(max(a + s, zl), zh) for a, s, zl, zh in zip(z, step, lo, hi, strict=True)]
+        fnew = ev.residual(znew)
+        for _ in range(0 if conv else 6):
+            if _norm(fnew) < r0:
+                break
+            lam *= 0.5
+            znew = [min(max(a + lam * s, zl), zh) for a, s, zl, zh in zip(z, step, lo, hi, strict=True)]
+            fnew = ev.residual(znew)
+        r1 = _norm(fnew)
+        if conv and not r1 < r0:   # the polishing step did not lower the residual
+            break
+        at_bound = any(v <= zl or v >= zh for v, zl, zh in zip(znew, lo, hi, strict=True))
+        stall = stall + 1 if at_bound and r1 > 0.9 * r0 else 0
+        # Broyden's rank-one update (`equations._broyden`, one system)
+        dz = np.subtract(znew, z)
+        dzz = float(dz @ dz)
+        if dzz > 0.0:
+            J = J + np.outer((np.subtract(fnew, f) - J @ dz) / dzz, dz)
+        need_J = r1 > 0.25 * r0 or lam < 1.0
+        z, f = znew, fnew
+        iters += 1
+        if stall >= 3:
+            break
+    conv = conv or max(abs(v) for v in f) < tol
+    return eq.NewtonResult(z=np.array([z]), residual=np.array([f]), converged=np.array([conv]),
+                           iterations=np.array([iters]), n_evaluations=0)
+
+
+#: the level polar's Jacobians per solver (`polar_jacobians`), with the polar they belong to
+_POLAR_J: "weakref.WeakKeyDictionary[JSBSimSolver, tuple[LevelPolar, np.ndarray]]" = \
+    weakref.WeakKeyDictionary()
+
+
+def polar_jacobians(solver: "JSBSimSolver", polar: LevelPolar) -> np.ndarray:
+    """The forward-difference Jacobian (n, 6, 6) at each trim of the level polar, built once
+    per solver from the airframe alone (as the polar), so that a trim's first step needs
+    none of its own."""
+    got = _POLAR_J.get(solver)
+    if got is not None and got[0] is polar:
+        return got[1]
+    out = np.empty((polar.airspeed_mps.size, 6, 6))
+    for i, V in enumerate(polar.airspeed_mps):
+        spec = envelope.level_spec(float(V), polar.altitude_m)
+        sa = eq.SpecArrays.from_specs([spec])
+        _, hi = eq.bounds(ControlLimits(*solver.limits), sa)
+        solver._start(spec, sa.v_ground_ned_mps[0], phi_rad=0.0, theta_rad=spec.gamma_rad,
+                      psi_rad=spec.track_rad)
+        vg = sa.v_ground_ned_mps[0].tolist()
+        ev = Evaluations(solver._frozen, lambda z, spec=spec, vg=vg: solver._state(spec, vg, z),
+                         solver._counts)
+        z = [float(v) for v in polar.z[i]]
+        out[i] = ev.jacobian(z, ev.residual(z), hi[0].tolist())
+    _POLAR_J[solver] = (polar, out)
+    return out
+
+
+def _polar_jacobian(solver: "JSBSimSolver", polar: LevelPolar, spec: TrimSpec,
+                    rho: float) -> np.ndarray | None:
+    """The level polar's Jacobian at the spec's equivalent airspeed (interpolated, as
+    `envelope.polar_guess` interpolates its unknowns); None without a polar of two trims."""
+    if polar.airspeed_mps.size < 2:
+        return None
+    Js = polar_jacobians(solver, polar)
+    Ve = spec.airspeed_mps * math.sqrt(rho / polar.rho)
+    Vs = polar.airspeed_mps
+    k = int(np.clip(np.searchsorted(Vs, Ve) - 1, 0, Vs.size - 2))
+    w = float(np.clip((Ve - Vs[k]) / (Vs[k + 1] - Vs[k]), 0.0, 1.0))
+    return (1.0 - w) * Js[k] + w * Js[k + 1]
+
+
+def solve(solver: "JSBSimSolver", spec: TrimSpec, sa: eq.SpecArrays, z0: np.ndarray, lo: np.ndarray,
+          hi: np.ndarray, t0: float, limit: float | None, *, polar: LevelPolar | None = None,
+          rho: float = math.nan) -> TrimResult:
+    """`JSBSimSolver._solve_root`'s Newton for an airframe with engine states, from ``z0`` (1, 6),
+    the FDM at the trim's start (`JSBSimSolver._start`); verified like JSBSim's own trim.
+    ``polar``: the level polar z0 was read from at density ``rho`` (its Jacobian there then
+    makes the first step: `polar_jacobians`)."""
+    fz = solver._frozen
+    vg = sa.v_ground_ned_mps[0].tolist()
+    J0 = None
+    if polar is not None:
+        built = (got := _POLAR_J.get(solver)) is not None and got[0] is polar
+        J0 = _polar_jacobian(solver, polar, spec, rho)
+        if not built:   # building them ran trims of their own: this trim's start again
+            solver._start(spec, sa.v_ground_ned_mps[0], phi_rad=0.0, theta_rad=spec.gamma_rad,
+                          psi_rad=spec.track_rad)
+    solver._counts["trims"] += 1
+
+    def make_state(z):
+        check_time(t0, limit)
+        return solver._state(spec, vg, z)
+
+    try:
+        nr = newton(Evaluations(fz, make_state, solver._counts), z0, lo[0], hi[0], J0=J0)
+    except TimeLimit:
+        return solver._fail(spec, "jsbsim-root", f"time limit {limit:g} s reached", t0)
+    z = nr.z[0]
+    reason = None
+    if not nr.converged[0]:
+        reason = eq.saturation_reason(z, lo[0], hi[0], eq.UNKNOWNS[spec.lateral]) or \
+            f"no trim found (scaled residual {np.max(np.abs(nr.residual[0])):.2e})"
+    # the end point from a reset (nothing of the path), the engines in steady state from
+    # there; `_verify` settles and checks it
+    fz.start(solver._state(spec, vg, z), canonical=False)
+    with suspended(fz.fdm):
+        steady = jeng.steady_state(fz.fdm, fz.engines, presolve=True)
+    solver._counts["evaluations"] += 1
+    if reason is None and not steady:
+        reason = "engines not in steady state at the trim (the RPM solve did not converge)"
+    return solver._verify(spec, "jsbsim-root", t0, reason, iterations=int(nr.iterations[0]))
