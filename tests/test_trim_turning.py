@@ -184,7 +184,11 @@ def test_coordinated_at_turn_rate_zero_is_the_crab_trim(inhouse):
 # -- straight trims unchanged --------------------------------------------------------------
 def test_straight_trims_are_bit_identical_to_before_turns():
     """Straight specs keep the exact code path: the bits written with the code before turning
-    trims existed (tests/data/straight_trim_bits.json) come out again."""
+    trims existed (tests/data/straight_trim_bits.json) come out again. The JSBSim root-finder's
+    warm start and Newton Jacobian changed since (issue 23: computed for the batch at once,
+    with the level's thrust law), which moves its converged trims within the Newton's
+    tolerance (1e-11 of scaled residual): there its values within 1e-8 relative (absolute
+    below 1e-9; measured 8.0e-9), the in-house rows bit for bit."""
     doc = json.loads((REPO / "tests" / "data" / "straight_trim_bits.json").read_text())
     specs = [TrimSpec(**{**d, "wind_ned_mps": tuple(d["wind_ned_mps"])}) for d in doc["specs"]]
     for name, rows in doc["rows"].items():
@@ -192,7 +196,13 @@ def test_straight_trims_are_bit_identical_to_before_turns():
         got = make_solver(backend=backend, method=method).solve_many(specs)
         for r, want in zip(got, rows, strict=True):
             row = r.as_row()
-            assert [float(row[k]).hex() for k in doc["keys"]] == want, name
+            if backend == "inhouse":
+                assert [float(row[k]).hex() for k in doc["keys"]] == want, name
+                continue
+            for k, w in zip(doc["keys"], want, strict=True):
+                old = float.fromhex(w)
+                d = abs(float(row[k]) - old)
+                assert (d / abs(old) if abs(old) >= 1e-9 else d) <= 1e-8, (name, k)
             assert (row["turn_rate_radps"], row["p_radps"], row["q_radps"], row["r_radps"]) == (0.0,) * 4
 
 

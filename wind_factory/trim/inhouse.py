@@ -66,21 +66,7 @@ class InhouseSolver:
         if len(idx) <= 8:
             return np.array([self._residual_row(sa, zr, int(i))
                              for zr, i in zip(z.tolist(), idx, strict=True)])
-        crab = sa.crab[idx]
-        theta = z[:, 0]
-        phi = np.where(crab, 0.0, z[:, 1])
-        psi = np.where(crab, z[:, 1], sa.track_rad[idx])
-        vg = sa.v_ground_ned_mps[idx]
-        u, v, w = ned_to_body_components(vg[:, 0], vg[:, 1], vg[:, 2], phi, theta, psi)
-        wind = sa.wind_ned_mps[idx]
-        acc = body_accelerations_components(
-            self.airframe, BodyState(u, v, w, 0.0, 0.0, 0.0, phi, theta, psi, sa.altitude_m[idx]),
-            Controls(z[:, 2], z[:, 3], z[:, 4], z[:, 5]), (wind[:, 0], wind[:, 1], wind[:, 2]),
-            rho_kgpm3=sa.rho_kgpm3[idx])
-        out = np.empty((len(idx), 6))
-        for k in range(6):
-            out[:, k] = acc[k] / eq.RESIDUAL_SCALE[k]
-        return out
+        return residual_batch(self.airframe, sa, z, idx)
 
     def _residual_row(self, sa: eq.SpecArrays, z: list, i: int) -> list:
         return residual_row(self.airframe, sa, z, i)
@@ -227,6 +213,26 @@ class InhouseSolver:
                 ground_speed_mps=gs, residuals=rs, iterations=it, solve_time_s=dt, solver_result=sr))
         return out
 
+
+
+def residual_batch(airframe: Airframe, sa: eq.SpecArrays, z: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """Scaled body accelerations (n, 6) at unknowns z (n, 6) of specs ``idx`` of ``sa``, vectorised
+    (every operation elementwise: a row's value is the same in any batch)."""
+    crab = sa.crab[idx]
+    theta = z[:, 0]
+    phi = np.where(crab, 0.0, z[:, 1])
+    psi = np.where(crab, z[:, 1], sa.track_rad[idx])
+    vg = sa.v_ground_ned_mps[idx]
+    u, v, w = ned_to_body_components(vg[:, 0], vg[:, 1], vg[:, 2], phi, theta, psi)
+    wind = sa.wind_ned_mps[idx]
+    acc = body_accelerations_components(
+        airframe, BodyState(u, v, w, 0.0, 0.0, 0.0, phi, theta, psi, sa.altitude_m[idx]),
+        Controls(z[:, 2], z[:, 3], z[:, 4], z[:, 5]), (wind[:, 0], wind[:, 1], wind[:, 2]),
+        rho_kgpm3=sa.rho_kgpm3[idx])
+    out = np.empty((len(idx), 6))
+    for k in range(6):
+        out[:, k] = acc[k] / eq.RESIDUAL_SCALE[k]
+    return out
 
 
 def residual_row(airframe: Airframe, sa: eq.SpecArrays, z: list, i: int) -> list:

@@ -297,8 +297,11 @@ def jacobian_row(af: Airframe, *, crab: bool, z, v_ground_ned, wind_ned, altitud
     return _entries_angles(SCALAR, af, terms, lagged, thrust_slope_n)
 
 
-def jacobian_batch(af: Airframe, sa: eq.SpecArrays, z: np.ndarray, idx: np.ndarray) -> np.ndarray:
-    """d r_i / d z_j, shape (n, 6, 6), for unknowns z (n, 6) of specs ``idx`` of ``sa``."""
+def jacobian_batch(af: Airframe, sa: eq.SpecArrays, z: np.ndarray, idx: np.ndarray, *,
+                   lagged: bool = False) -> np.ndarray:
+    """d r_i / d z_j, shape (n, 6, 6), for unknowns z (n, 6) of specs ``idx`` of ``sa`` (every
+    operation elementwise: a row's value is the same in any batch). ``lagged``: as
+    `jacobian_row`'s."""
     crab = sa.crab[idx]
     theta, second = z[:, 0], z[:, 1]
     phi = np.where(crab, 0.0, second)
@@ -307,7 +310,7 @@ def jacobian_batch(af: Airframe, sa: eq.SpecArrays, z: np.ndarray, idx: np.ndarr
     g = gravity_mps2(af, sa.altitude_m[idx])
     terms = AngleTerms(crab, phi, theta, psi, z[:, 2], z[:, 3], z[:, 4], z[:, 5], A[:, 0], A[:, 1], A[:, 2],
                        sa.rho_kgpm3[idx], g)
-    e = _entries_angles(ARRAY, af, terms)
+    e = _entries_angles(ARRAY, af, terms, lagged)
     out = np.empty((len(idx), 6, 6))
     for i in range(6):
         for j in range(6):

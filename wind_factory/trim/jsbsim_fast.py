@@ -21,11 +21,10 @@ from typing import TYPE_CHECKING, Callable, Sequence
 import numpy as np
 
 from ..errors import WindFactoryError
-from ..jsbsim.properties import P
 from ..model import atmosphere
-from ..model import dynamics as dyn
 from ..model.airframe import Airframe, ControlLimits
 from ..model.propulsion import thrust_N
+from ..randomise.parameters import airframe_with, inhouse_field
 from . import equations as eq
 from . import inhouse
 from . import jacobian as jac
@@ -62,60 +61,133 @@ class FastPath:
     """What `JSBSimSolver` hands its fast root-finder, the one interface between the two:
     the in-house reading of the airframe, the FDM's frozen-state evaluator, the control
     limits, the solver's map from unknowns to a frozen state, and its counters."""
-    airframe: Airframe                       # the in-house reading (paper level)
+    airframe: Airframe                       # the in-house reading, the level's thrust (`warm_airframe`)
     frozen: Frozen                           # `wind_factory.jsbsim.state.Frozen` of the FDM
     limits: tuple[float, float, float]       # surface deflection at full command [rad]
     state: Callable[[TrimSpec, list, list], FrozenState]   # (spec, v_ground_ned, z) -> state
     counts: dict[str, int]                   # trims, evaluations, fd_jacobians (counted here)
 
 
+def warm_airframe(paper: Airframe, level: Airframe) -> Airframe:
+    """The airframe the warm starts and Newton Jacobians are computed on: the in-house reading
+    (the paper level's model) with the thrust law of the level JSBSim flies (``level``:
+    `load_airframe(..., fidelity=...)` of the solver's level; the full level's is the Beard &
+    McLain propeller of the same family, `wind_factory.model.propulsion`). JSBSim's thrust at
+    the warm start is then the in-house trim's to round-off (its density is US76's to 1e-8).
+    What the in-house model still lacks of the full level: JSBSim's rotating WGS84 Earth and
+    J2 gravity, and the stall aerodynamics past the linear range."""
+    return paper if level.thrust == paper.thrust else dataclasses.replace(paper, thrust=level.thrust)
+
+
+def own_airframe(airframe: Airframe, params: tuple[tuple[str, float], ...]) -> Airframe:
+    """``airframe`` with a spec's airframe parameters (`TrimSpec.params`) the in-house model
+    holds (`randomise.parameters.airframe_with`; the full-level-only ones, such as the
+    stall's, are left out: the warm start does not see them); ``airframe`` itself where that
+    changes nothing (a spec at the nominal values warm-starts exactly as one without any)."""
+    held = tuple((p, v) for p, v in params if inhouse_field(p) is not None)
+    if not held:
+        return airframe
+    own = airframe_with(airframe, held)
+    return airframe if own == airframe else own
+
+
 @dataclasses.dataclass(frozen=True)
 class Batch:
     """Specs prepared for the fast root-finder (`prepare`): their arrays with the in-house
-    (US76) density, bounds, the in-house initial guess, ground velocities."""
+    (US76) density, bounds, the in-house initial guess, ground velocities, and per spec its
+    in-house airframe, warm start (the in-house trim) and Newton Jacobian there (None:
+    computed when needed)."""
     sa: eq.SpecArrays
     lo: np.ndarray
     hi: np.ndarray
     guess: np.ndarray
     v_ground_ned: list
+    airframes: list
+    warm: list
+    jacobians: list
 
 
 def prepare(fp: FastPath, specs: Sequence[TrimSpec]) -> Batch:
     """What the fast root-finder needs of each spec, computed for all at once (numpy's
-    per-call cost on one spec is most of a trim's): every value is elementwise, so a
-    spec's row is the same in any batch (tests/test_trim_jacobian.py checks solve()
-    against solve_many() bit for bit)."""
+    per-call cost on one spec is most of a trim's): the in-house trims of the specs on the
+    nominal airframe by the batched Newton (`equations.bounded_newton` on
+    `inhouse.residual_batch` with `jacobian.jacobian_batch`), the rows it leaves unconverged
+    and the specs with airframe parameters of their own one by one (`inhouse.solve_row` on
+    their own airframe, `own_airframe`), and the lagged Newton Jacobians at those warm starts.
+    Every value is elementwise, so a spec's row is the same in any batch
+    (tests/test_trim_jacobian.py checks solve() against solve_many() bit for bit)."""
+    af = fp.airframe
     sa = eq.SpecArrays.from_specs(specs, atmosphere.density_kgpm3)
     lo, hi = eq.bounds(ControlLimits(*fp.limits), sa)
-    guess = eq.initial_guess(fp.airframe, sa, sa.rho_kgpm3)
-    return Batch(sa, lo, hi, guess, sa.v_ground_ned_mps.tolist())
+    guess = eq.initial_guess(af, sa, sa.rho_kgpm3)
+    airframes = [own_airframe(af, s.params) for s in specs]
+    finite = np.isfinite(sa.ground_speed_mps)
+    nominal = np.array([a is af for a in airframes], dtype=bool) & finite
+    warm = guess.copy()
+    done = np.zeros(len(specs), dtype=bool)
+    idx = np.nonzero(nominal)[0]
+    jacobians: list = [None] * len(specs)
+    if idx.size:
+        sub = sa.take(idx)
+        nr = eq.bounded_newton(lambda zz, ii: inhouse.residual_batch(af, sub, zz, ii), guess[idx], lo[idx],
+                               hi[idx], tol=WARM_TOL, jac=lambda zz, ii: jac.jacobian_batch(af, sub, zz, ii))
+        ok = nr.converged & np.all(np.isfinite(nr.z), axis=1)
+        warm[idx[ok]] = nr.z[ok]
+        done[idx[ok]] = True
+    for i in np.nonzero(finite & ~done)[0].tolist():
+        a = airframes[i]
+        z0 = guess[i] if a is af else eq.initial_guess(a, sa.take(np.array([i])), sa.rho_kgpm3[i:i + 1])[0]
+        warm[i] = _warm_start(a, sa, lo[i], hi[i], i, z0)
+        if a is not af:
+            jacobians[i] = _row_jacobian(a, sa, i, warm[i].tolist())
+    jdx = np.nonzero(nominal)[0]
+    if jdx.size:
+        J = jac.jacobian_batch(af, sa, warm[jdx], jdx, lagged=True).tolist()
+        for k, i in enumerate(jdx.tolist()):
+            jacobians[i] = J[k]
+    return Batch(sa, lo, hi, guess, sa.v_ground_ned_mps.tolist(), airframes, warm.tolist(), jacobians)
+
+
+def _warm_start(af: Airframe, sa: eq.SpecArrays, lo, hi, i: int, z0) -> np.ndarray:
+    """The in-house trim of spec ``i`` from z0 (same airframe files; the in-house density, US76,
+    1e-8 off JSBSim's), converged or not; z0 where it is not finite."""
+    z0 = np.asarray(z0, dtype=float).reshape(6)
+    warm = inhouse.solve_row(af, sa, i, lo, hi, z0, tol=WARM_TOL)
+    return warm.z[0] if np.all(np.isfinite(warm.z[0])) else z0
+
+
+def _row_jacobian(af: Airframe, sa: eq.SpecArrays, i: int, z: list):
+    """The lagged in-house Jacobian of spec ``i`` at z (its own thrust law's slope, the
+    in-house density): `jacobian.jacobian_row`."""
+    return jac.jacobian_row(af, crab=bool(sa.crab[i]), z=z, v_ground_ned=sa.v_ground_ned_mps[i].tolist(),
+                            wind_ned=sa.wind_ned_mps[i].tolist(), altitude_m=float(sa.altitude_m[i]),
+                            rho_kgpm3=float(sa.rho_kgpm3[i]), track_rad=float(sa.track_rad[i]), lagged=True)
 
 
 class _Trim:
     """One trim's Newton system on JSBSim (`newton`): the residual after run_ic and one
-    frozen pass, the thrust JSBSim reported per evaluation, and the Newton Jacobians."""
+    frozen pass, the thrust JSBSim reported per evaluation, and the Newton Jacobian."""
 
-    def __init__(self, fp: FastPath, spec: TrimSpec, batch: Batch, i: int, z0: list, *, t0: float,
+    def __init__(self, fp: FastPath, spec: TrimSpec, batch: Batch, i: int, z0: list, J, *, t0: float,
                  limit: float | None) -> None:
         self.fp, self.spec, self.t0, self.limit = fp, spec, t0, limit
         self.lo, self.hi, self.vg = batch.lo[i], batch.hi[i], batch.v_ground_ned[i]
-        self.crab = spec.lateral == "crab"
-        self.wind = list(spec.wind_ned_mps)
-        self.g = float(dyn.gravity_mps2(fp.airframe, spec.altitude_m))
+        self.af = batch.airframes[i]
         self.thrust: list[tuple[float, float]] = []   # (throttle, JSBSim's thrust [N]) per evaluation
-        # the unknowns of the last evaluation; JSBSim's density; the thrust slope of the
-        # first step (None: the secant of the evaluations); the probes' tangent
+        # the unknowns of the last evaluation; whether the thrust laws agree at the warm
+        # start (None: not evaluated yet); the probes' slope of the first step and tangent
         self.last = None
-        self.rho = None
+        self.matched = None
         self.first_slope = None
         self.tangent = None
-        self.J0 = self.k0 = None
+        self.J0 = J
+        self.batch, self.i, self.z0 = batch, i, list(z0)
         self.V, self.rho_ih = spec.airspeed_mps, float(batch.sa.rho_kgpm3[i])
-        self.target = float(thrust_N(fp.airframe, z0[5], self.V, self.rho_ih))   # the in-house trim's thrust
+        self.target = float(thrust_N(self.af, z0[5], self.V, self.rho_ih))   # the in-house trim's thrust
 
     def residual(self, z):
         """The scaled residual at z after run_ic and one frozen pass."""
-        fp, lo, hi = self.fp, self.lo, self.hi
+        fp = self.fp
         check_time(self.t0, self.limit)
         fp.counts["evaluations"] += 1
         # the first evaluation from a canonical IC (jst.load_canonical_ic), then this
@@ -123,28 +195,31 @@ class _Trim:
         first = self.last is None
         acc = fp.frozen.one_pass(fp.state(self.spec, self.vg, z), canonical=first)
         self.last = list(z)
-        T = fp.frozen.thrust()
-        self.thrust.append((z[5], T))
+        if first or not self.matched:
+            T = fp.frozen.thrust()
+            self.thrust.append((z[5], T))
         if first:
-            self.rho = fp.frozen.get(P.rho)
-            # the full level's thrust law is not the in-house one: where does JSBSim's
-            # thrust reach the in-house trim's (thrust probes at this state)? The first
-            # step's thrust slope is the secant to there
+            # where the thrust laws differ, where does JSBSim's thrust reach the in-house
+            # trim's (thrust probes at this state)? The first step's thrust slope is the
+            # secant to there
             target = self.target
-            if abs(T - target) > THRUST_RTOL * max(abs(target), 1.0):
+            self.matched = abs(T - target) <= THRUST_RTOL * max(abs(target), 1.0)
+            if not self.matched:
+                lo, hi = self.lo, self.hi
                 thr, T_thr, self.tangent = throttle_for(
                     fp.frozen, target, z[5], lo[5], hi[5], T,
-                    float(thrust_slope_N(fp.airframe, z[5], self.V, self.rho_ih)))
+                    float(thrust_slope_N(self.af, z[5], self.V, self.rho_ih)))
                 if thr != z[5]:
                     self.first_slope = (T_thr - T) / (thr - z[5])
         return [a * k for a, k in zip(acc, _INV_SCALE, strict=True)]
 
     def slope(self):
-        """d T / d throttle [N] for the Newton Jacobian: the first step the secant to the
-        throttle of the in-house trim's thrust; then the secant of the last two evaluations
-        once they are close (1e-3), the probes' tangent there before."""
+        """d T / d throttle [N] for the Newton Jacobian where the thrust laws differ (None: the
+        in-house law's, the Jacobian's own): the first step the secant to the throttle of
+        the in-house trim's thrust; then the secant of the last two evaluations once they are
+        close (1e-3), the probes' tangent there before."""
         thrust = self.thrust
-        if len(thrust) == 1:
+        if self.matched or len(thrust) == 1:
             return self.first_slope
         (t1, T1), (t2, T2) = thrust[-1], thrust[-2]
         if t1 != t2 and (abs(t1 - t2) < 1e-3 or self.tangent is None):
@@ -152,20 +227,16 @@ class _Trim:
         return self.tangent
 
     def model_jacobian(self, z):
-        """The model's Jacobian at the warm start, its thrust column (linear in the slope) at
-        the current slope: the later steps move the attitude and the deflections by ~the
-        residual, which moves the rest of it by as little."""
-        k = self.slope()
+        """The model's lagged Jacobian at the warm start (`prepare`), its thrust column
+        (linear in the slope) at JSBSim's slope where the laws differ: the later steps move
+        the attitude and the deflections by ~the residual, which moves the rest of it by as
+        little."""
         if self.J0 is None:
-            spec = self.spec
-            J = jac.jacobian_row(self.fp.airframe, crab=self.crab, z=z, v_ground_ned=self.vg,
-                                 wind_ned=self.wind, altitude_m=spec.altitude_m, rho_kgpm3=self.rho,
-                                 track_rad=spec.track_rad, lagged=True, thrust_slope_n=k,
-                                 gravity_mps2_=self.g)
-            if not k:
-                return J
-            self.J0, self.k0 = J, k
-        r = k / self.k0
+            self.J0 = _row_jacobian(self.af, self.batch.sa, self.i, self.z0)
+        k = self.slope()
+        if not k:
+            return self.J0
+        r = k / float(thrust_slope_N(self.af, self.z0[5], self.V, self.rho_ih))
         return [[*row[:5], row[5] * r] for row in self.J0]
 
     def fd_jacobian(self, z, f):
@@ -181,33 +252,31 @@ class _Trim:
         return J
 
 
-def _warm_start(fp: FastPath, batch: Batch, i: int, z0) -> list:
-    """The in-house trim from z0 (same airframe files; the in-house density, US76, 1e-8 off
-    JSBSim's), converged or not; z0 where it is not finite."""
-    z0 = np.asarray(z0, dtype=float).reshape(6)
-    warm = inhouse.solve_row(fp.airframe, batch.sa, i, batch.lo[i], batch.hi[i], z0, tol=WARM_TOL)
-    return (warm.z[0] if np.all(np.isfinite(warm.z[0])) else z0).tolist()
-
-
-def newton(fp: FastPath, spec: TrimSpec, batch: Batch, i: int, z0, *, t0: float,
+def newton(fp: FastPath, spec: TrimSpec, batch: Batch, i: int, z0=None, *, t0: float,
            limit: float | None) -> eq.NewtonResult:
     """Newton on JSBSim's residual after run_ic and one frozen pass (`state.Frozen.one_pass`:
     the settled residual's root at a third of the cost) with the in-house model's analytic
     Jacobian (`jacobian.jacobian_row`, alpha-dot and beta-dot lags included) as the Newton
     Jacobian, so JSBSim is evaluated for residuals only (`equations.newton_one`; a
     finite-difference JSBSim Jacobian only after a step that fell short), from the
-    in-house trim. Leaves the FDM at its last evaluation, the returned unknowns.
+    in-house trim (the batch's, `prepare`; from ``z0`` when given). Leaves the FDM at its
+    last evaluation, the returned unknowns.
 
-    The one term the in-house airframe (paper level) does not share with the full level
-    is the thrust law (aircraft/maraal/thrust.xml): the Newton Jacobian's thrust slope
-    d T / d throttle is JSBSim's own, for the first step the secant from the warm start's
+    The warm start's airframe has the level's thrust law (`warm_airframe`), so JSBSim's
+    thrust there is the in-house trim's and the Jacobian's thrust slope is JSBSim's. Where
+    the laws differ (checked at the first evaluation), the Newton Jacobian's slope
+    d T / d throttle is JSBSim's own: for the first step the secant from the warm start's
     throttle to the one where JSBSim's thrust equals the in-house trim's (`throttle_for`,
     probes at the first evaluation's state), then the secant over the thrust JSBSim
     reported at the last two throttles evaluated."""
-    z0 = _warm_start(fp, batch, i, z0)
+    if z0 is None:
+        zw, J = batch.warm[i], batch.jacobians[i]
+    else:
+        zw = _warm_start(batch.airframes[i], batch.sa, batch.lo[i], batch.hi[i], i, z0).tolist()
+        J = None
     fp.counts["trims"] += 1
-    trim = _Trim(fp, spec, batch, i, z0, t0=t0, limit=limit)
-    nr = eq.newton_one(trim.residual, trim.model_jacobian, z0, trim.lo, trim.hi, tol=ROOT_TOL, max_iter=30,
+    trim = _Trim(fp, spec, batch, i, zw, J, t0=t0, limit=limit)
+    nr = eq.newton_one(trim.residual, trim.model_jacobian, zw, trim.lo, trim.hi, tol=ROOT_TOL, max_iter=30,
                        fd_jac=trim.fd_jacobian, reuse_below=REUSE_BELOW)
     if trim.last != nr.z[0].tolist():       # (newton_one evaluates its result last)
         fp.frozen.one_pass(fp.state(spec, trim.vg, nr.z[0]))

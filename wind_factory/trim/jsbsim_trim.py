@@ -90,8 +90,10 @@ class JSBSimSolver:
         # the fast root-finder (`jsbsim_fast.newton`): an in-house model, no engine states;
         # `jsbsim_fast.FastPath` is all it is given of this solver
         self._fast = self._guess_airframe is not None and not self.steady_engines
-        self.fast_path = fast.FastPath(self._guess_airframe, self._frozen, self.limits, self._state,
-                                        self._counts) if self._fast else None
+        self.fast_path = fast.FastPath(
+            fast.warm_airframe(self._guess_airframe,
+                               load_airframe(self.aircraft, fidelity=fidelity, root=root)),
+            self._frozen, self.limits, self._state, self._counts) if self._fast else None
         self._polar: LevelPolar | None = None
         self._nominal_params: dict[str, float] = {}
 
@@ -288,8 +290,7 @@ class JSBSimSolver:
             return self._fail(spec, "jsbsim-root", "wind stronger than airspeed along the flight path", t0)
         lo, hi = batch.lo[i], batch.hi[i]
         try:
-            nr = fast.newton(self.fast_path, spec, batch, i, batch.guess[i] if z0 is None else z0, t0=t0,
-                             limit=limit)
+            nr = fast.newton(self.fast_path, spec, batch, i, z0, t0=t0, limit=limit)
         except TimeLimit:
             return self._fail(spec, "jsbsim-root", f"time limit {limit:g} s reached", t0)
         z = nr.z[0]
