@@ -202,11 +202,27 @@ class Frozen:
                 "thrust": [(self.node(p).get_double_value, p.to_si) for p in (P.fx_ext, P.fx_prop)],
                 "wind_ic": [w(p)[0] for p in (P.wind_n_ic, P.wind_e_ic, P.wind_d_ic)],
                 "lags": [self.node(p).get_double_value for p in _LAGS],
+                "start_engines": self._engine_start_plan(),
             }
         return self._plan
 
     def get(self, prop) -> float:
         return self.node(prop).get_double_value() * prop.to_si
+
+    def _engine_start_plan(self):
+        """`engines.start_engines`'s writes as (setter, raw value) pairs before and after
+        ``propulsion/set-running``, and its setter; None for a model without engines."""
+        if not self.fdm.get_propulsion().get_num_engines():
+            return None
+        gov = [e for e in self.engines if e.governed]
+
+        def raw(prop, value_si):
+            return self.node(prop).set_double_value, value_si / prop.to_si
+
+        before = [w for e in gov for w in (raw(P.engine(e.index, "constant-speed-mode"), 0),
+                                           raw(P.engine(e.index, "blade-angle"), e.min_pitch_deg))]
+        after = [raw(P.engine(e.index, "constant-speed-mode"), 1) for e in gov]
+        return before, self.node(P.set_running).set_double_value, after
 
     @property
     def engines(self) -> list[eng.EngineInfo]:
@@ -263,13 +279,25 @@ class Frozen:
         canonical start: a caller that evaluates a fixed sequence of states from one canonical
         start (a trim) gets results that depend on that sequence alone, ~15 % cheaper.
         ``params``: the case's airframe parameters (`parameters.write_parameters`)."""
+        if ic.v_ned_mps is not None:
+            velocity, v = "ic_ned", ic.v_ned_mps
+        else:
+            velocity, v = "ic_body", (ic.u_b_mps, ic.v_b_mps, ic.w_b_mps)
+        head = (ic.latitude_deg, ic.longitude_deg, ic.altitude_m, ic.phi_rad, ic.theta_rad, ic.psi_rad)
+        self._write_ic(head, velocity, v, (ic.p_radps, ic.q_radps, ic.r_radps), canonical, params)
+
+    def _write_ic(self, head, velocity: str, v, pqr, canonical: bool, params) -> None:
+        """`set_ic` on plain values: ``head`` (latitude, longitude [deg], altitude [m], phi,
+        theta, psi [rad]), the velocity ``v`` [m/s] in ``velocity`` ("ic_ned" or "ic_body"
+        axes), the body rates ``pqr`` [rad/s]."""
         fdm = self.fdm
         # Re-initialise every model (this zeroes the accelerations that one-frame lags such as
         # alpha-dot read) without running the previous case's IC (mode flag 2,
         # DONT_EXECUTE_RUN_IC): nothing of the case before survives.
         fdm.reset_to_initial_conditions(DONT_EXECUTE_RUN_IC)
         # the reset put the declared properties back: this case's airframe parameters again
-        write_parameters(fdm, params)
+        if params:
+            write_parameters(fdm, params)
         if canonical:
             load_canonical_ic(fdm)
         # FGInitialCondition derives each item from the ones already set (Euler angles
@@ -280,17 +308,12 @@ class Frozen:
         plan = self._writes()
         for set_ in plan["ic_zero"]:
             set_(0.0)
-        head = (ic.latitude_deg, ic.longitude_deg, ic.altitude_m, ic.phi_rad, ic.theta_rad, ic.psi_rad)
-        for (set_, f), v in zip(plan["ic_head"], head, strict=True):
-            set_(v / f)
-        if ic.v_ned_mps is not None:
-            velocity = zip(plan["ic_ned"], ic.v_ned_mps, strict=True)
-        else:
-            velocity = zip(plan["ic_body"], (ic.u_b_mps, ic.v_b_mps, ic.w_b_mps), strict=True)
-        for (set_, f), v in velocity:
-            set_(v / f)
-        for (set_, f), v in zip(plan["ic_tail"], (ic.p_radps, ic.q_radps, ic.r_radps), strict=True):
-            set_(v / f)
+        for (set_, f), x in zip(plan["ic_head"], head, strict=True):
+            set_(x / f)
+        for (set_, f), x in zip(plan[velocity], v, strict=True):
+            set_(x / f)
+        for (set_, f), x in zip(plan["ic_tail"], pqr, strict=True):
+            set_(x / f)
 
     # -- reads ---------------------------------------------------------------------------
     def read_accelerations(self) -> list[float]:
@@ -301,15 +324,43 @@ class Frozen:
     def start(self, state: FrozenState, *, canonical: bool = True) -> None:
         """Impose ``state`` (IC, commands, wind), run_ic(), engines started: everything of
         `evaluate` before its frozen passes."""
-        self.set_ic(state.initial_state(), canonical=canonical, params=state.params)
-        self.set_controls(elevator_cmd=state.elevator_cmd, aileron_cmd=state.aileron_cmd,
-                          rudder_cmd=state.rudder_cmd, throttle=state.throttle)
-        self.set_wind(state.wind_ned_mps)
+        self.start_values((state.latitude_deg, state.longitude_deg, state.altitude_m, state.phi_rad,
+                           state.theta_rad, state.psi_rad), (state.u_b_mps, state.v_b_mps, state.w_b_mps),
+                          (state.p_radps, state.q_radps, state.r_radps),
+                          (state.elevator_cmd, state.aileron_cmd, state.rudder_cmd), state.throttle,
+                          state.wind_ned_mps, state.params, canonical=canonical)
+
+    def start_values(self, head, uvw, pqr, surfaces, throttle: float, wind_ned, params=(), *,
+                     canonical: bool = True) -> None:
+        """`start` on plain values, no `FrozenState` (what a root-finder's inner loop can
+        afford): ``head`` (latitude, longitude [deg], altitude [m], phi, theta, psi [rad]), the
+        earth-relative body velocity ``uvw`` [m/s], body rates ``pqr`` [rad/s], the surface
+        commands ``surfaces`` (elevator, aileron, rudder), ``throttle``, the wind (NED,
+        blowing toward) [m/s], the airframe parameters. The same JSBSim calls with the same
+        values in the same order as `set_ic`, `set_controls`, `set_wind`, run_ic(),
+        `set_wind` and `engines.start_engines`, through the nodes looked up once."""
+        self._write_ic(head, "ic_body", uvw, pqr, canonical, params)
+        self.set_controls(elevator_cmd=surfaces[0], aileron_cmd=surfaces[1], rudder_cmd=surfaces[2],
+                          throttle=throttle)
+        self.set_wind(wind_ned)
         self.fdm.run_ic()
-        self.set_wind(state.wind_ned_mps)
-        for set_ in self._writes()["wind_ic"]:
+        plan = self._writes()
+        self.set_wind(wind_ned)
+        for set_ in plan["wind_ic"]:
             set_(0.0)
-        eng.start_engines(self.fdm, self.engines)
+        self._start_engines(plan)
+
+    def _start_engines(self, plan) -> None:
+        """`engines.start_engines` through the nodes (the same writes in the same order)."""
+        starts = plan["start_engines"]
+        if starts is None:
+            return
+        before, running, after = starts
+        for set_, v in before:
+            set_(v)
+        running(-1.0 / P.set_running.to_si)
+        for set_, v in after:
+            set_(v)
 
     def evaluate(self, state: FrozenState, *, max_passes: int = 40, steady_engines: bool = False,
                  canonical: bool = True) -> np.ndarray:
@@ -338,9 +389,15 @@ class Frozen:
         differs from it near the root by ~1e-2 of itself (a pass contracts the lag by
         ~1e-2); a trim is always verified on the settled accelerations (`evaluate`)."""
         self.start(state, canonical=canonical)
-        with suspended(self.fdm):
-            self.fdm.run()
-            return self.read_accelerations()
+        return self.pass_accelerations()
+
+    def pass_accelerations(self) -> list[float]:
+        """One frozen pass (integration suspended, trim status on) at the state `start` or
+        `start_values` imposed, and the six accelerations after it (`one_pass`'s)."""
+        fdm = self.fdm
+        with suspended(fdm):
+            fdm.run()
+            return [g() * f for g, f in self._writes()["accelerations"]]
 
     def thrust(self) -> float:
         """Body-x force of the thrusters [N] (external reactions plus propulsion) as the

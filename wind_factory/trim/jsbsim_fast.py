@@ -32,7 +32,7 @@ from .jacobian import thrust_slope_N
 from .spec import TrimSpec
 
 if TYPE_CHECKING:
-    from ..jsbsim.state import Frozen, FrozenState
+    from ..jsbsim.state import Frozen
 
 #: the in-house warm start's tolerance (scaled residual): JSBSim's own Newton takes it from
 #: there (the paper level's density differs by 1e-8 anyway, the full level's thrust by ~0.5 g)
@@ -45,6 +45,7 @@ REUSE_BELOW = 1e-7
 ROOT_TOL = 1e-11          # scaled residual, as the in-house root-finder
 FD_STEP = 1e-7            # forward-difference step of the fallback JSBSim Jacobian (as bounded_newton)
 _INV_SCALE = [1.0 / float(k) for k in eq.RESIDUAL_SCALE]
+_NO_RATES = (0.0, 0.0, 0.0)
 
 
 class TimeLimit(WindFactoryError):
@@ -64,7 +65,7 @@ class FastPath:
     airframe: Airframe                       # the in-house reading, the level's thrust (`warm_airframe`)
     frozen: Frozen                           # `wind_factory.jsbsim.state.Frozen` of the FDM
     limits: tuple[float, float, float]       # surface deflection at full command [rad]
-    state: Callable[[TrimSpec, list, list], FrozenState]   # (spec, v_ground_ned, z) -> state
+    values: Callable[[TrimSpec, list, list], tuple]   # (spec, v_ground_ned, z) -> `Frozen.start_values`'s
     counts: dict[str, int]                   # trims, evaluations, fd_jacobians (counted here)
 
 
@@ -193,7 +194,7 @@ class _Trim:
         # the first evaluation from a canonical IC (jst.load_canonical_ic), then this
         # trim's own evaluations only: the result depends on the spec alone
         first = self.last is None
-        acc = fp.frozen.one_pass(fp.state(self.spec, self.vg, z), canonical=first)
+        acc = evaluate_one_pass(fp, self.spec, self.vg, z, canonical=first)
         self.last = list(z)
         if first or not self.matched:
             T = fp.frozen.thrust()
@@ -279,8 +280,17 @@ def newton(fp: FastPath, spec: TrimSpec, batch: Batch, i: int, z0=None, *, t0: f
     nr = eq.newton_one(trim.residual, trim.model_jacobian, zw, trim.lo, trim.hi, tol=ROOT_TOL, max_iter=30,
                        fd_jac=trim.fd_jacobian, reuse_below=REUSE_BELOW)
     if trim.last != nr.z[0].tolist():       # (newton_one evaluates its result last)
-        fp.frozen.one_pass(fp.state(spec, trim.vg, nr.z[0]))
+        evaluate_one_pass(fp, spec, trim.vg, nr.z[0].tolist(), canonical=False)
     return nr
+
+
+def evaluate_one_pass(fp: FastPath, spec: TrimSpec, v_ground_ned, z, *, canonical: bool) -> list[float]:
+    """`state.Frozen.one_pass` at unknowns z of ``spec``, on plain values (`Frozen.start_values`)."""
+    head, uvw, surfaces, throttle = fp.values(spec, v_ground_ned, z)
+    frozen = fp.frozen
+    frozen.start_values(head, uvw, _NO_RATES, surfaces, throttle, spec.wind_ned_mps, spec.params,
+                        canonical=canonical)
+    return frozen.pass_accelerations()
 
 
 def throttle_for(frozen: Frozen, target_n: float, thr: float, lo: float, hi: float, thrust_n: float,

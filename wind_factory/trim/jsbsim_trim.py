@@ -93,7 +93,7 @@ class JSBSimSolver:
         self.fast_path = fast.FastPath(
             fast.warm_airframe(self._guess_airframe,
                                load_airframe(self.aircraft, fidelity=fidelity, root=root)),
-            self._frozen, self.limits, self._state, self._counts) if self._fast else None
+            self._frozen, self.limits, self._state_values, self._counts) if self._fast else None
         self._polar: LevelPolar | None = None
         self._nominal_params: dict[str, float] = {}
 
@@ -212,12 +212,12 @@ class JSBSimSolver:
         fly this state) as the FDM holds them now. JSBSim's trim moves the trim commands, ours
         the primary ones, and the FCS sums them: a surface's position is in general not a
         linear function of its command (c172x: elevator -28..+23 deg, a bias, a clip)."""
-        fdm = self.fdm
-        pos = tuple(get(fdm, p) if ok else math.nan for p, ok in
+        g = self._frozen.get
+        pos = tuple(g(p) if ok else math.nan for p, ok in
                     zip((P.elevator_pos, P.aileron_pos, P.rudder_pos), self.surfaces_respond, strict=True))
-        cmd = tuple(get(fdm, c) + get(fdm, t) for c, t in ((P.elevator_cmd, P.pitch_trim_cmd),
-                                                          (P.aileron_cmd, P.roll_trim_cmd),
-                                                          (P.rudder_cmd, P.yaw_trim_cmd)))
+        cmd = tuple(g(c) + g(t) for c, t in ((P.elevator_cmd, P.pitch_trim_cmd),
+                                             (P.aileron_cmd, P.roll_trim_cmd),
+                                             (P.rudder_cmd, P.yaw_trim_cmd)))
         return pos, cmd
 
     # -- what the turn path (`turning_jsbsim`) uses besides `fast_path` --------------------
@@ -329,18 +329,25 @@ class JSBSimSolver:
         return self._polar
 
     def _state(self, spec: TrimSpec, v_ground_ned, z) -> jst.FrozenState:
-        """The frozen state of unknowns z at the spec's ground velocity (Python floats: one
+        """The frozen state of unknowns z at the spec's ground velocity (`_state_values`)."""
+        (lat, lon, h, phi, theta, psi), (u, v, w), (ce, ca, cr), thr = \
+            self._state_values(spec, v_ground_ned, z)
+        return jst.FrozenState(phi_rad=phi, theta_rad=theta, psi_rad=psi, u_b_mps=u, v_b_mps=v, w_b_mps=w,
+                               altitude_m=h, latitude_deg=lat, longitude_deg=lon,
+                               wind_ned_mps=spec.wind_ned_mps, elevator_cmd=ce, aileron_cmd=ca, rudder_cmd=cr,
+                               throttle=thr, params=spec.params)
+
+    def _state_values(self, spec: TrimSpec, v_ground_ned, z):
+        """(position and attitude, body velocity, surface commands, throttle) of unknowns z at
+        the spec's ground velocity, plain Python floats (`state.Frozen.start_values`'s; one
         spec, called per evaluation)."""
         theta, second = float(z[0]), float(z[1])
         phi, psi = (0.0, second) if spec.lateral == "crab" else (second, spec.track_rad)
         gn, ge, gd = v_ground_ned
-        u, v, w = (float(c) for c in ned_to_body_components(gn, ge, gd, phi, theta, psi))
+        uvw = tuple(float(c) for c in ned_to_body_components(gn, ge, gd, phi, theta, psi))
         lim = self.limits
-        return jst.FrozenState(phi_rad=phi, theta_rad=theta, psi_rad=psi, u_b_mps=u, v_b_mps=v, w_b_mps=w,
-                               altitude_m=spec.altitude_m, latitude_deg=spec.latitude_deg,
-                               longitude_deg=spec.longitude_deg, wind_ned_mps=spec.wind_ned_mps,
-                               elevator_cmd=float(z[2]) / lim[0], aileron_cmd=float(z[3]) / lim[1],
-                               rudder_cmd=float(z[4]) / lim[2], throttle=float(z[5]), params=spec.params)
+        return ((spec.latitude_deg, spec.longitude_deg, spec.altitude_m, phi, theta, psi), uvw,
+                (float(z[2]) / lim[0], float(z[3]) / lim[1], float(z[4]) / lim[2]), float(z[5]))
 
     def _accelerations(self, spec: TrimSpec, sa: eq.SpecArrays, z: np.ndarray) -> np.ndarray:
         """The settled accelerations at unknowns z (`state.Frozen.evaluate`)."""
@@ -350,7 +357,7 @@ class JSBSimSolver:
     def _verify(self, spec: TrimSpec, method: str, t0: float, reason: str | None, *, iterations: int,
                 acc_tol: np.ndarray = JSBSIM_ACC_TOL) -> TrimResult:
         fdm = self.fdm
-        g = lambda p: get(fdm, p)  # noqa: E731
+        g = self._frozen.get   # (the property nodes, looked up once: the values of `properties.get`)
         # accelerations at the trimmed state, integration suspended
         with fdmexec.suspended(fdm):
             self._frozen.settle()
@@ -376,7 +383,7 @@ class JSBSimSolver:
                  lambda: f"residual accelerations left (max {np.max(np.abs(acc)):.2e})"),
                 # JSBSim's own trim can end on the post-stall branch (Maraal full level:
                 # alpha 15-18 deg, past the 12 deg of <alphalimits> it was told to search)
-                (not _has_alpha_limits(fdm) or g(P.alpha_min) <= g(P.alpha) <= g(P.alpha_max),
+                (not _has_alpha_limits(g) or g(P.alpha_min) <= g(P.alpha) <= g(P.alpha_max),
                  lambda: f"alpha {math.degrees(g(P.alpha)):.2f} deg outside the airframe's alpha limits "
                  f"({math.degrees(g(P.alpha_min)):.1f}..{math.degrees(g(P.alpha_max)):.1f} deg)"),
             ]
@@ -418,9 +425,10 @@ def _split_limits(raw) -> tuple[tuple[float, float, float], tuple[bool, bool, bo
     return tuple(x if x > 0 else 1.0 for x in raw), tuple(x > 0 for x in raw)
 
 
-def _has_alpha_limits(fdm) -> bool:
-    """Whether the airframe declares <alphalimits> (JSBSim leaves both at 0 otherwise)."""
-    return get(fdm, P.alpha_max) > get(fdm, P.alpha_min)
+def _has_alpha_limits(g) -> bool:
+    """Whether the airframe declares <alphalimits> (JSBSim leaves both at 0 otherwise); ``g``:
+    a property getter in SI (`state.Frozen.get`)."""
+    return g(P.alpha_max) > g(P.alpha_min)
 
 
 def _fail(spec: TrimSpec, method: str, reason: str, t0: float,
