@@ -13,7 +13,6 @@ import numpy as np
 
 from . import engines as eng
 from .fdmexec import DONT_EXECUTE_RUN_IC, suspended
-from .parameters import write_parameters
 from .properties import ACCELERATIONS, P, get, has
 
 #: The canonical IC (`load_canonical_ic`): an initialisation file (format 2) with a zero
@@ -161,6 +160,7 @@ class Frozen:
         self._nodes: dict[str, object] = {}
         self._engine_cmds = None
         self._plan = None
+        self._param_setters: dict[str, tuple] = {}
 
     # -- nodes ---------------------------------------------------------------------------
     def node(self, prop):
@@ -208,6 +208,17 @@ class Frozen:
 
     def get(self, prop) -> float:
         return self.node(prop).get_double_value() * prop.to_si
+
+    def _write_parameters(self, params) -> None:
+        """`parameters.write_parameters` through nodes looked up once per parameter (the same
+        writes, values and order; `parameters.parameters_set` has checked that they exist)."""
+        setters = self._param_setters
+        for path, value in params:
+            s = setters.get(path)
+            if s is None:
+                prop = P.parameter(path)
+                s = setters[path] = (self.node(prop).set_double_value, prop.to_si)
+            s[0](value / s[1])
 
     def _engine_start_plan(self):
         """`engines.start_engines`'s writes as (setter, raw value) pairs before and after
@@ -297,7 +308,7 @@ class Frozen:
         fdm.reset_to_initial_conditions(DONT_EXECUTE_RUN_IC)
         # the reset put the declared properties back: this case's airframe parameters again
         if params:
-            write_parameters(fdm, params)
+            self._write_parameters(params)
         if canonical:
             load_canonical_ic(fdm)
         # FGInitialCondition derives each item from the ones already set (Euler angles

@@ -15,6 +15,7 @@ residual.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from typing import TYPE_CHECKING, Callable, Sequence
 
@@ -85,11 +86,17 @@ def own_airframe(airframe: Airframe, params: tuple[tuple[str, float], ...]) -> A
     holds (`randomise.parameters.airframe_with`; the full-level-only ones, such as the
     stall's, are left out: the warm start does not see them); ``airframe`` itself where that
     changes nothing (a spec at the nominal values warm-starts exactly as one without any)."""
-    held = tuple((p, v) for p, v in params if inhouse_field(p) is not None)
+    held = tuple((p, v) for p, v in params if _held(p))
     if not held:
         return airframe
     own = airframe_with(airframe, held)
     return airframe if own == airframe else own
+
+
+@functools.lru_cache(maxsize=256)
+def _held(path: str) -> bool:
+    """Whether the in-house model holds parameter ``path`` (`randomise.parameters.inhouse_field`)."""
+    return inhouse_field(path) is not None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -137,8 +144,7 @@ def prepare(fp: FastPath, specs: Sequence[TrimSpec]) -> Batch:
         done[idx[ok]] = True
     for i in np.nonzero(finite & ~done)[0].tolist():
         a = airframes[i]
-        z0 = guess[i] if a is af else eq.initial_guess(a, sa.take(np.array([i])), sa.rho_kgpm3[i:i + 1])[0]
-        warm[i] = _warm_start(a, sa, lo[i], hi[i], i, z0)
+        warm[i] = _warm_start(a, sa, lo[i], hi[i], i, guess[i])   # (the nominal guess: a start)
         if a is not af:
             jacobians[i] = _row_jacobian(a, sa, i, warm[i].tolist())
     jdx = np.nonzero(nominal)[0]

@@ -129,9 +129,11 @@ class JSBSimSolver:
 
     def _airframe_parameters(self, params):
         """A spec's airframe parameters (`TrimSpec.params`) set on the FDM for its trim (every
-        reset writes them again: `state.set_ic`), the nominal airframe after. The initial
-        guess stays the nominal airframe's, so a spec whose parameters are the nominal values
-        trims exactly as one without any (the fast path's warm start and Jacobian too)."""
+        reset writes them again: `state.set_ic`), the nominal airframe after. The fast path
+        warm-starts each spec from the in-house trim of its own airframe (`jsbsim_fast.
+        own_airframe`: the parameters the in-house model holds); a spec whose parameters are
+        the nominal values gets the nominal airframe itself, so it trims exactly as one
+        without any. The other root-finder's initial guess stays the nominal airframe's."""
         return jparams.parameters_set(self.fdm, params, self._nominal_params)
 
     def _start(self, spec: TrimSpec, G: np.ndarray, *, phi_rad: float, theta_rad: float, psi_rad: float,
