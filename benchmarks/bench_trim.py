@@ -65,11 +65,16 @@ def bare_jsbsim_loop(specs, model):
 
 
 def _trim_loop(specs, model, mode_of):
-    """(seconds, trims JSBSim reported as done) of JSBSim's own trim, mode ``mode_of(spec)``."""
+    """(seconds, trims JSBSim reported as done) of JSBSim's own trim, mode ``mode_of(spec)``;
+    a spec's airframe parameters (`TrimSpec.params`, SI as declared) written before its IC,
+    as a user would set them."""
     fdm = open_fdm(model)
     ok = 0
     t0 = time.perf_counter()
     for s in specs:
+        for path, value in s.params:
+            prop = P.parameter(path)
+            fdm[prop.name] = value / prop.to_si
         _set_ic(fdm, s)
         try:
             fdm[P.trim_mode.name] = mode_of(s)
@@ -86,11 +91,39 @@ def rate(solver, specs):
     return len(specs) / dt, sum(r.converged for r in res) / len(specs)
 
 
+def randomised_line(path, sides, n):
+    """JSBSim root-finder against the plain mode-1 loop on the same randomised sideslip specs
+    (sample i's airframe: `RandomiseSpec.draw(0, i)`, as a build with seed 0 draws them)."""
+    from dataclasses import replace
+
+    from wind_factory.model.airframe import load_airframe
+    from wind_factory.randomise.spec import load_randomise
+    rs = load_randomise(path, load_airframe("maraal", fidelity="full"))
+    specs = [replace(s, params=rs.draw(0, i)) for i, s in enumerate(sides[:n])]
+    dt, ok = plain_trim_loop(specs, "maraal", 1)
+    ref = (len(specs) / dt, ok / len(specs))
+    solver = make_solver(backend="jsbsim", fidelity="full", method="root")
+    t0 = time.perf_counter()
+    res = solver.solve_many(specs)
+    r = (len(specs) / (time.perf_counter() - t0), sum(x.converged for x in res) / len(specs))
+    c = solver._counts
+    print(f"-- JSBSim, full level, randomised airframes ({path}), {len(specs)} sideslip specs")
+    print(f"{'plain mode 1, randomised':24s} {ref[0]:10.0f} {ref[1]:10.3f}   (the reference)")
+    print(f"{'jsbsim-root, randomised':24s} {r[0]:10.0f} {r[1]:10.3f}   {r[0] / ref[0]:5.2f}x"
+          "   target >= 5x, "
+          f"<= 4 iterations a trim: {sum(x.iterations for x in res) / len(res):.2f} "
+          f"({c['evaluations'] / max(c['trims'], 1):.1f} evaluations, "
+          f"{c['fd_jacobians'] / max(c['trims'], 1):.2f} FD Jacobians a trim)")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=300)
     ap.add_argument("--n-batched", type=int, default=20000)
     ap.add_argument("--fidelity", default="both", choices=("both", "paper", "full"))
+    ap.add_argument("--randomise", metavar="FILE", default=None,
+                    help="also the full level on sideslip specs with randomised airframes (a randomise "
+                         "file, e.g. aircraft/maraal/randomise.toml)")
     args = ap.parse_args()
     specs = crosscheck_specs(args.n, seed=1)
     print(f"{'method':24s} {'trims/s':>10s} {'converged':>10s}")
@@ -131,6 +164,9 @@ def main():
                          f"evaluations and {c['fd_jacobians'] / max(c['trims'], 1):.2f} FD Jacobians a trim)")
             print(f"{'jsbsim-' + method:24s} " + " ".join(f"{x:>17s}" for x in cells)
                   + "   " + " ".join(ratios) + extra)
+    if args.randomise:
+        randomised_line(args.randomise, sides, args.n)
+
 
 if __name__ == "__main__":
     main()
