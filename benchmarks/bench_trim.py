@@ -41,6 +41,9 @@ from wind_factory.model.frames import ground_velocity_ned  # noqa: E402
 from wind_factory.trim import FIDELITIES, make_solver  # noqa: E402
 from wind_factory.trim.crosscheck import crosscheck_specs  # noqa: E402
 
+#: every timed loop runs this many times, the fastest kept (`--repeat`: on a shared machine)
+REPEAT = 1
+
 
 def _set_ic(fdm, s) -> None:
     G, _ = ground_velocity_ned(s.airspeed_mps, s.gamma_rad, s.track_rad, s.wind)
@@ -64,31 +67,59 @@ def bare_jsbsim_loop(specs, model):
     return _trim_loop(specs, model, lambda s: 1 if s.lateral == "sideslip" else 5)
 
 
-def _trim_loop(specs, model, mode_of):
-    """(seconds, trims JSBSim reported as done) of JSBSim's own trim, mode ``mode_of(spec)``;
-    a spec's airframe parameters (`TrimSpec.params`, SI as declared) written before its IC,
-    as a user would set them."""
-    fdm = open_fdm(model)
-    ok = 0
-    t0 = time.perf_counter()
-    for s in specs:
-        for path, value in s.params:
-            prop = P.parameter(path)
-            fdm[prop.name] = value / prop.to_si
-        _set_ic(fdm, s)
-        try:
-            fdm[P.trim_mode.name] = mode_of(s)
-            ok += 1
-        except RuntimeError:
-            pass
-    return time.perf_counter() - t0, ok
+def _trim_loop(specs, model, mode_of, fdm=None):
+    """(seconds, trims JSBSim reported as done) of JSBSim's own trim, mode ``mode_of(spec)``
+    (on ``fdm``, else a new FDM of ``model``); a spec's airframe parameters (`TrimSpec.params`,
+    SI as declared) written before its IC, as a user would set them."""
+    fdm = open_fdm(model) if fdm is None else fdm
+    best = None
+    for _ in range(REPEAT):
+        ok = 0
+        t0 = time.perf_counter()
+        for s in specs:
+            for path, value in s.params:
+                prop = P.parameter(path)
+                fdm[prop.name] = value / prop.to_si
+            _set_ic(fdm, s)
+            try:
+                fdm[P.trim_mode.name] = mode_of(s)
+                ok += 1
+            except RuntimeError:
+                pass
+        dt = time.perf_counter() - t0
+        best = dt if best is None else min(best, dt)
+    return best, ok
 
 
 def rate(solver, specs):
-    t0 = time.perf_counter()
-    res = solver.solve_many(specs)
-    dt = time.perf_counter() - t0
-    return len(specs) / dt, sum(r.converged for r in res) / len(specs)
+    """(trims/s, converged fraction) of ``solver.solve_many(specs)``, the fastest of REPEAT runs."""
+    best = None
+    for _ in range(REPEAT):
+        t0 = time.perf_counter()
+        res = solver.solve_many(specs)
+        dt = time.perf_counter() - t0
+        best = dt if best is None else min(best, dt)
+    return len(specs) / best, sum(r.converged for r in res) / len(specs)
+
+
+def side_by_side(specs, model, mode_of, solvers, chunk=25):
+    """The reference loop (`_trim_loop`, mode ``mode_of(spec)``) and each solver timed in turn on
+    the same chunks of ``chunk`` specs (the factory's solve_many batch), each chunk's fastest of
+    REPEAT runs, summed: on a shared machine the load then weighs on the reference and the
+    solvers alike. Returns [(trims/s, converged fraction)] for the reference, then the solvers."""
+    fdm = open_fdm(model)
+    seconds = [0.0] * (1 + len(solvers))
+    ok = [0] * (1 + len(solvers))
+    for c0 in range(0, len(specs), chunk):
+        part = specs[c0:c0 + chunk]
+        dt, n_ok = _trim_loop(part, model, mode_of, fdm)
+        seconds[0] += dt
+        ok[0] += n_ok
+        for k, solver in enumerate(solvers, start=1):
+            r = rate(solver, part)
+            seconds[k] += len(part) / r[0]
+            ok[k] += round(r[1] * len(part))
+    return [(len(specs) / t, n / len(specs)) for t, n in zip(seconds, ok, strict=True)]
 
 
 def randomised_line(path, sides, n):
@@ -100,12 +131,9 @@ def randomised_line(path, sides, n):
     from wind_factory.randomise.spec import load_randomise
     rs = load_randomise(path, load_airframe("maraal", fidelity="full"))
     specs = [replace(s, params=rs.draw(0, i)) for i, s in enumerate(sides[:n])]
-    dt, ok = plain_trim_loop(specs, "maraal", 1)
-    ref = (len(specs) / dt, ok / len(specs))
     solver = make_solver(backend="jsbsim", fidelity="full", method="root")
-    t0 = time.perf_counter()
+    ref, r = side_by_side(specs, "maraal", lambda s: 1, [solver])
     res = solver.solve_many(specs)
-    r = (len(specs) / (time.perf_counter() - t0), sum(x.converged for x in res) / len(specs))
     c = solver._counts
     print(f"-- JSBSim, full level, randomised airframes ({path}), {len(specs)} sideslip specs")
     print(f"{'plain mode 1, randomised':24s} {ref[0]:10.0f} {ref[1]:10.3f}   (the reference)")
@@ -124,7 +152,11 @@ def main():
     ap.add_argument("--randomise", metavar="FILE", default=None,
                     help="also the full level on sideslip specs with randomised airframes (a randomise "
                          "file, e.g. aircraft/maraal/randomise.toml)")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="run every timed loop this many times and keep the fastest (default 1)")
     args = ap.parse_args()
+    global REPEAT
+    REPEAT = max(1, args.repeat)
     specs = crosscheck_specs(args.n, seed=1)
     print(f"{'method':24s} {'trims/s':>10s} {'converged':>10s}")
     r_batched = rate(make_solver(backend="inhouse", method="batched"),
@@ -138,11 +170,13 @@ def main():
     crabs = [sp for sp in specs if sp.lateral == "crab"]
     for fidelity in (FIDELITIES if args.fidelity == "both" else (args.fidelity,)):
         model = "maraal_paper" if fidelity == "paper" else "maraal"
-        refs = {}
-        for what, sp, mode in (("sideslip", sides, 1), ("crab", crabs, 5), ("mixed", specs, None)):
-            dt, ok = bare_jsbsim_loop(sp, model) if mode is None else plain_trim_loop(sp, model, mode)
-            refs[what] = (len(sp) / dt, ok / len(sp))
-        print(f"-- JSBSim, {fidelity} level: references (JSBSim's own do_simple_trim, bare loops)")
+        solvers = [make_solver(backend="jsbsim", fidelity=fidelity, method=m) for m in ("jsbsim", "root")]
+        refs, got = {}, {}
+        for what, sp, mode_of in (("sideslip", sides, lambda s: 1), ("crab", crabs, lambda s: 5),
+                                  ("mixed", specs, lambda s: 1 if s.lateral == "sideslip" else 5)):
+            refs[what], *got[what] = side_by_side(sp, model, mode_of, solvers)
+        print(f"-- JSBSim, {fidelity} level: references (JSBSim's own do_simple_trim, bare loops), each "
+              f"timed side by side with the methods below on the same chunks of 25 specs")
         print(f"{'plain mode 1, sideslip':24s} {refs['sideslip'][0]:10.0f} {refs['sideslip'][1]:10.3f}"
               f"   (the goals' reference)")
         print(f"{'plain mode 5, crab':24s} {refs['crab'][0]:10.0f} {refs['crab'][1]:10.3f}"
@@ -150,11 +184,10 @@ def main():
         print(f"{'alternating 1/5, mixed':24s} {refs['mixed'][0]:10.0f} {refs['mixed'][1]:10.3f}"
               f"   (issues 15-22's bare loop)")
         print(f"{'':24s} {'sideslip':>17s} {'crab':>17s} {'mixed':>17s}   ratio to its reference")
-        for method in ("jsbsim", "root"):
-            solver = make_solver(backend="jsbsim", fidelity=fidelity, method=method)
+        for k, (method, solver) in enumerate(zip(("jsbsim", "root"), solvers, strict=True)):
             cells, ratios = [], []
-            for what, sp in (("sideslip", sides), ("crab", crabs), ("mixed", specs)):
-                r = rate(solver, sp)
+            for what in ("sideslip", "crab", "mixed"):
+                r = got[what][k]
                 cells.append(f"{r[0]:7.0f}/s {r[1]:6.3f}c")
                 ratios.append(f"{r[0] / refs[what][0]:5.2f}x")
             extra = ""

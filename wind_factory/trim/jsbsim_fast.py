@@ -5,6 +5,14 @@ the in-house model's analytic Jacobian (`jacobian.jacobian_row`) as the Newton J
 so JSBSim is evaluated for residuals only. `JSBSimSolver` verifies every result on the
 settled accelerations, as before.
 
+What a batch shares (issue 23, `prepare`): the warm starts (the in-house trims) of all its
+specs by one vectorised Newton, and the Newton Jacobians there, on the in-house airframe
+with the thrust law of the level JSBSim flies (`warm_airframe`), each randomised spec on its
+own airframe (`own_airframe`). Then JSBSim's thrust at the warm start is the in-house
+trim's and the Jacobian's thrust slope is JSBSim's, what is left between the two models at
+the full level is JSBSim's rotating WGS84 Earth and J2 gravity (a residual of ~3e-4 at the
+warm start, three Newton steps to 1e-11) and the stall past the linear range.
+
 Why one pass suffices: the one-frame lags (alpha-dot and beta-dot read the accelerations
 of the pass before) scale with the accelerations themselves, so the one-pass residual has
 the settled residual's root; at every converged trim the two agree to round-off
@@ -38,6 +46,8 @@ if TYPE_CHECKING:
 #: the in-house warm start's tolerance (scaled residual): JSBSim's own Newton takes it from
 #: there (the paper level's density differs by 1e-8 anyway, the full level's thrust by ~0.5 g)
 WARM_TOL = 1e-8
+#: the batched warm start's fresh Jacobians (`_chord`): then each row's last one again
+FRESH_JACOBIANS = 3
 #: relative thrust tolerance of the throttle probes (`throttle_for`)
 THRUST_RTOL = 1e-7
 #: below this scaled residual the Newton Jacobian of the step before is kept (`equations.newton_one`;
@@ -137,8 +147,9 @@ def prepare(fp: FastPath, specs: Sequence[TrimSpec]) -> Batch:
     jacobians: list = [None] * len(specs)
     if idx.size:
         sub = sa.take(idx)
+        chord = _chord(lambda zz, ii: jac.jacobian_batch(af, sub, zz, ii), len(idx))
         nr = eq.bounded_newton(lambda zz, ii: inhouse.residual_batch(af, sub, zz, ii), guess[idx], lo[idx],
-                               hi[idx], tol=WARM_TOL, jac=lambda zz, ii: jac.jacobian_batch(af, sub, zz, ii))
+                               hi[idx], tol=WARM_TOL, jac=chord)
         ok = nr.converged & np.all(np.isfinite(nr.z), axis=1)
         warm[idx[ok]] = nr.z[ok]
         done[idx[ok]] = True
@@ -153,6 +164,23 @@ def prepare(fp: FastPath, specs: Sequence[TrimSpec]) -> Batch:
         for k, i in enumerate(jdx.tolist()):
             jacobians[i] = J[k]
     return Batch(sa, lo, hi, guess, sa.v_ground_ned_mps.tolist(), airframes, warm.tolist(), jacobians)
+
+
+def _chord(jacobian, n: int, fresh: int = FRESH_JACOBIANS):
+    """``jacobian(z, idx)`` for `equations.bounded_newton`'s first ``fresh`` iterations, then each
+    row's last one again (a chord step: the later steps move z by ~the residual, which moves
+    the Jacobian by as little). bounded_newton iterates every active row at every
+    iteration, so a row's k-th call is its k-th iteration in any batch."""
+    kept = np.empty((n, 6, 6))
+    calls = [0]
+
+    def jac_(z, idx):
+        calls[0] += 1
+        if calls[0] <= fresh:
+            kept[idx] = jacobian(z, idx)
+        return kept[idx]
+
+    return jac_
 
 
 def _warm_start(af: Airframe, sa: eq.SpecArrays, lo, hi, i: int, z0) -> np.ndarray:
