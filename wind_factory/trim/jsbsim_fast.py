@@ -30,8 +30,10 @@ from typing import TYPE_CHECKING, Callable, Sequence
 import numpy as np
 
 from ..errors import WindFactoryError
-from ..model import atmosphere
+from ..model import atmosphere, earth
 from ..model.airframe import Airframe, ControlLimits
+from ..model.dynamics import gravity_mps2
+from ..model.frames import ned_to_body_components
 from ..model.propulsion import thrust_N
 from ..randomise.parameters import airframe_with, inhouse_field
 from . import equations as eq
@@ -78,6 +80,7 @@ class FastPath:
     limits: tuple[float, float, float]       # surface deflection at full command [rad]
     values: Callable[[TrimSpec, list, list], tuple]   # (spec, v_ground_ned, z) -> `Frozen.start_values`'s
     counts: dict[str, int]                   # trims, evaluations, fd_jacobians (counted here)
+    rotating_earth: bool = False             # JSBSim flies its rotating WGS84 Earth (`model.earth`)
 
 
 def warm_airframe(paper: Airframe, level: Airframe) -> Airframe:
@@ -123,6 +126,7 @@ class Batch:
     airframes: list
     warm: list
     jacobians: list
+    start: list          # where JSBSim's Newton starts: the warm start, corrected by `earth_step`
 
 
 def prepare(fp: FastPath, specs: Sequence[TrimSpec]) -> Batch:
@@ -163,7 +167,38 @@ def prepare(fp: FastPath, specs: Sequence[TrimSpec]) -> Batch:
         J = jac.jacobian_batch(af, sa, warm[jdx], jdx, lagged=True).tolist()
         for k, i in enumerate(jdx.tolist()):
             jacobians[i] = J[k]
-    return Batch(sa, lo, hi, guess, sa.v_ground_ned_mps.tolist(), airframes, warm.tolist(), jacobians)
+    start = warm.copy()
+    rows = [i for i in np.nonzero(finite)[0].tolist() if jacobians[i] is not None]
+    if fp.rotating_earth and rows:
+        r = np.array(rows)
+        lat = np.array([specs[i].latitude_deg for i in rows])
+        lon = np.array([specs[i].longitude_deg for i in rows])
+        g = np.array([float(gravity_mps2(airframes[i], specs[i].altitude_m)) for i in rows])
+        start[r] = np.clip(warm[r] + earth_step(sa.take(r), warm[r], np.array([jacobians[i] for i in rows]),
+                                                lat, lon, g), lo[r], hi[r])
+    return Batch(sa, lo, hi, guess, sa.v_ground_ned_mps.tolist(), airframes, warm.tolist(), jacobians,
+                 start.tolist())
+
+
+def earth_step(sa: eq.SpecArrays, z: np.ndarray, J: np.ndarray, latitude_deg, longitude_deg,
+               g_mps2) -> np.ndarray:
+    """The Newton step (n, 6) from the in-house trims z (n, 6) of specs ``sa`` that JSBSim's
+    rotating WGS84 Earth asks for (`model.earth`: its J2 gravity with the centrifugal term
+    instead of the in-house ``g_mps2`` straight down, and Coriolis at the ground velocity):
+    the residual those add at z, in body axes and scaled, through the Newton Jacobians J
+    (n, 6, 6). They are most of the full level's residual at the warm start (~3e-4; predicted
+    to ~1e-4 of their size: one Newton step on JSBSim fewer). Elementwise, and one LAPACK
+    solve per row: a row's step is the same in any batch."""
+    gn, ge, gd = earth.gravity_ned_mps2(latitude_deg, longitude_deg, sa.altitude_m)
+    vg = sa.v_ground_ned_mps
+    cn, ce, cd = earth.coriolis_ned_mps2(latitude_deg, vg[:, 0], vg[:, 1], vg[:, 2])
+    phi, theta, psi = eq.attitude(z, sa)
+    body = ned_to_body_components(gn + cn, ge + ce, gd - g_mps2 + cd, phi, theta, psi)
+    r = np.zeros(z.shape)
+    for k in range(3):
+        r[:, k] = body[k] / eq.RESIDUAL_SCALE[k]
+    # (one row at a time, a singular Jacobian by least squares: `equations.newton_one`'s step)
+    return np.array([eq._newton_step_one(Ji, ri) for Ji, ri in zip(J, r.tolist(), strict=True)])
 
 
 def _chord(jacobian, n: int, fresh: int = FRESH_JACOBIANS):
@@ -305,7 +340,7 @@ def newton(fp: FastPath, spec: TrimSpec, batch: Batch, i: int, z0=None, *, t0: f
     probes at the first evaluation's state), then the secant over the thrust JSBSim
     reported at the last two throttles evaluated."""
     if z0 is None:
-        zw, J = batch.warm[i], batch.jacobians[i]
+        zw, J = batch.start[i], batch.jacobians[i]
     else:
         zw = _warm_start(batch.airframes[i], batch.sa, batch.lo[i], batch.hi[i], i, z0).tolist()
         J = None

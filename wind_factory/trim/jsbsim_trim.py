@@ -90,10 +90,10 @@ class JSBSimSolver:
         # the fast root-finder (`jsbsim_fast.newton`): an in-house model, no engine states;
         # `jsbsim_fast.FastPath` is all it is given of this solver
         self._fast = self._guess_airframe is not None and not self.steady_engines
+        level = load_airframe(self.aircraft, fidelity=fidelity, root=root) if self._fast else None
         self.fast_path = fast.FastPath(
-            fast.warm_airframe(self._guess_airframe,
-                               load_airframe(self.aircraft, fidelity=fidelity, root=root)),
-            self._frozen, self.limits, self._state_values, self._counts) if self._fast else None
+            fast.warm_airframe(self._guess_airframe, level), self._frozen, self.limits, self._state_values,
+            self._counts, rotating_earth=level.planet is None) if self._fast else None
         self._polar: LevelPolar | None = None
         self._nominal_params: dict[str, float] = {}
 
