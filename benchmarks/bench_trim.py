@@ -43,6 +43,9 @@ from wind_factory.trim.crosscheck import crosscheck_specs  # noqa: E402
 
 #: every timed loop runs this many times, the fastest kept (`--repeat`: on a shared machine)
 REPEAT = 1
+#: the clock of every timing (`--clock`): wall time, or this process's CPU time (on a machine
+#: whose other jobs take turns on the cores, the time the loops themselves ran)
+CLOCK = time.perf_counter
 
 
 def _set_ic(fdm, s) -> None:
@@ -75,7 +78,7 @@ def _trim_loop(specs, model, mode_of, fdm=None):
     best = None
     for _ in range(REPEAT):
         ok = 0
-        t0 = time.perf_counter()
+        t0 = CLOCK()
         for s in specs:
             for path, value in s.params:
                 prop = P.parameter(path)
@@ -86,7 +89,7 @@ def _trim_loop(specs, model, mode_of, fdm=None):
                 ok += 1
             except RuntimeError:
                 pass
-        dt = time.perf_counter() - t0
+        dt = CLOCK() - t0
         best = dt if best is None else min(best, dt)
     return best, ok
 
@@ -95,18 +98,28 @@ def rate(solver, specs):
     """(trims/s, converged fraction) of ``solver.solve_many(specs)``, the fastest of REPEAT runs."""
     best = None
     for _ in range(REPEAT):
-        t0 = time.perf_counter()
+        t0 = CLOCK()
         res = solver.solve_many(specs)
-        dt = time.perf_counter() - t0
+        dt = CLOCK() - t0
         best = dt if best is None else min(best, dt)
     return len(specs) / best, sum(r.converged for r in res) / len(specs)
 
 
-def side_by_side(specs, model, mode_of, solvers, chunk=25):
+#: specs per solve_many call of the side-by-side timings (`--batch`): 150, the sideslip (and the
+#: crab) specs of the default --n 300 in one call, as issues 15-22 measured; the factory's
+#: batch is 25 (the root-finder's batched warm start costs ~5 ms CPU a call, ~190 us a trim
+#: at 25 specs, ~55 at 250)
+DEFAULT_BATCH = 150
+BATCH = DEFAULT_BATCH
+
+
+def side_by_side(specs, model, mode_of, solvers, chunk=None):
     """The reference loop (`_trim_loop`, mode ``mode_of(spec)``) and each solver timed in turn on
-    the same chunks of ``chunk`` specs (the factory's solve_many batch), each chunk's fastest of
-    REPEAT runs, summed: on a shared machine the load then weighs on the reference and the
-    solvers alike. Returns [(trims/s, converged fraction)] for the reference, then the solvers."""
+    the same chunks of ``chunk`` specs (default BATCH, the solve_many batch), each
+    chunk's fastest of REPEAT runs, summed: on a shared machine the load then weighs on the
+    reference and the solvers alike. Returns [(trims/s, converged fraction)] for the
+    reference, then the solvers."""
+    chunk = chunk or BATCH
     fdm = open_fdm(model)
     seconds = [0.0] * (1 + len(solvers))
     ok = [0] * (1 + len(solvers))
@@ -152,11 +165,19 @@ def main():
     ap.add_argument("--randomise", metavar="FILE", default=None,
                     help="also the full level on sideslip specs with randomised airframes (a randomise "
                          "file, e.g. aircraft/maraal/randomise.toml)")
+    ap.add_argument("--batch", type=int, default=DEFAULT_BATCH,
+                    help=f"specs per solve_many call in the JSBSim timings (default {DEFAULT_BATCH}; the "
+                         "factory's is 25)")
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                    help="time with the wall clock (default) or this process's CPU time (a shared machine)")
     ap.add_argument("--repeat", type=int, default=1,
                     help="run every timed loop this many times and keep the fastest (default 1)")
     args = ap.parse_args()
-    global REPEAT
+    global REPEAT, CLOCK, BATCH
     REPEAT = max(1, args.repeat)
+    BATCH = max(1, args.batch)
+    CLOCK = time.process_time if args.clock == "cpu" else time.perf_counter
+    print(f"(clock: {args.clock}{', the fastest of %d runs' % REPEAT if REPEAT > 1 else ''})")
     specs = crosscheck_specs(args.n, seed=1)
     print(f"{'method':24s} {'trims/s':>10s} {'converged':>10s}")
     r_batched = rate(make_solver(backend="inhouse", method="batched"),
@@ -176,7 +197,7 @@ def main():
                                   ("mixed", specs, lambda s: 1 if s.lateral == "sideslip" else 5)):
             refs[what], *got[what] = side_by_side(sp, model, mode_of, solvers)
         print(f"-- JSBSim, {fidelity} level: references (JSBSim's own do_simple_trim, bare loops), each "
-              f"timed side by side with the methods below on the same chunks of 25 specs")
+              f"timed side by side with the methods below on the same chunks of {BATCH} specs")
         print(f"{'plain mode 1, sideslip':24s} {refs['sideslip'][0]:10.0f} {refs['sideslip'][1]:10.3f}"
               f"   (the goals' reference)")
         print(f"{'plain mode 5, crab':24s} {refs['crab'][0]:10.0f} {refs['crab'][1]:10.3f}"

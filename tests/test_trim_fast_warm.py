@@ -15,10 +15,17 @@ against independent references.
   start equals the in-house law's there to 1e-7 relative (the density differs by 1e-8,
   thrust.xml's slug conversion by 1.4e-8), so no throttle probes are needed; the paper law
   (T = throttle T_max) is off by > 1 %: the check can fail.
+- JSBSim's rotating WGS84 Earth (J2 gravity, centrifugal and Coriolis accelerations,
+  `model.earth`), which the in-house model lacks, is most of the full level's residual at the
+  warm start (~3e-4 of scaled residual): the step it asks for (`jsbsim_fast.earth_step`)
+  brings JSBSim's own residual at the start below half of that at the in-house trim in every
+  row (measured 0.03-0.28 of it, mean 0.14, on 16 specs; the rest is the one-frame lags and
+  the constants' rounding), and to a quarter on average. At the paper level JSBSim flies the
+  in-house model's planet: no step there.
 - Randomised airframes (`TrimSpec.params`) warm-started from their own airframe take <= 4
-  Newton iterations a trim on average (the issue's goal; measured 2.98 on these 40 specs,
-  nominal specs ~3), and more than 8 when the nominal airframe's warm start and Jacobian are
-  used instead (measured 12.4 on the same specs, as before issue 23): the check fails with
+  Newton iterations a trim on average (the issue's goal; measured 2.08 on these 40 specs,
+  nominal specs 2.0), and more than 8 when the nominal airframe's warm start and Jacobian are
+  used instead (measured 12.4 on the same specs; 12.5 before issue 23): the check fails with
   the nominal warm start.
 
 Run: .venv/bin/python -m pytest tests/test_trim_fast_warm.py -q   (~3 s)
@@ -97,6 +104,27 @@ def test_warm_start_thrust_is_jsbsims_at_the_full_level(full):
         V, rho = specs[i].airspeed_mps, float(b.sa.rho_kgpm3[i])
         assert abs(T - float(thrust_N(fp.airframe, z[5], V, rho))) <= fast.THRUST_RTOL * abs(T)
         assert abs(T - float(thrust_N(paper, z[5], V, rho))) > 1e-2 * abs(T)
+
+
+def test_earth_step_removes_most_of_the_full_levels_residual_at_the_warm_start(full):
+    fp = full.fast_path
+    assert fp.rotating_earth
+    specs = crosscheck_specs(16, seed=17)
+    b = fast.prepare(fp, specs)
+    rows = _finite(b)
+    assert len(rows) >= 12
+    inv = np.array(fast._INV_SCALE)
+
+    def residual(i, z):
+        acc = fast.evaluate_one_pass(fp, specs[i], b.v_ground_ned[i], z, canonical=True)
+        return np.abs(np.array(acc) * inv)
+
+    ratio = np.array([residual(i, b.start[i]).max() / residual(i, b.warm[i]).max() for i in rows])
+    assert np.all(ratio < 0.5) and ratio.mean() < 0.25, ratio
+    paper = make_solver(backend="jsbsim", fidelity="paper", method="root").fast_path
+    assert not paper.rotating_earth
+    bp = fast.prepare(paper, specs)
+    assert bp.start == bp.warm
 
 
 def _randomised_sideslip(n):
