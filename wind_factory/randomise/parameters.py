@@ -112,6 +112,7 @@ _INHOUSE: dict[str, tuple[str, str]] = {
 }
 
 
+@lru_cache(maxsize=1024)
 def inhouse_field(path: str) -> tuple[str, str] | None:
     """(Airframe attribute, field) the in-house model holds ``path`` in; None: it has none
     (a full-level-only property such as the stall's)."""

@@ -23,7 +23,6 @@ residual.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import time
 from typing import TYPE_CHECKING, Callable, Sequence
 
@@ -99,17 +98,11 @@ def own_airframe(airframe: Airframe, params: tuple[tuple[str, float], ...]) -> A
     holds (`randomise.parameters.airframe_with`; the full-level-only ones, such as the
     stall's, are left out: the warm start does not see them); ``airframe`` itself where that
     changes nothing (a spec at the nominal values warm-starts exactly as one without any)."""
-    held = tuple((p, v) for p, v in params if _held(p))
+    held = tuple((p, v) for p, v in params if inhouse_field(p) is not None)
     if not held:
         return airframe
     own = airframe_with(airframe, held)
     return airframe if own == airframe else own
-
-
-@functools.lru_cache(maxsize=256)
-def _held(path: str) -> bool:
-    """Whether the in-house model holds parameter ``path`` (`randomise.parameters.inhouse_field`)."""
-    return inhouse_field(path) is not None
 
 
 @dataclasses.dataclass(frozen=True)
