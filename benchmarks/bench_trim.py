@@ -3,6 +3,7 @@ same specs, and JSBSim's methods as a ratio to a bare loop of JSBSim's own
 do_simple_trim (the library's own speed: IC ground velocity, wind in the gusts, trim).
 
     python benchmarks/bench_trim.py [--n 300] [--n-batched 20000] [--fidelity both|full|paper]
+        [--randomise aircraft/maraal/randomise.toml] [--batch 150] [--repeat 1] [--clock wall|cpu]
 
 Targets (issues 15, 23): in-house batched >= 100,000 trims/s per core; in-house single-spec
 root-finder >= 1,000 trims/s; JSBSim root-finder >= 10x the plain mode-1 loop on sideslip
@@ -13,6 +14,15 @@ frozen pass each) and finite-difference Jacobians.
 Measured (issue 15, 2 shared cores, another job on the second): full level root 942-1006/s
 = 5.46-5.79x the bare loop (172-176/s), paper level 1022-1064/s = 7.8-8.2x; in-house root
 1511-1601/s; in-house batched 57,000-63,000/s (target missed). Before: 129/s = 0.71x.
+
+Measured (issue 23, 2 cores shared by ~8 jobs, load average 6-9, so CPU time: ``--n 300
+--fidelity full --randomise aircraft/maraal/randomise.toml --repeat 3 --clock cpu``), the
+full-level root-finder against its reference: sideslip 12.7x plain mode 1, crab 12.0x plain
+mode 5, mixed 12.3x the alternating loop, 3.0 evaluations a trim; randomised airframes 6.5x
+plain mode 1 on the same specs, 2.06 iterations a trim. The same command on the code before
+issue 23 (80b53db): 3.2x, 7.0x, 4.5x, 4.4 evaluations; randomised 1.7x, 12.4 iterations. At
+the factory's batch (``--batch 25``): sideslip 8.2x, crab 8.0x, mixed 8.8x (the batched warm
+start's ~5 ms a solve_many call). Wall-clock runs on that machine scatter by 2x.
 
 References, per lateral mode (issue 23), measured in the same run on the same specs:
 - sideslip specs: a plain ``simulation/do_simple_trim = 1`` loop (`plain_trim_loop`, mode 1,

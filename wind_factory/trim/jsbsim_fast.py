@@ -128,9 +128,11 @@ def prepare(fp: FastPath, specs: Sequence[TrimSpec]) -> Batch:
     nominal airframe by the batched Newton (`equations.bounded_newton` on
     `inhouse.residual_batch` with `jacobian.jacobian_batch`), the rows it leaves unconverged
     and the specs with airframe parameters of their own one by one (`inhouse.solve_row` on
-    their own airframe, `own_airframe`), and the lagged Newton Jacobians at those warm starts.
-    Every value is elementwise, so a spec's row is the same in any batch
-    (tests/test_trim_jacobian.py checks solve() against solve_many() bit for bit)."""
+    their own airframe, `own_airframe`), the lagged Newton Jacobians at those warm starts, and
+    where JSBSim flies its rotating Earth the Newton step it asks for (`earth_step`): JSBSim's
+    Newton starts there. Every value is elementwise (one LAPACK solve per row), so a spec's row
+    is the same in any batch (tests/test_trim_jacobian.py checks solve() against solve_many()
+    bit for bit, tests/test_trim_fast_warm.py the batch's rows against each spec alone)."""
     af = fp.airframe
     sa = eq.SpecArrays.from_specs(specs, atmosphere.density_kgpm3)
     lo, hi = eq.bounds(ControlLimits(*fp.limits), sa)
@@ -155,10 +157,9 @@ def prepare(fp: FastPath, specs: Sequence[TrimSpec]) -> Batch:
         warm[i] = _warm_start(a, sa, lo[i], hi[i], i, guess[i])   # (the nominal guess: a start)
         if a is not af:
             jacobians[i] = _row_jacobian(a, sa, i, warm[i].tolist())
-    jdx = np.nonzero(nominal)[0]
-    if jdx.size:
-        J = jac.jacobian_batch(af, sa, warm[jdx], jdx, lagged=True).tolist()
-        for k, i in enumerate(jdx.tolist()):
+    if idx.size:
+        J = jac.jacobian_batch(af, sa, warm[idx], idx, lagged=True).tolist()
+        for k, i in enumerate(idx.tolist()):
             jacobians[i] = J[k]
     start = warm.copy()
     rows = [i for i in np.nonzero(finite)[0].tolist() if jacobians[i] is not None]
@@ -179,9 +180,11 @@ def earth_step(sa: eq.SpecArrays, z: np.ndarray, J: np.ndarray, latitude_deg, lo
     rotating WGS84 Earth asks for (`model.earth`: its J2 gravity with the centrifugal term
     instead of the in-house ``g_mps2`` straight down, and Coriolis at the ground velocity):
     the residual those add at z, in body axes and scaled, through the Newton Jacobians J
-    (n, 6, 6). They are most of the full level's residual at the warm start (~3e-4; predicted
-    to ~1e-4 of their size: one Newton step on JSBSim fewer). Elementwise, and one LAPACK
-    solve per row: a row's step is the same in any batch."""
+    (n, 6, 6). They are most of the full level's residual at the warm start (~3e-4 scaled; the
+    translational accelerations predicted to ~3 %): JSBSim's residual at the start is 0.03-0.28
+    of that at the in-house trim (tests/test_trim_fast_warm.py), one Newton step on JSBSim
+    fewer (2 instead of 3). Elementwise, and one LAPACK solve per row: a row's step is the
+    same in any batch."""
     gn, ge, gd = earth.gravity_ned_mps2(latitude_deg, longitude_deg, sa.altitude_m)
     vg = sa.v_ground_ned_mps
     cn, ce, cd = earth.coriolis_ned_mps2(latitude_deg, vg[:, 0], vg[:, 1], vg[:, 2])
