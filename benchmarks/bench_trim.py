@@ -3,6 +3,7 @@ same specs, and JSBSim's methods as a ratio to a bare loop of JSBSim's own
 do_simple_trim (the library's own speed: IC ground velocity, wind in the gusts, trim).
 
     python benchmarks/bench_trim.py [--n 300] [--n-batched 20000] [--fidelity both|full|paper]
+        [--randomise aircraft/maraal/randomise.toml] [--batch 150] [--repeat 1] [--clock wall|cpu]
 
 Targets (issues 15, 23): in-house batched >= 100,000 trims/s per core; in-house single-spec
 root-finder >= 1,000 trims/s; JSBSim root-finder >= 10x the plain mode-1 loop on sideslip
@@ -13,6 +14,15 @@ frozen pass each) and finite-difference Jacobians.
 Measured (issue 15, 2 shared cores, another job on the second): full level root 942-1006/s
 = 5.46-5.79x the bare loop (172-176/s), paper level 1022-1064/s = 7.8-8.2x; in-house root
 1511-1601/s; in-house batched 57,000-63,000/s (target missed). Before: 129/s = 0.71x.
+
+Measured (issue 23, 2 cores shared by ~8 jobs, load average 6-9, so CPU time: ``--n 300
+--fidelity full --randomise aircraft/maraal/randomise.toml --repeat 3 --clock cpu``), the
+full-level root-finder against its reference: sideslip 12.7x plain mode 1, crab 12.0x plain
+mode 5, mixed 12.3x the alternating loop, 3.0 evaluations a trim; randomised airframes 6.5x
+plain mode 1 on the same specs, 2.06 iterations a trim. The same command on the code before
+issue 23 (80b53db): 3.2x, 7.0x, 4.5x, 4.4 evaluations; randomised 1.7x, 12.4 iterations. At
+the factory's batch (``--batch 25``): sideslip 8.2x, crab 8.0x, mixed 8.8x (the batched warm
+start's ~5 ms a solve_many call). Wall-clock runs on that machine scatter by 2x.
 
 References, per lateral mode (issue 23), measured in the same run on the same specs:
 - sideslip specs: a plain ``simulation/do_simple_trim = 1`` loop (`plain_trim_loop`, mode 1,
@@ -41,6 +51,12 @@ from wind_factory.model.frames import ground_velocity_ned  # noqa: E402
 from wind_factory.trim import FIDELITIES, make_solver  # noqa: E402
 from wind_factory.trim.crosscheck import crosscheck_specs  # noqa: E402
 
+#: every timed loop runs this many times, the fastest kept (`--repeat`: on a shared machine)
+REPEAT = 1
+#: the clock of every timing (`--clock`): wall time, or this process's CPU time (on a machine
+#: whose other jobs take turns on the cores, the time the loops themselves ran)
+CLOCK = time.perf_counter
+
 
 def _set_ic(fdm, s) -> None:
     G, _ = ground_velocity_ned(s.airspeed_mps, s.gamma_rad, s.track_rad, s.wind)
@@ -64,26 +80,91 @@ def bare_jsbsim_loop(specs, model):
     return _trim_loop(specs, model, lambda s: 1 if s.lateral == "sideslip" else 5)
 
 
-def _trim_loop(specs, model, mode_of):
-    """(seconds, trims JSBSim reported as done) of JSBSim's own trim, mode ``mode_of(spec)``."""
-    fdm = open_fdm(model)
-    ok = 0
-    t0 = time.perf_counter()
-    for s in specs:
-        _set_ic(fdm, s)
-        try:
-            fdm[P.trim_mode.name] = mode_of(s)
-            ok += 1
-        except RuntimeError:
-            pass
-    return time.perf_counter() - t0, ok
+def _trim_loop(specs, model, mode_of, fdm=None):
+    """(seconds, trims JSBSim reported as done) of JSBSim's own trim, mode ``mode_of(spec)``
+    (on ``fdm``, else a new FDM of ``model``); a spec's airframe parameters (`TrimSpec.params`,
+    SI as declared) written before its IC, as a user would set them."""
+    fdm = open_fdm(model) if fdm is None else fdm
+    best = None
+    for _ in range(REPEAT):
+        ok = 0
+        t0 = CLOCK()
+        for s in specs:
+            for path, value in s.params:
+                prop = P.parameter(path)
+                fdm[prop.name] = value / prop.to_si
+            _set_ic(fdm, s)
+            try:
+                fdm[P.trim_mode.name] = mode_of(s)
+                ok += 1
+            except RuntimeError:
+                pass
+        dt = CLOCK() - t0
+        best = dt if best is None else min(best, dt)
+    return best, ok
 
 
 def rate(solver, specs):
-    t0 = time.perf_counter()
+    """(trims/s, converged fraction) of ``solver.solve_many(specs)``, the fastest of REPEAT runs."""
+    best = None
+    for _ in range(REPEAT):
+        t0 = CLOCK()
+        res = solver.solve_many(specs)
+        dt = CLOCK() - t0
+        best = dt if best is None else min(best, dt)
+    return len(specs) / best, sum(r.converged for r in res) / len(specs)
+
+
+#: specs per solve_many call of the side-by-side timings (`--batch`): 150, the sideslip (and the
+#: crab) specs of the default --n 300 in one call, as issues 15-22 measured; the factory's
+#: batch is 25 (the root-finder's batched warm start costs ~5 ms CPU a call, ~190 us a trim
+#: at 25 specs, ~55 at 250)
+DEFAULT_BATCH = 150
+BATCH = DEFAULT_BATCH
+
+
+def side_by_side(specs, model, mode_of, solvers, chunk=None):
+    """The reference loop (`_trim_loop`, mode ``mode_of(spec)``) and each solver timed in turn on
+    the same chunks of ``chunk`` specs (default BATCH, the solve_many batch), each
+    chunk's fastest of REPEAT runs, summed: on a shared machine the load then weighs on the
+    reference and the solvers alike. Returns [(trims/s, converged fraction)] for the
+    reference, then the solvers."""
+    chunk = chunk or BATCH
+    fdm = open_fdm(model)
+    seconds = [0.0] * (1 + len(solvers))
+    ok = [0] * (1 + len(solvers))
+    for c0 in range(0, len(specs), chunk):
+        part = specs[c0:c0 + chunk]
+        dt, n_ok = _trim_loop(part, model, mode_of, fdm)
+        seconds[0] += dt
+        ok[0] += n_ok
+        for k, solver in enumerate(solvers, start=1):
+            r = rate(solver, part)
+            seconds[k] += len(part) / r[0]
+            ok[k] += round(r[1] * len(part))
+    return [(len(specs) / t, n / len(specs)) for t, n in zip(seconds, ok, strict=True)]
+
+
+def randomised_line(path, sides, n):
+    """JSBSim root-finder against the plain mode-1 loop on the same randomised sideslip specs
+    (sample i's airframe: `RandomiseSpec.draw(0, i)`, as a build with seed 0 draws them)."""
+    from dataclasses import replace
+
+    from wind_factory.model.airframe import load_airframe
+    from wind_factory.randomise.spec import load_randomise
+    rs = load_randomise(path, load_airframe("maraal", fidelity="full"))
+    specs = [replace(s, params=rs.draw(0, i)) for i, s in enumerate(sides[:n])]
+    solver = make_solver(backend="jsbsim", fidelity="full", method="root")
+    ref, r = side_by_side(specs, "maraal", lambda s: 1, [solver])
     res = solver.solve_many(specs)
-    dt = time.perf_counter() - t0
-    return len(specs) / dt, sum(r.converged for r in res) / len(specs)
+    c = solver._counts
+    print(f"-- JSBSim, full level, randomised airframes ({path}), {len(specs)} sideslip specs")
+    print(f"{'plain mode 1, randomised':24s} {ref[0]:10.0f} {ref[1]:10.3f}   (the reference)")
+    print(f"{'jsbsim-root, randomised':24s} {r[0]:10.0f} {r[1]:10.3f}   {r[0] / ref[0]:5.2f}x"
+          "   target >= 5x, "
+          f"<= 4 iterations a trim: {sum(x.iterations for x in res) / len(res):.2f} "
+          f"({c['evaluations'] / max(c['trims'], 1):.1f} evaluations, "
+          f"{c['fd_jacobians'] / max(c['trims'], 1):.2f} FD Jacobians a trim)")
 
 
 def main():
@@ -91,14 +172,27 @@ def main():
     ap.add_argument("--n", type=int, default=300)
     ap.add_argument("--n-batched", type=int, default=20000)
     ap.add_argument("--fidelity", default="both", choices=("both", "paper", "full"))
+    ap.add_argument("--randomise", metavar="FILE", default=None,
+                    help="also the full level on sideslip specs with randomised airframes (a randomise "
+                         "file, e.g. aircraft/maraal/randomise.toml)")
+    ap.add_argument("--batch", type=int, default=DEFAULT_BATCH,
+                    help=f"specs per solve_many call in the JSBSim timings (default {DEFAULT_BATCH}; the "
+                         "factory's is 25)")
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                    help="time with the wall clock (default) or this process's CPU time (a shared machine)")
+    ap.add_argument("--repeat", "--reps", type=int, default=1,
+                    help="run every timed loop this many times and keep the fastest (default 1)")
+    ap.add_argument("--cpu", dest="clock", action="store_const", const="cpu", help="the same as --clock cpu")
     ap.add_argument("--aircraft", default=None,
                     help="an airframe with engine states (pa28, c172x): engine_airframe_bench only")
-    ap.add_argument("--reps", type=int, default=3, help="--aircraft: repetitions (best of)")
-    ap.add_argument("--cpu", action="store_true", help="--aircraft: process CPU time, not wall time")
     args = ap.parse_args()
+    global REPEAT, CLOCK, BATCH
+    REPEAT = max(1, args.repeat)
+    BATCH = max(1, args.batch)
+    CLOCK = time.process_time if args.clock == "cpu" else time.perf_counter
+    print(f"(clock: {args.clock}{', the fastest of %d runs' % REPEAT if REPEAT > 1 else ''})")
     if args.aircraft is not None:
-        engine_airframe_bench(args.aircraft, args.n, args.reps, clock=time.process_time if args.cpu
-                              else time.perf_counter)
+        engine_airframe_bench(args.aircraft, args.n, REPEAT, clock=CLOCK)
         return
     specs = crosscheck_specs(args.n, seed=1)
     print(f"{'method':24s} {'trims/s':>10s} {'converged':>10s}")
@@ -113,11 +207,13 @@ def main():
     crabs = [sp for sp in specs if sp.lateral == "crab"]
     for fidelity in (FIDELITIES if args.fidelity == "both" else (args.fidelity,)):
         model = "maraal_paper" if fidelity == "paper" else "maraal"
-        refs = {}
-        for what, sp, mode in (("sideslip", sides, 1), ("crab", crabs, 5), ("mixed", specs, None)):
-            dt, ok = bare_jsbsim_loop(sp, model) if mode is None else plain_trim_loop(sp, model, mode)
-            refs[what] = (len(sp) / dt, ok / len(sp))
-        print(f"-- JSBSim, {fidelity} level: references (JSBSim's own do_simple_trim, bare loops)")
+        solvers = [make_solver(backend="jsbsim", fidelity=fidelity, method=m) for m in ("jsbsim", "root")]
+        refs, got = {}, {}
+        for what, sp, mode_of in (("sideslip", sides, lambda s: 1), ("crab", crabs, lambda s: 5),
+                                  ("mixed", specs, lambda s: 1 if s.lateral == "sideslip" else 5)):
+            refs[what], *got[what] = side_by_side(sp, model, mode_of, solvers)
+        print(f"-- JSBSim, {fidelity} level: references (JSBSim's own do_simple_trim, bare loops), each "
+              f"timed side by side with the methods below on the same chunks of {BATCH} specs")
         print(f"{'plain mode 1, sideslip':24s} {refs['sideslip'][0]:10.0f} {refs['sideslip'][1]:10.3f}"
               f"   (the goals' reference)")
         print(f"{'plain mode 5, crab':24s} {refs['crab'][0]:10.0f} {refs['crab'][1]:10.3f}"
@@ -125,11 +221,10 @@ def main():
         print(f"{'alternating 1/5, mixed':24s} {refs['mixed'][0]:10.0f} {refs['mixed'][1]:10.3f}"
               f"   (issues 15-22's bare loop)")
         print(f"{'':24s} {'sideslip':>17s} {'crab':>17s} {'mixed':>17s}   ratio to its reference")
-        for method in ("jsbsim", "root"):
-            solver = make_solver(backend="jsbsim", fidelity=fidelity, method=method)
+        for k, (method, solver) in enumerate(zip(("jsbsim", "root"), solvers, strict=True)):
             cells, ratios = [], []
-            for what, sp in (("sideslip", sides), ("crab", crabs), ("mixed", specs)):
-                r = rate(solver, sp)
+            for what in ("sideslip", "crab", "mixed"):
+                r = got[what][k]
                 cells.append(f"{r[0]:7.0f}/s {r[1]:6.3f}c")
                 ratios.append(f"{r[0] / refs[what][0]:5.2f}x")
             extra = ""
@@ -139,6 +234,9 @@ def main():
                          f"evaluations and {c['fd_jacobians'] / max(c['trims'], 1):.2f} FD Jacobians a trim)")
             print(f"{'jsbsim-' + method:24s} " + " ".join(f"{x:>17s}" for x in cells)
                   + "   " + " ".join(ratios) + extra)
+    if args.randomise:
+        randomised_line(args.randomise, sides, args.n)
+
 
 
 # -- airframes whose engines have a state of their own (issue 23) -------------------------
