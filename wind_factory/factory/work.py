@@ -128,6 +128,22 @@ def solve_batch(solver: Any, specs: Sequence[TrimSpec]) -> list[TrimResult]:
     return results
 
 
+def result_rows(solver: Any, specs: Sequence[TrimSpec]) -> list[dict[str, Any]]:
+    """The dataset rows of ``specs`` (`TrimResult.as_row`'s): from the solver's columnar
+    `solve_table` where it has one (no TrimResult per row; the in-house solver's), else
+    from `solve_batch`'s results (also when ``solve_table`` raises or loses a spec)."""
+    table = getattr(solver, "solve_table", None)
+    if table is not None:
+        try:
+            t = table(list(specs))
+        except Exception:  # noqa: BLE001 - solve_batch's fallback says what failed, per spec
+            t = None
+        if t is not None and len(t) == len(specs) and all(
+                a == b for a, b in zip(t.specs, specs, strict=True)):
+            return t.as_rows()
+    return [r.as_row() for r in solve_batch(solver, specs)]
+
+
 def solve_rows(solver: Any, job: ChunkJob, ids: Sequence[int],
                on_batch: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
     """The dataset rows of sample `ids`, solved in batches of ``job.batch_size``;
@@ -139,8 +155,7 @@ def solve_rows(solver: Any, job: ChunkJob, ids: Sequence[int],
         if job.randomise is not None:   # sample i's airframe: its own draws (seed, i)
             specs = [replace(s, params=job.randomise.draw(job.seed, i))
                      for s, i in zip(specs, bid, strict=True)]
-        for i, s, r in zip(bid, specs, solve_batch(solver, specs), strict=True):
-            row = r.as_row()
+        for i, s, row in zip(bid, specs, result_rows(solver, specs), strict=True):
             row.update(sample_id=int(i), aircraft=job.aircraft, backend=job.backend,
                        fidelity=job.fidelity)
             row.update({ds.PARAM_PREFIX + k: v for k, v in s.params})

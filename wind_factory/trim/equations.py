@@ -152,12 +152,21 @@ def _fd_jacobian(fun, z, res, rows, hi, fd_step):
 
 
 def _newton_steps(J, r):
-    """-J^-1 r per row (least squares where J is singular), non-finite entries zeroed."""
+    """-J^-1 r per row (least squares where J is singular), non-finite entries zeroed. Row by
+    row where any J is singular, so that a row's step does not depend on its batch."""
     try:
         step = -np.linalg.solve(J, r[..., None])[..., 0]
     except np.linalg.LinAlgError:
-        step = -np.stack([np.linalg.lstsq(Ji, ri, rcond=None)[0] for Ji, ri in zip(J, r, strict=True)])
+        step = -np.stack([_solve_or_lstsq(Ji, ri) for Ji, ri in zip(J, r, strict=True)])
     return np.nan_to_num(step)
+
+
+def _solve_or_lstsq(J, r):
+    """J^-1 r of one system (LAPACK's gesv, as in a batch), least squares if J is singular."""
+    try:
+        return np.linalg.solve(J[None], r[None, :, None])[0, :, 0]
+    except np.linalg.LinAlgError:
+        return np.linalg.lstsq(J, r, rcond=None)[0]
 
 
 def _damped(fun, za, step, r0, lo_a, hi_a, active):

@@ -22,7 +22,6 @@ the method (a forward-difference Jacobian); the straight specs of a batch as abo
 from __future__ import annotations
 
 import itertools
-import math
 import time
 from typing import Sequence
 
@@ -36,7 +35,7 @@ from ..randomise.parameters import airframe_with
 from . import equations as eq
 from . import jacobian as jac
 from . import turning
-from .spec import TrimResult, TrimSpec
+from .spec import STATE_FIELDS, TrimResult, TrimSpec, TrimTable
 
 _SCALE = eq.RESIDUAL_SCALE.tolist()
 TOL = 1e-11           # scaled residual: 1e-10 m/s^2, 1e-11 rad/s^2
@@ -66,6 +65,12 @@ class InhouseSolver:
         if len(idx) <= 8:
             return np.array([self._residual_row(sa, zr, int(i))
                              for zr, i in zip(z.tolist(), idx, strict=True)])
+        return self._residual_array(sa, z, idx)
+
+    def _residual_array(self, sa: eq.SpecArrays, z: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """`_residual` vectorised whatever the number of rows: the batched method's, so that
+        a row's bits do not depend on how many rows are left in its batch (the transcendental
+        functions of ``math`` and numpy may differ in the last bit)."""
         crab = sa.crab[idx]
         theta = z[:, 0]
         phi = np.where(crab, 0.0, z[:, 1])
@@ -117,7 +122,20 @@ class InhouseSolver:
             out.append(self._solve_one(s) if self.method == "root" else self._solve_slsqp(s))
         return out
 
+    def solve_table(self, specs: Sequence[TrimSpec]) -> TrimTable:
+        """The trims of ``specs`` as a `TrimTable` (columns; `solve_many`'s TrimResults are
+        its rows, the same numbers bit for bit). Method 'batched' on straight specs of one
+        airframe builds the columns directly; otherwise the table of `solve_many`."""
+        specs = list(specs)
+        if self.method == "batched" and specs and not any(s.params or s.turning for s in specs):
+            return self._table_batch(specs)
+        return TrimTable.from_results(self.solve_many(specs), method=f"inhouse-{self.method}")
+
     def _solve_batch(self, specs) -> list[TrimResult]:
+        return self._table_batch(specs).results()
+
+    def _table_batch(self, specs) -> TrimTable:
+        """`bounded_newton` on the batch, vectorised residual and analytic Jacobian."""
         t0 = time.perf_counter()
         sa = eq.SpecArrays.from_specs(specs, atmosphere.density_kgpm3)
         lo, hi = eq.bounds(self.airframe.limits, sa)
@@ -130,11 +148,12 @@ class InhouseSolver:
         idx = np.nonzero(ok)[0]
         if idx.size:
             sub = sa.take(idx)
-            nr = eq.bounded_newton(lambda zz, ii: self._residual(sub, zz, ii), z0[idx], lo[idx], hi[idx],
-                                   tol=TOL, jac=lambda zz, ii: jac.jacobian_batch(self.airframe, sub, zz, ii))
+            nr = eq.bounded_newton(lambda zz, ii: self._residual_array(sub, zz, ii), z0[idx], lo[idx],
+                                   hi[idx], tol=TOL,
+                                   jac=lambda zz, ii: jac.jacobian_batch(self.airframe, sub, zz, ii))
             z[idx], res[idx], conv[idx], iters[idx] = nr.z, nr.residual, nr.converged, nr.iterations
         dt = (time.perf_counter() - t0) / len(specs)
-        return self._results(specs, sa, z, res, conv, iters, dt, lo, hi, [None] * len(specs))
+        return self._table(specs, sa, z, res, conv, iters, dt, lo, hi)
 
     def _one_spec(self, spec: TrimSpec, t0: float):
         """(spec arrays, bounds, None) of one spec, or (.., .., the failed result) when its
@@ -191,42 +210,49 @@ class InhouseSolver:
                              time.perf_counter() - t0, lo, hi, [sol])[0]
 
     def _results(self, specs, sa, z, res, conv, iters, dt, lo, hi, solver_results) -> list[TrimResult]:
-        """TrimResults for a batch, the derived quantities computed vectorised."""
-        method = f"inhouse-{self.method}"
+        """TrimResults for a batch: `_table`'s rows, each with its ``solver_results`` entry."""
+        out = self._table(specs, sa, z, res, conv, iters, dt, lo, hi).results()
+        for r, sr in zip(out, solver_results, strict=True):
+            r.solver_result = sr
+        return out
+
+    def _table(self, specs, sa, z, res, conv, iters, dt, lo, hi) -> TrimTable:
+        """The TrimTable of a batch, every column computed for the batch at once. A spec whose
+        ground speed is not finite has no trim (NaN state, 0 iterations); a converged one with
+        u_b <= 0 fails Eq. 27; another failed one names the bound it is held against."""
+        n = len(specs)
         phi, theta, psi = eq.attitude(z, sa)
         v_b = eq.body_velocity(z, sa)
         _, alpha, beta = airdata(air_relative_body(v_b, sa.wind_ned_mps, phi, theta, psi))
         lim = self.airframe.limits
         cmd = z[:, 2:5] / np.array([lim.elevator_max_rad, lim.aileron_max_rad, lim.rudder_max_rad])
-        resid = (np.asarray(res) * eq.RESIDUAL_SCALE).tolist()
-        # columns as Python floats, computed for the batch at once (a TrimResult per row)
-        cols = (z[:, 2].tolist(), z[:, 3].tolist(), z[:, 4].tolist(), z[:, 5].tolist(),
-                cmd[:, 0].tolist(), cmd[:, 1].tolist(), cmd[:, 2].tolist(), alpha.tolist(), beta.tolist(),
-                theta.tolist(), phi.tolist(), np.asarray(wrap_angle(psi), dtype=float).tolist(),
-                v_b[:, 0].tolist(), v_b[:, 1].tolist(), v_b[:, 2].tolist(), sa.ground_speed_mps.tolist(),
-                list(map(tuple, resid)), np.asarray(iters).tolist(), np.asarray(conv).tolist(),
-                solver_results)
-        out = []
-        for i, (spec, de, da, dr, thr, ce, ca, cr, al, be, th, ph, ps, u, v, w, gs, rs, it, ok, sr) in \
-                enumerate(zip(specs, *cols, strict=True)):
-            reason = None
-            if not math.isfinite(gs):
-                out.append(TrimResult(spec=spec, method=method, converged=False, iterations=0,
-                                      solve_time_s=dt,
-                                      fail_reason="wind stronger than airspeed along the flight path"))
-                continue
-            if not ok:
-                reason = eq.saturation_reason(z[i], lo[i], hi[i], eq.UNKNOWNS[spec.lateral]) or \
-                    f"no trim found (scaled residual {np.max(np.abs(res[i])):.2e})"
-            elif u <= 0.0:
-                ok, reason = False, "u_b <= 0 (Eq. 27)"
-            out.append(TrimResult(
-                spec=spec, method=method, converged=ok, fail_reason=reason, elevator_rad=de, aileron_rad=da,
-                rudder_rad=dr, throttle=thr, elevator_cmd=ce, aileron_cmd=ca, rudder_cmd=cr, alpha_rad=al,
-                beta_rad=be, theta_rad=th, phi_rad=ph, psi_rad=ps, u_b_mps=u, v_b_mps=v, w_b_mps=w,
-                ground_speed_mps=gs, residuals=rs, iterations=it, solve_time_s=dt, solver_result=sr))
-        return out
-
+        zero = np.zeros(n)
+        values = dict(zip(STATE_FIELDS, (
+            z[:, 2], z[:, 3], z[:, 4], z[:, 5], cmd[:, 0], cmd[:, 1], cmd[:, 2], alpha, beta, theta, phi,
+            np.asarray(wrap_angle(psi), dtype=float), v_b[:, 0], v_b[:, 1], v_b[:, 2], sa.ground_speed_mps,
+            zero, zero, zero), strict=True))
+        residuals = np.asarray(res) * eq.RESIDUAL_SCALE
+        iterations = np.array(iters, dtype=int)
+        ok = np.array(conv, dtype=bool)
+        no_trim = ~np.isfinite(sa.ground_speed_mps)
+        backwards = ok & (v_b[:, 0] <= 0.0)      # u_b <= 0, Eq. 27
+        reasons: list[str | None] = [None] * n
+        for i in np.nonzero(~ok & ~no_trim)[0].tolist():
+            reasons[i] = eq.saturation_reason(z[i], lo[i], hi[i], eq.UNKNOWNS[specs[i].lateral]) or \
+                f"no trim found (scaled residual {np.max(np.abs(res[i])):.2e})"
+        for i in np.nonzero(backwards & ~no_trim)[0].tolist():
+            reasons[i] = "u_b <= 0 (Eq. 27)"
+        for i in np.nonzero(no_trim)[0].tolist():
+            reasons[i] = "wind stronger than airspeed along the flight path"
+        ok &= ~backwards & ~no_trim
+        if no_trim.any():    # no trim looked for: the TrimResult defaults
+            for k, col in values.items():
+                values[k] = np.where(no_trim, 0.0 if k in ("p_radps", "q_radps", "r_radps") else np.nan, col)
+            residuals[no_trim] = np.nan
+            iterations[no_trim] = 0
+        return TrimTable(specs=tuple(specs), method=f"inhouse-{self.method}", converged=ok,
+                         fail_reason=tuple(reasons), values=values, residuals=residuals,
+                         iterations=iterations, solve_time_s=np.full(n, float(dt)))
 
 
 def residual_row(airframe: Airframe, sa: eq.SpecArrays, z: list, i: int) -> list:

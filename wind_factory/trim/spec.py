@@ -10,8 +10,8 @@ toward"). The flight-path angle of a straight trim is **ground-referenced**
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Any, Literal
+from dataclasses import dataclass, field, fields
+from typing import Any, Literal, Sequence
 
 import numpy as np
 
@@ -170,53 +170,152 @@ class TrimResult:
 
     @property
     def residual_max(self) -> float:
-        r = np.asarray(self.residuals, dtype=float)
-        return float(np.max(np.abs(r))) if np.all(np.isfinite(r)) else math.inf
+        return max_abs_residual(self.residuals)
 
     @property
     def controls_rad(self) -> np.ndarray:
         return np.array([self.elevator_rad, self.aileron_rad, self.rudder_rad])
 
     def as_row(self) -> dict[str, Any]:
-        """A flat dict with the dataset's column names (units in the names). A turn's
-        ``gamma_rad`` and ``track_rad`` (ground) are those its state results in; a straight
-        trim's ``gamma_air_rad`` is the one its state results in."""
-        s = self.spec
-        vn, ve, vd = (float(x) for x in body_to_ned_components(
-            self.u_b_mps, self.v_b_mps, self.w_b_mps, self.phi_rad, self.theta_rad, self.psi_rad))
-        wn, we, wd = s.wind_ned_mps
-        ground = (math.atan2(-vd, math.hypot(vn, ve)), math.atan2(ve, vn))
-        gamma_air = math.atan2(-(vd - wd), math.hypot(vn - wn, ve - we))
-        row = {
-            "airspeed_mps": s.airspeed_mps,
-            "altitude_m": s.altitude_m,
-            "gamma_rad": ground[0] if s.turning else s.gamma_rad,
-            "track_rad": ground[1] if s.turning else s.track_rad,
-            "gamma_air_rad": s.gamma_air_rad if s.turning else gamma_air,
-            "turn_rate_radps": s.turn_rate_radps,
-            "wind_n_mps": s.wind_ned_mps[0],
-            "wind_e_mps": s.wind_ned_mps[1],
-            "wind_d_mps": s.wind_ned_mps[2],
-            "lateral_mode": s.lateral,
-            "latitude_deg": s.latitude_deg,
-            "longitude_deg": s.longitude_deg,
-        }
-        for k in ("elevator_rad", "aileron_rad", "rudder_rad", "throttle", "elevator_cmd",
-                  "aileron_cmd", "rudder_cmd", "alpha_rad", "beta_rad", "theta_rad",
-                  "phi_rad", "psi_rad", "u_b_mps", "v_b_mps", "w_b_mps", "ground_speed_mps",
-                  "p_radps", "q_radps", "r_radps"):
-            row[k] = float(getattr(self, k))
-        # ground velocity NED (what a GNSS receiver measures): the body velocity rotated out
-        row["v_n_mps"], row["v_e_mps"], row["v_d_mps"] = vn, ve, vd
-        names = ("udot_mps2", "vdot_mps2", "wdot_mps2", "pdot_radps2", "qdot_radps2", "rdot_radps2")
-        for n, v in zip(names, self.residuals, strict=False):
-            row[f"residual_{n}"] = float(v)
-        row["converged"] = bool(self.converged)
-        row["residual_max"] = self.residual_max
-        row["fail_reason"] = None if self.converged else (self.fail_reason or "unknown")
-        row["solve_time_s"] = float(self.solve_time_s)
-        row["iterations"] = int(self.iterations)
-        row["method"] = self.method
-        for i, e in enumerate(self.engines):
-            row.update(e.as_row(i))
-        return row
+        """A flat dict with the dataset's column names (units in the names), `result_row`."""
+        return result_row(self.spec, self.method, self.converged, self.fail_reason,
+                          [getattr(self, k) for k in STATE_FIELDS], self.residuals, self.iterations,
+                          self.solve_time_s, self.engines)
+
+
+def max_abs_residual(residuals: Sequence[float]) -> float:
+    """max |residual| over the six accelerations, inf if any is not finite."""
+    r = [abs(float(v)) for v in residuals]
+    return max(r) if all(math.isfinite(v) for v in r) else math.inf
+
+
+def result_row(s: TrimSpec, method: str, converged: bool, fail_reason: str | None, state: Sequence[float],
+               residuals: Sequence[float], iterations: int, solve_time_s: float,
+               engines: Sequence[EngineState] = ()) -> dict[str, Any]:
+    """The dataset row of one trim (`TrimResult.as_row`; ``state``: the values of
+    `STATE_FIELDS` in order). A turn's ``gamma_rad`` and ``track_rad`` (ground) are those
+    its state results in; a straight trim's ``gamma_air_rad`` is the one its state results in."""
+    st = dict(zip(STATE_FIELDS, (float(v) for v in state), strict=True))
+    vn, ve, vd = (float(x) for x in body_to_ned_components(
+        st["u_b_mps"], st["v_b_mps"], st["w_b_mps"], st["phi_rad"], st["theta_rad"], st["psi_rad"]))
+    wn, we, wd = s.wind_ned_mps
+    ground = (math.atan2(-vd, math.hypot(vn, ve)), math.atan2(ve, vn))
+    gamma_air = math.atan2(-(vd - wd), math.hypot(vn - wn, ve - we))
+    row = {
+        "airspeed_mps": s.airspeed_mps,
+        "altitude_m": s.altitude_m,
+        "gamma_rad": ground[0] if s.turning else s.gamma_rad,
+        "track_rad": ground[1] if s.turning else s.track_rad,
+        "gamma_air_rad": s.gamma_air_rad if s.turning else gamma_air,
+        "turn_rate_radps": s.turn_rate_radps,
+        "wind_n_mps": wn,
+        "wind_e_mps": we,
+        "wind_d_mps": wd,
+        "lateral_mode": s.lateral,
+        "latitude_deg": s.latitude_deg,
+        "longitude_deg": s.longitude_deg,
+    }
+    row.update(st)
+    # ground velocity NED (what a GNSS receiver measures): the body velocity rotated out
+    row["v_n_mps"], row["v_e_mps"], row["v_d_mps"] = vn, ve, vd
+    names = ("udot_mps2", "vdot_mps2", "wdot_mps2", "pdot_radps2", "qdot_radps2", "rdot_radps2")
+    for n, v in zip(names, residuals, strict=False):
+        row[f"residual_{n}"] = float(v)
+    row["converged"] = bool(converged)
+    row["residual_max"] = max_abs_residual(residuals)
+    row["fail_reason"] = None if converged else (fail_reason or "unknown")
+    row["solve_time_s"] = float(solve_time_s)
+    row["iterations"] = int(iterations)
+    row["method"] = method
+    for i, e in enumerate(engines):
+        row.update(e.as_row(i))
+    return row
+
+
+#: TrimResult's numbers of the trimmed state and controls (elevator_rad .. r_radps), in its
+#: field order: the float fields with a default, less the timing. The one list: a dataset
+#: row's trim columns (`TrimResult.as_row`) and a `TrimTable`'s columns.
+STATE_FIELDS: tuple[str, ...] = tuple(
+    f.name for f in fields(TrimResult) if isinstance(f.default, float) and f.name != "solve_time_s")
+
+
+@dataclass(frozen=True, eq=False)
+class TrimTable:
+    """The outcomes of N trims as columns: the fields of `TrimResult` with the same names,
+    units and meanings, each an array over the trims (row i: ``specs[i]``). ``values`` holds
+    one (N,) float array per name of `STATE_FIELDS`, read as attributes (``table.alpha_rad``);
+    ``residuals`` is (N, 6) (udot, vdot, wdot [m/s^2], pdot, qdot, rdot [rad/s^2]).
+    For solvers without engine state (``engines`` = () in every row) and without a
+    per-trim ``solver_result``. `result` / `results` give the TrimResults (the same numbers,
+    as Python floats), `as_rows` the dataset rows (`TrimResult.as_row`)."""
+
+    specs: tuple[TrimSpec, ...]
+    method: str
+    converged: np.ndarray          # (N,) bool
+    fail_reason: tuple[str | None, ...]
+    values: dict[str, np.ndarray]  # STATE_FIELDS -> (N,) float
+    residuals: np.ndarray          # (N, 6)
+    iterations: np.ndarray         # (N,) int
+    solve_time_s: np.ndarray       # (N,) float
+
+    def __post_init__(self) -> None:
+        n = len(self.specs)
+        if set(self.values) != set(STATE_FIELDS):
+            raise ValueError(f"values: expected the columns {STATE_FIELDS}, got {tuple(self.values)}")
+        shapes = {"converged": self.converged.shape, "iterations": self.iterations.shape,
+                  "solve_time_s": self.solve_time_s.shape, "residuals": self.residuals.shape,
+                  **{k: v.shape for k, v in self.values.items()}}
+        for k, shape in shapes.items():
+            if shape != ((n, 6) if k == "residuals" else (n,)):
+                raise ValueError(f"{k}: shape {shape} does not fit {n} specs")
+        if len(self.fail_reason) != n:
+            raise ValueError(f"fail_reason: {len(self.fail_reason)} entries for {n} specs")
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        if name in STATE_FIELDS:
+            return self.values[name]
+        raise AttributeError(name)
+
+    def __len__(self) -> int:
+        return len(self.specs)
+
+    @classmethod
+    def from_results(cls, results: Sequence[TrimResult], *, method: str | None = None) -> "TrimTable":
+        """The table of TrimResults of one method (``method``: that of an empty list);
+        engines and solver results dropped."""
+        results = list(results)
+        methods = {r.method for r in results} | ({method} if method is not None else set())
+        if len(methods) > 1:
+            raise ValueError(f"from_results: one method per table, got {sorted(methods)}")
+        return cls(specs=tuple(r.spec for r in results), method=methods.pop() if methods else "",
+                   converged=np.array([bool(r.converged) for r in results], dtype=bool),
+                   fail_reason=tuple(r.fail_reason for r in results),
+                   values={k: np.array([getattr(r, k) for r in results], dtype=float) for k in STATE_FIELDS},
+                   residuals=np.array([r.residuals for r in results], dtype=float).reshape(-1, 6),
+                   iterations=np.array([r.iterations for r in results], dtype=int),
+                   solve_time_s=np.array([r.solve_time_s for r in results], dtype=float))
+
+    def results(self) -> list[TrimResult]:
+        """One TrimResult per row, the columns' values as Python floats."""
+        cols = [self.values[k].tolist() for k in STATE_FIELDS]
+        fixed = zip(self.specs, self.converged.tolist(), self.fail_reason,
+                    map(tuple, self.residuals.tolist()), self.iterations.tolist(), self.solve_time_s.tolist(),
+                    strict=True)
+        return [TrimResult(spec=spec, method=self.method, converged=ok, fail_reason=reason, residuals=res,
+                           iterations=it, solve_time_s=dt, **dict(zip(STATE_FIELDS, vals, strict=True)))
+                for (spec, ok, reason, res, it, dt), vals in zip(fixed, zip(*cols, strict=True), strict=True)]
+
+    def result(self, i: int) -> TrimResult:
+        """Row ``i`` as a TrimResult."""
+        return TrimResult(spec=self.specs[i], method=self.method, converged=bool(self.converged[i]),
+                          fail_reason=self.fail_reason[i], residuals=tuple(self.residuals[i].tolist()),
+                          iterations=int(self.iterations[i]), solve_time_s=float(self.solve_time_s[i]),
+                          **{k: float(self.values[k][i]) for k in STATE_FIELDS})
+
+    def as_rows(self) -> list[dict[str, Any]]:
+        """The dataset rows of every trim (`result_row`, what `TrimResult.as_row` gives)."""
+        state = zip(*(self.values[k].tolist() for k in STATE_FIELDS), strict=True)
+        return [result_row(spec, self.method, ok, reason, st, res, it, dt)
+                for spec, ok, reason, st, res, it, dt in zip(
+                    self.specs, self.converged.tolist(), self.fail_reason, state, self.residuals.tolist(),
+                    self.iterations.tolist(), self.solve_time_s.tolist(), strict=True)]
