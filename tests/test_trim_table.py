@@ -127,3 +127,27 @@ def test_table_of_other_methods_and_a_bad_table(specs):
         replace(table, residuals=table.residuals[:, :5])
     with pytest.raises(AttributeError):
         table.not_a_column   # noqa: B018
+
+
+def test_batched_saturation_reasons_are_the_row_by_row_ones():
+    """`saturation_reasons` (the batch's) names the same bound as `saturation_reason` (one
+    row's) on random points with bounds planted at random, both sides, both lateral modes,
+    rows that touch none among them; a different answer would show as a planted mismatch."""
+    from wind_factory.trim import equations as eq
+    rng = np.random.default_rng(2)
+    n = 600
+    lo = np.tile([-1.4, -1.4, -0.4, -0.3, -0.5, 0.0], (n, 1))
+    hi = -lo
+    hi[:, 5] = 1.0
+    z = rng.uniform(lo * 0.9, hi * 0.9)
+    mask = rng.random((n, 6)) < 0.15
+    side = rng.random((n, 6)) < 0.5
+    z[mask & side], z[mask & ~side] = hi[mask & side], lo[mask & ~side]
+    names = [eq.UNKNOWNS["crab" if rng.random() < 0.5 else "sideslip"] for _ in range(n)]
+    one = [eq.saturation_reason(z[i], lo[i], hi[i], names[i]) for i in range(n)]
+    assert eq.saturation_reasons(z, lo, hi, names) == one
+    assert {r is None for r in one} == {True, False}
+    assert any(r and r.startswith("throttle saturated at 0") for r in one)
+    assert any(r and "at limit (+" in r for r in one) and any(r and "at limit (-" in r for r in one)
+    shifted = [names[(i + 1) % n] for i in range(n)]
+    assert eq.saturation_reasons(z, lo, hi, shifted) != one

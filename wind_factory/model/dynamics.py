@@ -70,13 +70,17 @@ class Controls:
     throttle: float | np.ndarray
 
 
-def _air_relative(s: BodyState, wind_ned_mps, literal_paper_wind: bool):
+def _air_relative(s: BodyState, wind_ned_mps, literal_paper_wind: bool, wind_body_mps=None):
     """The air-relative velocity in body axes (ua, va, wa): the wind rotated into body axes
-    (or, ``literal_paper_wind``, subtracted component by component as the paper writes it)."""
+    (or, ``literal_paper_wind``, subtracted component by component as the paper writes it).
+    ``wind_body_mps``: the rotated wind (x, y, z), when the caller has it."""
     wind_n, wind_e, wind_d = wind_ned_mps
     if literal_paper_wind:
         return s.u_b_mps - wind_n, s.v_b_mps - wind_e, s.w_b_mps - wind_d
-    wx, wy, wz = ned_to_body_components(wind_n, wind_e, wind_d, s.phi_rad, s.theta_rad, s.psi_rad)
+    if wind_body_mps is not None:
+        wx, wy, wz = wind_body_mps
+    else:
+        wx, wy, wz = ned_to_body_components(wind_n, wind_e, wind_d, s.phi_rad, s.theta_rad, s.psi_rad)
     return s.u_b_mps - wx, s.v_b_mps - wy, s.w_b_mps - wz
 
 
@@ -130,15 +134,16 @@ def _rigid_body(airframe: Airframe, s: BodyState, Fx, Fy, Fz, L_roll, M, n):
 
 def body_accelerations_components(airframe: Airframe, state: BodyState, controls: Controls, wind_ned_mps,
                                   *, alphadot_radps=0.0, betadot_radps=0.0,
-                                  literal_paper_wind: bool = False, rho_kgpm3=None):
+                                  literal_paper_wind: bool = False, rho_kgpm3=None, wind_body_mps=None):
     """Eqs. 1-6 component by component (arrays or floats): returns
     (udot, vdot, wdot [m/s^2], pdot, qdot, rdot [rad/s^2], alphadot, betadot [rad/s]),
     where the last two are the rates implied by these accelerations (given the alpha-dot
     and beta-dot that enter the forces). ``state.(u, v, w)_b``: earth-relative velocity in
     body axes; ``wind_ned_mps``: its components (W_n, W_e, W_d), each a float or an array,
     the direction the air moves. ``rho_kgpm3``: the US76 density at ``state.altitude_m``,
-    when the caller has it already."""
-    ua, va, wa = _air_relative(state, wind_ned_mps, literal_paper_wind)
+    when the caller has it already; ``wind_body_mps``: the wind in body axes (x, y, z), C_bn W
+    at the state's attitude, when the caller has it (`frames.dcm_apply`)."""
+    ua, va, wa = _air_relative(state, wind_ned_mps, literal_paper_wind, wind_body_mps)
     x = ops(ua, va, wa)
     mUW = ua * ua + wa * wa
     Vt = x.sqrt(mUW + va * va)

@@ -36,9 +36,12 @@ def R_psi(psi):
 def _dcm_elements(phi, theta, psi):
     """The nine elements of C_bn = R_phi R_theta R_psi, multiplied out (row-major)."""
     x = ops(phi, theta, psi)
-    cf, sf = x.cos(phi), x.sin(phi)
-    ct, st = x.cos(theta), x.sin(theta)
-    cs, ss = x.cos(psi), x.sin(psi)
+    return dcm_elements_trig(x.cos(phi), x.sin(phi), x.cos(theta), x.sin(theta), x.cos(psi), x.sin(psi))
+
+
+def dcm_elements_trig(cf, sf, ct, st, cs, ss):
+    """The nine elements of C_bn (row-major) from the cosines and sines of phi, theta, psi
+    (for a caller that has them already, e.g. of a fixed heading)."""
     return (ct * cs, ct * ss, -st,
             sf * st * cs - cf * ss, sf * st * ss + cf * cs, sf * ct,
             cf * st * cs + sf * ss, cf * st * ss - sf * cs, cf * ct)
@@ -57,7 +60,12 @@ def C_bn(phi, theta, psi):
 
 def ned_to_body_components(n, e, d, phi, theta, psi):
     """Body components (x, y, z) of the NED vector (n, e, d), as separate arrays."""
-    c = _dcm_elements(phi, theta, psi)
+    return dcm_apply(_dcm_elements(phi, theta, psi), n, e, d)
+
+
+def dcm_apply(c, n, e, d):
+    """Body components (x, y, z) of the NED vector (n, e, d) for the elements ``c`` of C_bn
+    (`dcm_elements_trig`)."""
     return (c[0] * n + c[1] * e + c[2] * d, c[3] * n + c[4] * e + c[5] * d, c[6] * n + c[7] * e + c[8] * d)
 
 

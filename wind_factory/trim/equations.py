@@ -50,11 +50,10 @@ class SpecArrays:
     @classmethod
     def from_specs(cls, specs, density_kgpm3=None) -> "SpecArrays":
         """``density_kgpm3``: a function of altitude [m] giving density [kg/m^3], or None."""
-        v = np.array([s.airspeed_mps for s in specs], dtype=float)
-        h = np.array([s.altitude_m for s in specs], dtype=float)
-        gamma = np.array([s.gamma_rad for s in specs], dtype=float)
-        track = np.array([s.track_rad for s in specs], dtype=float)
-        wind = np.array([s.wind_ned_mps for s in specs], dtype=float).reshape(-1, 3)
+        cols = np.array([(s.airspeed_mps, s.altitude_m, s.gamma_rad, s.track_rad, *s.wind_ned_mps)
+                         for s in specs], dtype=float).reshape(-1, 7).T.copy()   # one pass over the specs
+        v, h, gamma, track = cols[:4]
+        wind = cols[4:].T.copy()
         crab = np.array([s.lateral == "crab" for s in specs], dtype=bool)
         vg, gs = ground_velocity_ned(v, gamma, track, wind)
         rho = None if density_kgpm3 is None else np.asarray(density_kgpm3(h), float)
@@ -171,21 +170,22 @@ def _solve_or_lstsq(J, r):
 
 def _damped(fun, za, step, r0, lo_a, hi_a, active):
     """The step, halved until the residual norm falls below ``r0`` (at most 6 halvings),
-    clipped to the box: (znew, fnew, lam, evaluations)."""
+    clipped to the box: (znew, fnew, |fnew|, lam, evaluations)."""
     lam = np.ones(active.size)
     znew = np.clip(za + step, lo_a, hi_a)
     fnew = fun(znew, active)
+    rnew = np.linalg.norm(fnew, axis=1)
     evals = active.size
     for _ in range(6):
-        worse = ~(np.linalg.norm(fnew, axis=1) < r0)
-        if not worse.any():
+        idx = np.nonzero(~(rnew < r0))[0]
+        if idx.size == 0:
             break
-        lam[worse] *= 0.5
-        idx = np.nonzero(worse)[0]
+        lam[idx] *= 0.5
         znew[idx] = np.clip(za[idx] + lam[idx, None] * step[idx], lo_a[idx], hi_a[idx])
         fnew[idx] = fun(znew[idx], active[idx])
+        rnew[idx] = np.linalg.norm(fnew[idx], axis=1)   # only the rows just evaluated
         evals += idx.size
-    return znew, fnew, lam, evals
+    return znew, fnew, rnew, lam, evals
 
 
 def _broyden(J, za, znew, fa, fnew):
@@ -229,11 +229,12 @@ def bounded_newton(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], z0: np.n
     evals += len(active)
     res[:] = f
     for _ in range(max_iter):
-        rmax = np.max(np.abs(res[active]), axis=1)
+        ra = res[active]
+        rmax = np.max(np.abs(ra), axis=1)
         done = rmax < tol
         conv[active[done]] = True
-        bad = ~np.isfinite(rmax)
-        active = active[~done & ~bad]
+        keep = ~done & np.isfinite(rmax)
+        active, ra = active[keep], ra[keep]
         if active.size == 0:
             break
         za = z[active]
@@ -248,22 +249,23 @@ def bounded_newton(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], z0: np.n
             evals += rows.size * k
         if jac is None:
             J = Jac[active]
-        step = _newton_steps(J, res[active])
-        r0 = np.linalg.norm(res[active], axis=1)
-        znew, fnew, lam, n_evals = _damped(fun, za, step, r0, lo[active], hi[active], active)
+        step = _newton_steps(J, ra)
+        r0 = np.linalg.norm(ra, axis=1)
+        lo_a, hi_a = lo[active], hi[active]
+        znew, fnew, r1, lam, n_evals = _damped(fun, za, step, r0, lo_a, hi_a, active)
         evals += n_evals
         # a row held against a bound whose residual no longer falls is stalled: stop it
-        at_bound = np.any((znew <= lo[active]) | (znew >= hi[active]), axis=1)
-        r1 = np.linalg.norm(fnew, axis=1)
+        at_bound = np.any((znew <= lo_a) | (znew >= hi_a), axis=1)
         stalled = at_bound & (r1 > 0.9 * r0)
         if jac is None:
-            Jac[active] = _broyden(J, za, znew, res[active], fnew)
+            Jac[active] = _broyden(J, za, znew, ra, fnew)
             need_J[active] = (r1 > 0.25 * r0) | (lam < 1.0) | (not broyden)
         z[active] = znew
         res[active] = fnew
         iters[active] += 1
-        stall_count[active] = np.where(stalled, stall_count[active] + 1, 0)
-        active = active[stall_count[active] < 3]
+        stalls = np.where(stalled, stall_count[active] + 1, 0)
+        stall_count[active] = stalls
+        active = active[stalls < 3]
     rmax = np.max(np.abs(res), axis=1)
     conv |= rmax < tol
     return NewtonResult(z=z, residual=res, converged=conv, iterations=iters, n_evaluations=evals)
@@ -274,14 +276,34 @@ def saturation_reason(z: np.ndarray, lo: np.ndarray, hi: np.ndarray, names, *, r
     span = hi - lo
     for j, name in enumerate(names):
         if z[j] >= hi[j] - rtol * span[j]:
-            if name == "throttle":
-                return f"{name} saturated at {hi[j]:.6g}"
-            return f"{name} at limit (+{hi[j]:.4g} rad)"
+            return _bound_text(name, hi[j], True)
         if z[j] <= lo[j] + rtol * span[j]:
-            if name == "throttle":
-                return f"{name} saturated at {lo[j]:.6g}"
-            return f"{name} at limit ({lo[j]:.4g} rad)"
+            return _bound_text(name, lo[j], False)
     return None
+
+
+def saturation_reasons(z: np.ndarray, lo: np.ndarray, hi: np.ndarray, names, *,
+                       rtol=1e-9) -> list[str | None]:
+    """`saturation_reason` of every row of z (n, 6), ``names[i]`` row i's unknowns: the
+    bounds compared for the batch at once (the same comparisons, the same first bound)."""
+    span = hi - lo
+    upper = z >= hi - rtol * span
+    hit = upper | (z <= lo + rtol * span)
+    out: list[str | None] = [None] * z.shape[0]
+    rows = np.nonzero(hit.any(axis=1))[0]
+    j = np.argmax(hit[rows], axis=1)
+    up = upper[rows, j]
+    bound = np.where(up, hi[rows, j], lo[rows, j])
+    for i, jj, u, b in zip(rows.tolist(), j.tolist(), up.tolist(), bound.tolist(), strict=True):
+        out[i] = _bound_text(names[i][jj], b, u)
+    return out
+
+
+def _bound_text(name: str, bound: float, upper: bool) -> str:
+    """'throttle saturated at 1', 'elevator at limit (+0.4363 rad)'."""
+    if name == "throttle":
+        return f"{name} saturated at {bound:.6g}"
+    return f"{name} at limit ({'+' if upper else ''}{bound:.4g} rad)"
 
 
 def _newton_step_one(J, f) -> list:

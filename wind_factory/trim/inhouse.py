@@ -30,7 +30,14 @@ import numpy as np
 from ..model import atmosphere
 from ..model.airframe import Airframe, load_airframe
 from ..model.dynamics import BodyState, Controls, body_accelerations_components, gravity_mps2
-from ..model.frames import air_relative_body, airdata, ned_to_body_components, wrap_angle
+from ..model.frames import (
+    air_relative_body,
+    airdata,
+    dcm_apply,
+    dcm_elements_trig,
+    ned_to_body_components,
+    wrap_angle,
+)
 from ..randomise.parameters import airframe_with
 from . import equations as eq
 from . import jacobian as jac
@@ -67,21 +74,31 @@ class InhouseSolver:
                              for zr, i in zip(z.tolist(), idx, strict=True)])
         return self._residual_array(sa, z, idx)
 
-    def _residual_array(self, sa: eq.SpecArrays, z: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    def _residual_array(self, sa: eq.SpecArrays, z: np.ndarray, idx: np.ndarray,
+                        track_trig: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
         """`_residual` vectorised whatever the number of rows: the batched method's, so that
         a row's bits do not depend on how many rows are left in its batch (the transcendental
-        functions of ``math`` and numpy may differ in the last bit)."""
+        functions of ``math`` and numpy may differ in the last bit). One rotation C_bn for
+        the ground velocity and the wind; ``track_trig``: (cos, sin) of ``sa.track_rad``, the
+        sideslip heading's, computed once for the batch. The same numbers as rotating each
+        (cos 0 = 1 and sin 0 = 0 exactly for a crab's phi)."""
         crab = sa.crab[idx]
-        theta = z[:, 0]
-        phi = np.where(crab, 0.0, z[:, 1])
-        psi = np.where(crab, z[:, 1], sa.track_rad[idx])
+        theta, second = z[:, 0], z[:, 1]
+        phi = np.where(crab, 0.0, second)
+        psi = np.where(crab, second, sa.track_rad[idx])
+        c2, s2 = np.cos(second), np.sin(second)
+        if track_trig is None:
+            track_trig = (np.cos(sa.track_rad), np.sin(sa.track_rad))
+        c = dcm_elements_trig(np.where(crab, 1.0, c2), np.where(crab, 0.0, s2), np.cos(theta), np.sin(theta),
+                              np.where(crab, c2, track_trig[0][idx]), np.where(crab, s2, track_trig[1][idx]))
         vg = sa.v_ground_ned_mps[idx]
-        u, v, w = ned_to_body_components(vg[:, 0], vg[:, 1], vg[:, 2], phi, theta, psi)
+        u, v, w = dcm_apply(c, vg[:, 0], vg[:, 1], vg[:, 2])
         wind = sa.wind_ned_mps[idx]
+        wind_c = (wind[:, 0], wind[:, 1], wind[:, 2])
         acc = body_accelerations_components(
             self.airframe, BodyState(u, v, w, 0.0, 0.0, 0.0, phi, theta, psi, sa.altitude_m[idx]),
-            Controls(z[:, 2], z[:, 3], z[:, 4], z[:, 5]), (wind[:, 0], wind[:, 1], wind[:, 2]),
-            rho_kgpm3=sa.rho_kgpm3[idx])
+            Controls(z[:, 2], z[:, 3], z[:, 4], z[:, 5]), wind_c, rho_kgpm3=sa.rho_kgpm3[idx],
+            wind_body_mps=dcm_apply(c, *wind_c))
         out = np.empty((len(idx), 6))
         for k in range(6):
             out[:, k] = acc[k] / eq.RESIDUAL_SCALE[k]
@@ -148,7 +165,8 @@ class InhouseSolver:
         idx = np.nonzero(ok)[0]
         if idx.size:
             sub = sa.take(idx)
-            nr = eq.bounded_newton(lambda zz, ii: self._residual_array(sub, zz, ii), z0[idx], lo[idx],
+            trig = (np.cos(sub.track_rad), np.sin(sub.track_rad))
+            nr = eq.bounded_newton(lambda zz, ii: self._residual_array(sub, zz, ii, trig), z0[idx], lo[idx],
                                    hi[idx], tol=TOL,
                                    jac=lambda zz, ii: jac.jacobian_batch(self.airframe, sub, zz, ii))
             z[idx], res[idx], conv[idx], iters[idx] = nr.z, nr.residual, nr.converged, nr.iterations
@@ -237,9 +255,12 @@ class InhouseSolver:
         no_trim = ~np.isfinite(sa.ground_speed_mps)
         backwards = ok & (v_b[:, 0] <= 0.0)      # u_b <= 0, Eq. 27
         reasons: list[str | None] = [None] * n
-        for i in np.nonzero(~ok & ~no_trim)[0].tolist():
-            reasons[i] = eq.saturation_reason(z[i], lo[i], hi[i], eq.UNKNOWNS[specs[i].lateral]) or \
-                f"no trim found (scaled residual {np.max(np.abs(res[i])):.2e})"
+        failed = np.nonzero(~ok & ~no_trim)[0]
+        held = eq.saturation_reasons(z[failed], lo[failed], hi[failed],
+                                     [eq.UNKNOWNS[specs[i].lateral] for i in failed.tolist()])
+        rmax = np.max(np.abs(res[failed]), axis=1).tolist()
+        for i, reason, r in zip(failed.tolist(), held, rmax, strict=True):
+            reasons[i] = reason or f"no trim found (scaled residual {r:.2e})"
         for i in np.nonzero(backwards & ~no_trim)[0].tolist():
             reasons[i] = "u_b <= 0 (Eq. 27)"
         for i in np.nonzero(no_trim)[0].tolist():

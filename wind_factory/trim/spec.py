@@ -9,6 +9,9 @@ toward"). The flight-path angle of a straight trim is **ground-referenced**
 
 from __future__ import annotations
 
+import contextlib
+import gc
+import itertools
 import math
 from dataclasses import dataclass, field, fields
 from typing import Any, Literal, Sequence
@@ -237,6 +240,11 @@ def result_row(s: TrimSpec, method: str, converged: bool, fail_reason: str | Non
 #: row's trim columns (`TrimResult.as_row`) and a `TrimTable`'s columns.
 STATE_FIELDS: tuple[str, ...] = tuple(
     f.name for f in fields(TrimResult) if isinstance(f.default, float) and f.name != "solve_time_s")
+#: TrimResult's fields in the order `TrimTable.results` fills them
+_RESULT_ORDER = ("spec", "method", "converged", "fail_reason", *STATE_FIELDS, "residuals", "iterations",
+                 "solve_time_s", "engines", "solver_result")
+if set(_RESULT_ORDER) != {f.name for f in fields(TrimResult)}:
+    raise TypeError("TrimTable.results: TrimResult's fields changed; update _RESULT_ORDER")
 
 
 @dataclass(frozen=True, eq=False)
@@ -296,14 +304,20 @@ class TrimTable:
                    solve_time_s=np.array([r.solve_time_s for r in results], dtype=float))
 
     def results(self) -> list[TrimResult]:
-        """One TrimResult per row, the columns' values as Python floats."""
-        cols = [self.values[k].tolist() for k in STATE_FIELDS]
-        fixed = zip(self.specs, self.converged.tolist(), self.fail_reason,
-                    map(tuple, self.residuals.tolist()), self.iterations.tolist(), self.solve_time_s.tolist(),
-                    strict=True)
-        return [TrimResult(spec=spec, method=self.method, converged=ok, fail_reason=reason, residuals=res,
-                           iterations=it, solve_time_s=dt, **dict(zip(STATE_FIELDS, vals, strict=True)))
-                for (spec, ok, reason, res, it, dt), vals in zip(fixed, zip(*cols, strict=True), strict=True)]
+        """One TrimResult per row, the columns' values as Python floats. Each object's
+        attributes are set as one dict, every field of `TrimResult` (what its generated
+        ``__init__`` would set, one third of its cost: TrimResult has no ``__post_init__``)."""
+        rows = zip(self.specs, itertools.repeat(self.method), self.converged.tolist(), self.fail_reason,
+                   *(self.values[k].tolist() for k in STATE_FIELDS), map(tuple, self.residuals.tolist()),
+                   self.iterations.tolist(), self.solve_time_s.tolist(), itertools.repeat(()),
+                   itertools.repeat(None))
+        out = []
+        with _collector_paused():
+            for row in rows:
+                r = object.__new__(TrimResult)
+                r.__dict__.update(zip(_RESULT_ORDER, row, strict=True))
+                out.append(r)
+        return out
 
     def result(self, i: int) -> TrimResult:
         """Row ``i`` as a TrimResult."""
@@ -315,7 +329,22 @@ class TrimTable:
     def as_rows(self) -> list[dict[str, Any]]:
         """The dataset rows of every trim (`result_row`, what `TrimResult.as_row` gives)."""
         state = zip(*(self.values[k].tolist() for k in STATE_FIELDS), strict=True)
-        return [result_row(spec, self.method, ok, reason, st, res, it, dt)
-                for spec, ok, reason, st, res, it, dt in zip(
-                    self.specs, self.converged.tolist(), self.fail_reason, state, self.residuals.tolist(),
-                    self.iterations.tolist(), self.solve_time_s.tolist(), strict=True)]
+        with _collector_paused():
+            return [result_row(spec, self.method, ok, reason, st, res, it, dt)
+                    for spec, ok, reason, st, res, it, dt in zip(
+                        self.specs, self.converged.tolist(), self.fail_reason, state, self.residuals.tolist(),
+                        self.iterations.tolist(), self.solve_time_s.tolist(), strict=True)]
+
+
+@contextlib.contextmanager
+def _collector_paused():
+    """Python's cyclic garbage collector off while a table becomes objects or rows: those
+    containers hold no cycles, and the collections their allocations trigger cost as much as
+    making them (measured on 20,000 TrimResults: 15 us a row with it, 6 without)."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
