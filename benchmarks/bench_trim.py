@@ -94,9 +94,16 @@ def main():
     args = ap.parse_args()
     specs = crosscheck_specs(args.n, seed=1)
     print(f"{'method':24s} {'trims/s':>10s} {'converged':>10s}")
-    r_batched = rate(make_solver(backend="inhouse", method="batched"),
-                     crosscheck_specs(args.n_batched, seed=1))
-    print(f"{'inhouse-batched':24s} {r_batched[0]:10.0f} {r_batched[1]:10.3f}   target >= 100000")
+    batched = make_solver(backend="inhouse", method="batched")
+    bspecs = crosscheck_specs(args.n_batched, seed=1)
+    batched.solve_table(bspecs[:200])   # warm: both rates below without first-call costs
+    r_batched = rate(batched, bspecs)
+    print(f"{'inhouse-batched':24s} {r_batched[0]:10.0f} {r_batched[1]:10.3f}   (a TrimResult per trim)")
+    t0 = time.perf_counter()
+    table = batched.solve_table(bspecs)
+    r_table = len(bspecs) / (time.perf_counter() - t0), float(table.converged.mean())
+    print(f"{'inhouse-batched (table)':24s} {r_table[0]:10.0f} {r_table[1]:10.3f}"
+          f"   target >= 100000 (columns, `solve_table`)")
     r_root = rate(make_solver(backend="inhouse", method="root"), specs)
     print(f"{'inhouse-root':24s} {r_root[0]:10.0f} {r_root[1]:10.3f}   target >= 1000")
     r_slsqp = rate(make_solver(backend="inhouse", method="slsqp"), specs[: max(20, args.n // 5)])

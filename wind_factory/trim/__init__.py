@@ -5,6 +5,7 @@
     solver = make_solver(backend="jsbsim", fidelity="full", aircraft="maraal")
     result = solver.solve(spec)              # TrimResult
     results = solver.solve_many(specs)       # list[TrimResult], same order
+    table = solver.solve_table(specs)        # in-house: TrimTable, the same numbers as columns
 
 Backends: ``"inhouse"`` (the in-house model of Eqs. 1-24; paper-equivalent physics only)
 and ``"jsbsim"`` (JSBSim at the chosen fidelity). ``method`` picks the algorithm:
@@ -30,10 +31,11 @@ from __future__ import annotations
 from typing import Protocol, Sequence
 
 from ..model.airframe import FIDELITIES
-from .spec import ALTITUDE_RANGE_M, LATERAL_MODES, EngineState, TrimError, TrimResult, TrimSpec
+from .spec import ALTITUDE_RANGE_M, LATERAL_MODES, EngineState, TrimError, TrimResult, TrimSpec, TrimTable
 
-__all__ = ["TrimSpec", "TrimResult", "EngineState", "TrimError", "LATERAL_MODES", "ALTITUDE_RANGE_M",
-           "Solver", "make_solver", "BACKENDS", "DEFAULT_FIDELITY", "FIDELITIES", "default_fidelity"]
+__all__ = ["TrimSpec", "TrimResult", "TrimTable", "EngineState", "TrimError", "LATERAL_MODES",
+           "ALTITUDE_RANGE_M", "Solver", "make_solver", "BACKENDS", "DEFAULT_FIDELITY", "FIDELITIES",
+           "default_fidelity"]
 
 #: Each backend's own fidelity level (the one definition: make_solver, the factory, the CLIs):
 #: the in-house model has only the paper-equivalent physics of Eqs. 1-24; JSBSim flies 'full'.

@@ -14,7 +14,9 @@ iteration).
 
 from __future__ import annotations
 
+import itertools
 import math
+import operator
 from dataclasses import dataclass
 from typing import Callable
 
@@ -50,11 +52,15 @@ class SpecArrays:
     @classmethod
     def from_specs(cls, specs, density_kgpm3=None) -> "SpecArrays":
         """``density_kgpm3``: a function of altitude [m] giving density [kg/m^3], or None."""
-        cols = np.array([(s.airspeed_mps, s.altitude_m, s.gamma_rad, s.track_rad, *s.wind_ned_mps)
-                         for s in specs], dtype=float).reshape(-1, 7).T.copy()   # one pass over the specs
-        v, h, gamma, track = cols[:4]
-        wind = cols[4:].T.copy()
-        crab = np.array([s.lateral == "crab" for s in specs], dtype=bool)
+        n = len(specs)
+
+        def column(name):
+            return np.fromiter(map(operator.attrgetter(name), specs), dtype=float, count=n)
+
+        v, h, gamma, track = (column(k) for k in ("airspeed_mps", "altitude_m", "gamma_rad", "track_rad"))
+        wind = np.fromiter(itertools.chain.from_iterable(s.wind_ned_mps for s in specs), dtype=float,
+                           count=3 * n).reshape(n, 3)
+        crab = np.fromiter((s.lateral == "crab" for s in specs), dtype=bool, count=n)
         vg, gs = ground_velocity_ned(v, gamma, track, wind)
         rho = None if density_kgpm3 is None else np.asarray(density_kgpm3(h), float)
         return cls(v, h, gamma, track, wind, crab, vg, gs, rho)
