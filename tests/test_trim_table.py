@@ -151,3 +151,22 @@ def test_batched_saturation_reasons_are_the_row_by_row_ones():
     assert any(r and "at limit (+" in r for r in one) and any(r and "at limit (-" in r for r in one)
     shifted = [names[(i + 1) % n] for i in range(n)]
     assert eq.saturation_reasons(z, lo, hi, shifted) != one
+
+
+def test_factory_rows_fall_back_to_the_objects_when_the_table_fails(specs):
+    """`work.result_rows`: a solver whose solve_table raises, or returns a table of other
+    specs, still gives the rows of its solve_many (the factory's old path), not the table's."""
+    from wind_factory.trim.inhouse import InhouseSolver
+
+    class TableRaises(InhouseSolver):
+        def solve_table(self, specs):
+            raise RuntimeError("planted")
+
+    class TableOfOtherSpecs(InhouseSolver):
+        def solve_table(self, specs):
+            return super().solve_table(list(specs)[::-1])
+
+    want = [r.as_row() for r in make_solver(backend="inhouse", method="batched").solve_many(specs[:30])]
+    for cls in (TableRaises, TableOfOtherSpecs):
+        assert row_differences(result_rows(cls(method="batched"), specs[:30]), want) == []
+    assert row_differences(TableOfOtherSpecs(method="batched").solve_table(specs[:30]).as_rows(), want) != []
