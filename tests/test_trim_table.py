@@ -170,3 +170,19 @@ def test_factory_rows_fall_back_to_the_objects_when_the_table_fails(specs):
     for cls in (TableRaises, TableOfOtherSpecs):
         assert row_differences(result_rows(cls(method="batched"), specs[:30]), want) == []
     assert row_differences(TableOfOtherSpecs(method="batched").solve_table(specs[:30]).as_rows(), want) != []
+
+
+def test_row_reductions_are_numpys_bit_for_bit():
+    """bounded_newton's column-by-column row norms and max-abs give numpy's axis-1
+    reductions exactly (the batch's convergence and damping tests compare them), on rows
+    spanning 1e-150..1e150 with NaN, inf and signed zeros; a reordered sum would not."""
+    from wind_factory.trim import equations as eq
+    rng = np.random.default_rng(4)
+    a = rng.normal(size=(50000, 6)) * np.exp(rng.normal(size=(50000, 6)) * 60)
+    a[:50] = [np.nan, 1.0, -0.0, 0.0, np.inf, -2.0]
+    a[50:60] = -0.0
+    assert np.array_equal(eq._row_norms(a), np.linalg.norm(a, axis=1), equal_nan=True)
+    assert np.array_equal(eq._row_max_abs(a), np.max(np.abs(a), axis=1), equal_nan=True)
+    s = a * a
+    backwards = np.sqrt(s[:, 5] + s[:, 4] + s[:, 3] + s[:, 2] + s[:, 1] + s[:, 0])
+    assert not np.array_equal(backwards, np.linalg.norm(a, axis=1), equal_nan=True)
