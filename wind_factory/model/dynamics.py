@@ -25,7 +25,7 @@ from . import atmosphere
 from .aerodynamics import forces_moments_components
 from .airframe import Airframe
 from .atmosphere import G0_MPS2
-from .frames import body_to_ned, euler_rates, ned_to_body_components
+from .frames import body_to_ned, dcm_apply, euler_rates, ned_to_body_components
 from .propulsion import thrust_N
 from .scalar import ops
 
@@ -70,21 +70,34 @@ class Controls:
     throttle: float | np.ndarray
 
 
-def _air_relative(s: BodyState, wind_ned_mps, literal_paper_wind: bool, wind_body_mps=None):
+@dataclass(frozen=True, slots=True)
+class AttitudeTrig:
+    """cos and sin of a state's phi and theta and the nine elements of its C_bn
+    (`frames.dcm_elements_trig`), for a caller that has them already (the batched trim:
+    computed once for the velocity, the wind and gravity). The same numbers as computing
+    them from the state's angles."""
+    cos_phi: float | np.ndarray
+    sin_phi: float | np.ndarray
+    cos_theta: float | np.ndarray
+    sin_theta: float | np.ndarray
+    dcm: tuple
+
+
+def _air_relative(s: BodyState, wind_ned_mps, literal_paper_wind: bool, trig: AttitudeTrig | None = None):
     """The air-relative velocity in body axes (ua, va, wa): the wind rotated into body axes
-    (or, ``literal_paper_wind``, subtracted component by component as the paper writes it).
-    ``wind_body_mps``: the rotated wind (x, y, z), when the caller has it."""
+    (or, ``literal_paper_wind``, subtracted component by component as the paper writes it)."""
     wind_n, wind_e, wind_d = wind_ned_mps
     if literal_paper_wind:
         return s.u_b_mps - wind_n, s.v_b_mps - wind_e, s.w_b_mps - wind_d
-    if wind_body_mps is not None:
-        wx, wy, wz = wind_body_mps
+    if trig is not None:
+        wx, wy, wz = dcm_apply(trig.dcm, wind_n, wind_e, wind_d)
     else:
         wx, wy, wz = ned_to_body_components(wind_n, wind_e, wind_d, s.phi_rad, s.theta_rad, s.psi_rad)
     return s.u_b_mps - wx, s.v_b_mps - wy, s.w_b_mps - wz
 
 
-def _body_forces_moments(airframe: Airframe, s: BodyState, c: Controls, air, rho_kgpm3, lags_radps):
+def _body_forces_moments(airframe: Airframe, s: BodyState, c: Controls, air, rho_kgpm3, lags_radps,
+                         trig: AttitudeTrig | None = None):
     """The total force (Fx, Fy, Fz) [N] and moment (L_roll, M, n) [N m] in body axes about the
     CG: aerodynamics (with the arms of a CG off the reference point), thrust, gravity.
     ``air``: (airspeed [m/s], alpha, beta [rad]); ``lags_radps``: (alpha-dot, beta-dot) in the forces."""
@@ -98,9 +111,12 @@ def _body_forces_moments(airframe: Airframe, s: BodyState, c: Controls, air, rho
     m = airframe.mass.m_kg
     g = gravity_mps2(airframe, s.altitude_m)
     # Eq. 13: gravity in body axes, R_phi R_theta (0, 0, m g); Eq. 16: thrust along x
-    theta, phi = s.theta_rad, s.phi_rad
-    x = ops(theta, phi)
-    ct = x.cos(theta)
+    if trig is None:
+        theta, phi = s.theta_rad, s.phi_rad
+        x = ops(theta, phi)
+        ct, st, cf, sf = x.cos(theta), x.sin(theta), x.cos(phi), x.sin(phi)
+    else:
+        ct, st, cf, sf = trig.cos_theta, trig.sin_theta, trig.cos_phi, trig.sin_phi
     T = thrust_N(airframe, c.throttle, Vt, rho_kgpm3)
     ra, rt = airframe.aero_arm_b_m, airframe.thrust_arm_b_m
     if any(ra):   # moment of the aerodynamic force about a CG off the reference point
@@ -110,9 +126,9 @@ def _body_forces_moments(airframe: Airframe, s: BodyState, c: Controls, air, rho
     if any(rt):   # thrust (T, 0, 0) applied off the CG
         M = M + rt[2] * T
         n = n - rt[1] * T
-    Fx = Fx - m * g * x.sin(theta) + T
-    Fy = Fy + m * g * x.sin(phi) * ct
-    Fz = Fz + m * g * x.cos(phi) * ct
+    Fx = Fx - m * g * st + T
+    Fy = Fy + m * g * sf * ct
+    Fz = Fz + m * g * cf * ct
     return Fx, Fy, Fz, L_roll, M, n
 
 
@@ -134,16 +150,17 @@ def _rigid_body(airframe: Airframe, s: BodyState, Fx, Fy, Fz, L_roll, M, n):
 
 def body_accelerations_components(airframe: Airframe, state: BodyState, controls: Controls, wind_ned_mps,
                                   *, alphadot_radps=0.0, betadot_radps=0.0,
-                                  literal_paper_wind: bool = False, rho_kgpm3=None, wind_body_mps=None):
+                                  literal_paper_wind: bool = False, rho_kgpm3=None,
+                                  trig: AttitudeTrig | None = None):
     """Eqs. 1-6 component by component (arrays or floats): returns
     (udot, vdot, wdot [m/s^2], pdot, qdot, rdot [rad/s^2], alphadot, betadot [rad/s]),
     where the last two are the rates implied by these accelerations (given the alpha-dot
     and beta-dot that enter the forces). ``state.(u, v, w)_b``: earth-relative velocity in
     body axes; ``wind_ned_mps``: its components (W_n, W_e, W_d), each a float or an array,
     the direction the air moves. ``rho_kgpm3``: the US76 density at ``state.altitude_m``,
-    when the caller has it already; ``wind_body_mps``: the wind in body axes (x, y, z), C_bn W
-    at the state's attitude, when the caller has it (`frames.dcm_apply`)."""
-    ua, va, wa = _air_relative(state, wind_ned_mps, literal_paper_wind, wind_body_mps)
+    when the caller has it already; ``trig``: the state's attitude's cos, sin and C_bn
+    (`AttitudeTrig`), when the caller has them."""
+    ua, va, wa = _air_relative(state, wind_ned_mps, literal_paper_wind, trig)
     x = ops(ua, va, wa)
     mUW = ua * ua + wa * wa
     Vt = x.sqrt(mUW + va * va)
@@ -152,7 +169,7 @@ def body_accelerations_components(airframe: Airframe, state: BodyState, controls
     if rho_kgpm3 is None:
         rho_kgpm3 = atmosphere.density_kgpm3(state.altitude_m)
     loads = _body_forces_moments(airframe, state, controls, (Vt, alpha, beta), rho_kgpm3,
-                                 (alphadot_radps, betadot_radps))
+                                 (alphadot_radps, betadot_radps), trig)
     udot, vdot, wdot, pdot, qdot, rdot = _rigid_body(airframe, state, *loads)
     # the alpha-dot and beta-dot these accelerations imply
     new_adot = (ua * wdot - wa * udot) / mUW

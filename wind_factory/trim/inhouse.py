@@ -29,7 +29,7 @@ import numpy as np
 
 from ..model import atmosphere
 from ..model.airframe import Airframe, load_airframe
-from ..model.dynamics import BodyState, Controls, body_accelerations_components, gravity_mps2
+from ..model.dynamics import AttitudeTrig, BodyState, Controls, body_accelerations_components, gravity_mps2
 from ..model.frames import (
     air_relative_body,
     airdata,
@@ -79,9 +79,9 @@ class InhouseSolver:
         """`_residual` vectorised whatever the number of rows: the batched method's, so that
         a row's bits do not depend on how many rows are left in its batch (the transcendental
         functions of ``math`` and numpy may differ in the last bit). One rotation C_bn for
-        the ground velocity and the wind; ``track_trig``: (cos, sin) of ``sa.track_rad``, the
-        sideslip heading's, computed once for the batch. The same numbers as rotating each
-        (cos 0 = 1 and sin 0 = 0 exactly for a crab's phi)."""
+        the ground velocity, the wind and gravity (`dynamics.AttitudeTrig`); ``track_trig``:
+        (cos, sin) of ``sa.track_rad``, the sideslip heading's, computed once for the batch.
+        The same numbers as rotating each (cos 0 = 1 and sin 0 = 0 exactly for a crab's phi)."""
         crab = sa.crab[idx]
         theta, second = z[:, 0], z[:, 1]
         phi = np.where(crab, 0.0, second)
@@ -89,16 +89,16 @@ class InhouseSolver:
         c2, s2 = np.cos(second), np.sin(second)
         if track_trig is None:
             track_trig = (np.cos(sa.track_rad), np.sin(sa.track_rad))
-        c = dcm_elements_trig(np.where(crab, 1.0, c2), np.where(crab, 0.0, s2), np.cos(theta), np.sin(theta),
-                              np.where(crab, c2, track_trig[0][idx]), np.where(crab, s2, track_trig[1][idx]))
+        cf, sf, ct, st = np.where(crab, 1.0, c2), np.where(crab, 0.0, s2), np.cos(theta), np.sin(theta)
+        c = dcm_elements_trig(cf, sf, ct, st, np.where(crab, c2, track_trig[0][idx]),
+                              np.where(crab, s2, track_trig[1][idx]))
         vg = sa.v_ground_ned_mps[idx]
         u, v, w = dcm_apply(c, vg[:, 0], vg[:, 1], vg[:, 2])
         wind = sa.wind_ned_mps[idx]
-        wind_c = (wind[:, 0], wind[:, 1], wind[:, 2])
         acc = body_accelerations_components(
             self.airframe, BodyState(u, v, w, 0.0, 0.0, 0.0, phi, theta, psi, sa.altitude_m[idx]),
-            Controls(z[:, 2], z[:, 3], z[:, 4], z[:, 5]), wind_c, rho_kgpm3=sa.rho_kgpm3[idx],
-            wind_body_mps=dcm_apply(c, *wind_c))
+            Controls(z[:, 2], z[:, 3], z[:, 4], z[:, 5]), (wind[:, 0], wind[:, 1], wind[:, 2]),
+            rho_kgpm3=sa.rho_kgpm3[idx], trig=AttitudeTrig(cf, sf, ct, st, c))
         out = np.empty((len(idx), 6))
         for k in range(6):
             out[:, k] = acc[k] / eq.RESIDUAL_SCALE[k]
