@@ -240,10 +240,10 @@ def result_row(s: TrimSpec, method: str, converged: bool, fail_reason: str | Non
 #: row's trim columns (`TrimResult.as_row`) and a `TrimTable`'s columns.
 STATE_FIELDS: tuple[str, ...] = tuple(
     f.name for f in fields(TrimResult) if isinstance(f.default, float) and f.name != "solve_time_s")
-#: TrimResult's fields in the order `TrimTable.results` fills them
+#: TrimResult's fields in their order, as `TrimTable.results` passes them
 _RESULT_ORDER = ("spec", "method", "converged", "fail_reason", *STATE_FIELDS, "residuals", "iterations",
                  "solve_time_s", "engines", "solver_result")
-if set(_RESULT_ORDER) != {f.name for f in fields(TrimResult)}:
+if _RESULT_ORDER != tuple(f.name for f in fields(TrimResult)):
     raise TypeError("TrimTable.results: TrimResult's fields changed; update _RESULT_ORDER")
 
 
@@ -304,20 +304,14 @@ class TrimTable:
                    solve_time_s=np.array([r.solve_time_s for r in results], dtype=float))
 
     def results(self) -> list[TrimResult]:
-        """One TrimResult per row, the columns' values as Python floats. Each object's
-        attributes are set as one dict, every field of `TrimResult` (what its generated
-        ``__init__`` would set, one third of its cost: TrimResult has no ``__post_init__``)."""
-        rows = zip(self.specs, itertools.repeat(self.method), self.converged.tolist(), self.fail_reason,
-                   *(self.values[k].tolist() for k in STATE_FIELDS), map(tuple, self.residuals.tolist()),
-                   self.iterations.tolist(), self.solve_time_s.tolist(), itertools.repeat(()),
-                   itertools.repeat(None))
-        out = []
+        """One TrimResult per row, the columns' values as Python floats (positional
+        arguments in `TrimResult`'s field order, `_RESULT_ORDER`: a third of the cost of
+        keywords)."""
         with _collector_paused():
-            for row in rows:
-                r = object.__new__(TrimResult)
-                r.__dict__.update(zip(_RESULT_ORDER, row, strict=True))
-                out.append(r)
-        return out
+            return list(map(TrimResult, self.specs, itertools.repeat(self.method), self.converged.tolist(),
+                            self.fail_reason, *(self.values[k].tolist() for k in STATE_FIELDS),
+                            map(tuple, self.residuals.tolist()), self.iterations.tolist(),
+                            self.solve_time_s.tolist(), itertools.repeat(()), itertools.repeat(None)))
 
     def result(self, i: int) -> TrimResult:
         """Row ``i`` as a TrimResult."""
@@ -330,10 +324,9 @@ class TrimTable:
         """The dataset rows of every trim (`result_row`, what `TrimResult.as_row` gives)."""
         state = zip(*(self.values[k].tolist() for k in STATE_FIELDS), strict=True)
         with _collector_paused():
-            return [result_row(spec, self.method, ok, reason, st, res, it, dt)
-                    for spec, ok, reason, st, res, it, dt in zip(
-                        self.specs, self.converged.tolist(), self.fail_reason, state, self.residuals.tolist(),
-                        self.iterations.tolist(), self.solve_time_s.tolist(), strict=True)]
+            return list(map(result_row, self.specs, itertools.repeat(self.method), self.converged.tolist(),
+                            self.fail_reason, state, self.residuals.tolist(), self.iterations.tolist(),
+                            self.solve_time_s.tolist()))
 
 
 @contextlib.contextmanager
