@@ -10,6 +10,16 @@ specs at the full level (the default build's; issue 15's was 5x the alternating 
 Also printed: the JSBSim root-finder's evaluations per trim (run_ic + one
 frozen pass each) and finite-difference Jacobians.
 
+In-house batched (issue 23): two lines, the TrimResult objects (`solve_many`) and the
+columns (`solve_table`, a `TrimTable`; the factory's in-house rows come from it). On
+crosscheck_specs(20000, seed=1), process time (2 shared cores at load ~5: wall rates were
+half these and unsteady), best of 5, three rounds: solve_table 6.9-7.2 us a trim
+(139,000-146,000/s), solve_many 11.0-11.2 us (89,000-91,000/s); before this issue
+solve_many 12.5-13.4 us (75,000-80,000/s). The Newton (2.7 iterations, 5.25 residual rows a
+trim) ~5.3 us of it: residual ~1.6, analytic Jacobian ~1.5, LAPACK solves ~0.95, bookkeeping
+~1.2; specs to arrays ~0.45, columns and fail reasons ~0.45, TrimResults ~4 more (since
+then the residual's gravity shares its rotation's trig and TrimResults are made positionally).
+
 Measured (issue 15, 2 shared cores, another job on the second): full level root 942-1006/s
 = 5.46-5.79x the bare loop (172-176/s), paper level 1022-1064/s = 7.8-8.2x; in-house root
 1511-1601/s; in-house batched 57,000-63,000/s (target missed). Before: 129/s = 0.71x.
