@@ -1,5 +1,5 @@
 """The trim contract shared by every backend: what is asked (`TrimSpec`) and what comes
-back (`TrimResult`).
+back (`TrimResult`; for a batch also as columns, `TrimTable`, the same fields).
 
 SI units and radians throughout. Wind is NED, the velocity of the air mass ("blowing
 toward"). The flight-path angle of a straight trim is **ground-referenced**
