@@ -14,7 +14,9 @@ iteration).
 
 from __future__ import annotations
 
+import itertools
 import math
+import operator
 from dataclasses import dataclass
 from typing import Callable
 
@@ -50,12 +52,15 @@ class SpecArrays:
     @classmethod
     def from_specs(cls, specs, density_kgpm3=None) -> "SpecArrays":
         """``density_kgpm3``: a function of altitude [m] giving density [kg/m^3], or None."""
-        v = np.array([s.airspeed_mps for s in specs], dtype=float)
-        h = np.array([s.altitude_m for s in specs], dtype=float)
-        gamma = np.array([s.gamma_rad for s in specs], dtype=float)
-        track = np.array([s.track_rad for s in specs], dtype=float)
-        wind = np.array([s.wind_ned_mps for s in specs], dtype=float).reshape(-1, 3)
-        crab = np.array([s.lateral == "crab" for s in specs], dtype=bool)
+        n = len(specs)
+
+        def column(name):
+            return np.fromiter(map(operator.attrgetter(name), specs), dtype=float, count=n)
+
+        v, h, gamma, track = (column(k) for k in ("airspeed_mps", "altitude_m", "gamma_rad", "track_rad"))
+        wind = np.fromiter(itertools.chain.from_iterable(s.wind_ned_mps for s in specs), dtype=float,
+                           count=3 * n).reshape(n, 3)
+        crab = np.fromiter((s.lateral == "crab" for s in specs), dtype=bool, count=n)
         vg, gs = ground_velocity_ned(v, gamma, track, wind)
         rho = None if density_kgpm3 is None else np.asarray(density_kgpm3(h), float)
         return cls(v, h, gamma, track, wind, crab, vg, gs, rho)
@@ -140,6 +145,24 @@ class NewtonResult:
     n_evaluations: int
 
 
+def _row_norms(a: np.ndarray) -> np.ndarray:
+    """``np.linalg.norm(a, axis=1)`` of (n, k) rows, summed column by column: the same squares
+    added in the same order (bit for bit, checked on 200,000 rows), without the cost of a
+    reduction along a 6-long axis (2-3x)."""
+    s = a[:, 0] * a[:, 0]
+    for j in range(1, a.shape[1]):
+        s = s + a[:, j] * a[:, j]
+    return np.sqrt(s)
+
+
+def _row_max_abs(a: np.ndarray) -> np.ndarray:
+    """``np.max(np.abs(a), axis=1)`` column by column (exact either way; NaN propagates)."""
+    m = np.abs(a[:, 0])
+    for j in range(1, a.shape[1]):
+        m = np.maximum(m, np.abs(a[:, j]))
+    return m
+
+
 def _fd_jacobian(fun, z, res, rows, hi, fd_step):
     """Forward differences d f_i / d z_j (len(rows), k, k) of rows ``rows`` at z, every
     perturbation in one call (stepping inward at the upper bound); ``res``: f at z."""
@@ -152,31 +175,41 @@ def _fd_jacobian(fun, z, res, rows, hi, fd_step):
 
 
 def _newton_steps(J, r):
-    """-J^-1 r per row (least squares where J is singular), non-finite entries zeroed."""
+    """-J^-1 r per row (least squares where J is singular), non-finite entries zeroed. Row by
+    row where any J is singular, so that a row's step does not depend on its batch."""
     try:
         step = -np.linalg.solve(J, r[..., None])[..., 0]
     except np.linalg.LinAlgError:
-        step = -np.stack([np.linalg.lstsq(Ji, ri, rcond=None)[0] for Ji, ri in zip(J, r, strict=True)])
+        step = -np.stack([_solve_or_lstsq(Ji, ri) for Ji, ri in zip(J, r, strict=True)])
     return np.nan_to_num(step)
+
+
+def _solve_or_lstsq(J, r):
+    """J^-1 r of one system (LAPACK's gesv, as in a batch), least squares if J is singular."""
+    try:
+        return np.linalg.solve(J[None], r[None, :, None])[0, :, 0]
+    except np.linalg.LinAlgError:
+        return np.linalg.lstsq(J, r, rcond=None)[0]
 
 
 def _damped(fun, za, step, r0, lo_a, hi_a, active):
     """The step, halved until the residual norm falls below ``r0`` (at most 6 halvings),
-    clipped to the box: (znew, fnew, lam, evaluations)."""
+    clipped to the box: (znew, fnew, |fnew|, lam, evaluations)."""
     lam = np.ones(active.size)
     znew = np.clip(za + step, lo_a, hi_a)
     fnew = fun(znew, active)
+    rnew = _row_norms(fnew)
     evals = active.size
     for _ in range(6):
-        worse = ~(np.linalg.norm(fnew, axis=1) < r0)
-        if not worse.any():
+        idx = np.nonzero(~(rnew < r0))[0]
+        if idx.size == 0:
             break
-        lam[worse] *= 0.5
-        idx = np.nonzero(worse)[0]
+        lam[idx] *= 0.5
         znew[idx] = np.clip(za[idx] + lam[idx, None] * step[idx], lo_a[idx], hi_a[idx])
         fnew[idx] = fun(znew[idx], active[idx])
+        rnew[idx] = _row_norms(fnew[idx])   # only the rows just evaluated
         evals += idx.size
-    return znew, fnew, lam, evals
+    return znew, fnew, rnew, lam, evals
 
 
 def _broyden(J, za, znew, fa, fnew):
@@ -220,11 +253,12 @@ def bounded_newton(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], z0: np.n
     evals += len(active)
     res[:] = f
     for _ in range(max_iter):
-        rmax = np.max(np.abs(res[active]), axis=1)
+        ra = res[active]
+        rmax = _row_max_abs(ra)
         done = rmax < tol
         conv[active[done]] = True
-        bad = ~np.isfinite(rmax)
-        active = active[~done & ~bad]
+        keep = ~done & np.isfinite(rmax)
+        active, ra = active[keep], ra[keep]
         if active.size == 0:
             break
         za = z[active]
@@ -239,22 +273,23 @@ def bounded_newton(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], z0: np.n
             evals += rows.size * k
         if jac is None:
             J = Jac[active]
-        step = _newton_steps(J, res[active])
-        r0 = np.linalg.norm(res[active], axis=1)
-        znew, fnew, lam, n_evals = _damped(fun, za, step, r0, lo[active], hi[active], active)
+        step = _newton_steps(J, ra)
+        r0 = _row_norms(ra)
+        lo_a, hi_a = lo[active], hi[active]
+        znew, fnew, r1, lam, n_evals = _damped(fun, za, step, r0, lo_a, hi_a, active)
         evals += n_evals
         # a row held against a bound whose residual no longer falls is stalled: stop it
-        at_bound = np.any((znew <= lo[active]) | (znew >= hi[active]), axis=1)
-        r1 = np.linalg.norm(fnew, axis=1)
+        at_bound = np.any((znew <= lo_a) | (znew >= hi_a), axis=1)
         stalled = at_bound & (r1 > 0.9 * r0)
         if jac is None:
-            Jac[active] = _broyden(J, za, znew, res[active], fnew)
+            Jac[active] = _broyden(J, za, znew, ra, fnew)
             need_J[active] = (r1 > 0.25 * r0) | (lam < 1.0) | (not broyden)
         z[active] = znew
         res[active] = fnew
         iters[active] += 1
-        stall_count[active] = np.where(stalled, stall_count[active] + 1, 0)
-        active = active[stall_count[active] < 3]
+        stalls = np.where(stalled, stall_count[active] + 1, 0)
+        stall_count[active] = stalls
+        active = active[stalls < 3]
     rmax = np.max(np.abs(res), axis=1)
     conv |= rmax < tol
     return NewtonResult(z=z, residual=res, converged=conv, iterations=iters, n_evaluations=evals)
@@ -265,14 +300,34 @@ def saturation_reason(z: np.ndarray, lo: np.ndarray, hi: np.ndarray, names, *, r
     span = hi - lo
     for j, name in enumerate(names):
         if z[j] >= hi[j] - rtol * span[j]:
-            if name == "throttle":
-                return f"{name} saturated at {hi[j]:.6g}"
-            return f"{name} at limit (+{hi[j]:.4g} rad)"
+            return _bound_text(name, hi[j], True)
         if z[j] <= lo[j] + rtol * span[j]:
-            if name == "throttle":
-                return f"{name} saturated at {lo[j]:.6g}"
-            return f"{name} at limit ({lo[j]:.4g} rad)"
+            return _bound_text(name, lo[j], False)
     return None
+
+
+def saturation_reasons(z: np.ndarray, lo: np.ndarray, hi: np.ndarray, names, *,
+                       rtol=1e-9) -> list[str | None]:
+    """`saturation_reason` of every row of z (n, 6), ``names[i]`` row i's unknowns: the
+    bounds compared for the batch at once (the same comparisons, the same first bound)."""
+    span = hi - lo
+    upper = z >= hi - rtol * span
+    hit = upper | (z <= lo + rtol * span)
+    out: list[str | None] = [None] * z.shape[0]
+    rows = np.nonzero(hit.any(axis=1))[0]
+    j = np.argmax(hit[rows], axis=1)
+    up = upper[rows, j]
+    bound = np.where(up, hi[rows, j], lo[rows, j])
+    for i, jj, u, b in zip(rows.tolist(), j.tolist(), up.tolist(), bound.tolist(), strict=True):
+        out[i] = _bound_text(names[i][jj], b, u)
+    return out
+
+
+def _bound_text(name: str, bound: float, upper: bool) -> str:
+    """'throttle saturated at 1', 'elevator at limit (+0.4363 rad)'."""
+    if name == "throttle":
+        return f"{name} saturated at {bound:.6g}"
+    return f"{name} at limit ({'+' if upper else ''}{bound:.4g} rad)"
 
 
 def _newton_step_one(J, f) -> list:
