@@ -16,14 +16,28 @@ seed, the aircraft name and sha256 of its XML, backend, fidelity, creation time.
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-import polars as pl
+import numpy as np
 
 from .fileio import atomic_path
+
+
+class _LazyPolars:
+    """polars, imported at its first use: a trim worker that hands its rows back as columns
+    (`columns_from_rows`) never imports it (~0.2-0.4 s of a worker's start-up)."""
+
+    def __getattr__(self, name: str) -> Any:
+        import polars
+        globals()["pl"] = polars
+        return getattr(polars, name)
+
+
+pl: Any = _LazyPolars()
 
 SCHEMA_VERSION = 4
 #: Columns renamed since earlier schema versions: old name -> new name (version 1 -> 2).
@@ -36,71 +50,71 @@ GROUND_VELOCITY_COLUMNS: tuple[str, ...] = ("v_n_mps", "v_e_mps", "v_d_mps")
 TURN_COLUMNS: tuple[str, ...] = ("gamma_air_rad", "turn_rate_radps", "p_radps", "q_radps", "r_radps")
 METADATA_KEY = "wind_factory"
 
-#: column -> (polars dtype, unit / meaning)
+#: column -> (polars dtype name, unit / meaning)
 _COLUMNS: dict[str, tuple[Any, str]] = {
     # identity
-    "sample_id": (pl.Int64, "index of the sample, 0..N-1; its random draws depend only on (seed, sample_id)"),
-    "aircraft": (pl.String, "aircraft name (e.g. 'maraal')"),
-    "backend": (pl.String, "'jsbsim' or 'inhouse'"),
-    "fidelity": (pl.String, "'full' or 'paper'"),
-    "lateral_mode": (pl.String, "'sideslip' (nose on track, bank free), 'crab' (wings level, beta = 0) "
+    "sample_id": ("Int64", "index of the sample, 0..N-1; its random draws depend only on (seed, sample_id)"),
+    "aircraft": ("String", "aircraft name (e.g. 'maraal')"),
+    "backend": ("String", "'jsbsim' or 'inhouse'"),
+    "fidelity": ("String", "'full' or 'paper'"),
+    "lateral_mode": ("String", "'sideslip' (nose on track, bank free), 'crab' (wings level, beta = 0) "
                      "or 'coordinated' (a steady coordinated turn: beta = 0, bank free; since schema "
                      "version 4)"),
     # spec (what was asked)
-    "airspeed_mps": (pl.Float64, "true airspeed V [m/s]"),
-    "altitude_m": (pl.Float64, "geometric altitude above sea level h [m]"),
-    "gamma_rad": (pl.Float64, "ground-referenced flight-path angle [rad] (asked for a straight trim; the "
+    "airspeed_mps": ("Float64", "true airspeed V [m/s]"),
+    "altitude_m": ("Float64", "geometric altitude above sea level h [m]"),
+    "gamma_rad": ("Float64", "ground-referenced flight-path angle [rad] (asked for a straight trim; the "
                   "result for a turn)"),
-    "gamma_air_rad": (pl.Float64, "air-relative flight-path angle [rad] (asked for a turn; the result for a "
+    "gamma_air_rad": ("Float64", "air-relative flight-path angle [rad] (asked for a turn; the result for a "
                       "straight trim). Since schema version 4"),
-    "turn_rate_radps": (pl.Float64, "heading rate omega of a coordinated turn [rad/s], positive turning "
+    "turn_rate_radps": ("Float64", "heading rate omega of a coordinated turn [rad/s], positive turning "
                         "right (0: straight). Since schema version 4"),
-    "track_rad": (pl.Float64, "ground track chi, clockwise from north [rad] (= psi_rad in sideslip "
+    "track_rad": ("Float64", "ground track chi, clockwise from north [rad] (= psi_rad in sideslip "
                   "mode; in crab mode psi_rad differs; a turn's results). Named heading_rad in schema "
                   "version 1"),
-    "wind_n_mps": (pl.Float64, "wind north component, direction the air moves [m/s]"),
-    "wind_e_mps": (pl.Float64, "wind east component, direction the air moves [m/s]"),
-    "wind_d_mps": (pl.Float64, "wind down component (positive = sinking air) [m/s]"),
+    "wind_n_mps": ("Float64", "wind north component, direction the air moves [m/s]"),
+    "wind_e_mps": ("Float64", "wind east component, direction the air moves [m/s]"),
+    "wind_d_mps": ("Float64", "wind down component (positive = sinking air) [m/s]"),
     # trim (what came back)
-    "elevator_rad": (pl.Float64, "elevator deflection [rad]"),
-    "aileron_rad": (pl.Float64, "aileron deflection [rad]"),
-    "rudder_rad": (pl.Float64, "rudder deflection [rad]"),
-    "throttle": (pl.Float64, "throttle setting [0..1]"),
-    "elevator_cmd": (pl.Float64, "normalised elevator command [-1..1]"),
-    "aileron_cmd": (pl.Float64, "normalised aileron command [-1..1]"),
-    "rudder_cmd": (pl.Float64, "normalised rudder command [-1..1]"),
-    "alpha_rad": (pl.Float64, "angle of attack [rad]"),
-    "beta_rad": (pl.Float64, "sideslip angle [rad]"),
-    "theta_rad": (pl.Float64, "pitch angle [rad]"),
-    "phi_rad": (pl.Float64, "bank angle [rad]"),
-    "psi_rad": (pl.Float64, "yaw angle (true heading of the nose) [rad]"),
-    "u_b_mps": (pl.Float64, "body-axis velocity relative to the ground (JSBSim u/v/w), x [m/s]"),
-    "v_b_mps": (pl.Float64, "body-axis velocity relative to the ground (JSBSim u/v/w), y [m/s]"),
-    "w_b_mps": (pl.Float64, "body-axis velocity relative to the ground (JSBSim u/v/w), z [m/s]"),
-    "ground_speed_mps": (pl.Float64, "ground speed |V_ground|, 3-D magnitude [m/s]"),
-    "p_radps": (pl.Float64, "body roll rate, omega (-sin theta) [rad/s] (0 for straight trims). Since schema "
+    "elevator_rad": ("Float64", "elevator deflection [rad]"),
+    "aileron_rad": ("Float64", "aileron deflection [rad]"),
+    "rudder_rad": ("Float64", "rudder deflection [rad]"),
+    "throttle": ("Float64", "throttle setting [0..1]"),
+    "elevator_cmd": ("Float64", "normalised elevator command [-1..1]"),
+    "aileron_cmd": ("Float64", "normalised aileron command [-1..1]"),
+    "rudder_cmd": ("Float64", "normalised rudder command [-1..1]"),
+    "alpha_rad": ("Float64", "angle of attack [rad]"),
+    "beta_rad": ("Float64", "sideslip angle [rad]"),
+    "theta_rad": ("Float64", "pitch angle [rad]"),
+    "phi_rad": ("Float64", "bank angle [rad]"),
+    "psi_rad": ("Float64", "yaw angle (true heading of the nose) [rad]"),
+    "u_b_mps": ("Float64", "body-axis velocity relative to the ground (JSBSim u/v/w), x [m/s]"),
+    "v_b_mps": ("Float64", "body-axis velocity relative to the ground (JSBSim u/v/w), y [m/s]"),
+    "w_b_mps": ("Float64", "body-axis velocity relative to the ground (JSBSim u/v/w), z [m/s]"),
+    "ground_speed_mps": ("Float64", "ground speed |V_ground|, 3-D magnitude [m/s]"),
+    "p_radps": ("Float64", "body roll rate, omega (-sin theta) [rad/s] (0 for straight trims). Since schema "
                 "version 4"),
-    "q_radps": (pl.Float64, "body pitch rate, omega sin phi cos theta [rad/s]. Since schema version 4"),
-    "r_radps": (pl.Float64, "body yaw rate, omega cos phi cos theta [rad/s]. Since schema version 4"),
-    "v_n_mps": (pl.Float64, "ground velocity north (GNSS velocity; C_nb (u_b, v_b, w_b)) [m/s]. "
+    "q_radps": ("Float64", "body pitch rate, omega sin phi cos theta [rad/s]. Since schema version 4"),
+    "r_radps": ("Float64", "body yaw rate, omega cos phi cos theta [rad/s]. Since schema version 4"),
+    "v_n_mps": ("Float64", "ground velocity north (GNSS velocity; C_nb (u_b, v_b, w_b)) [m/s]. "
                             "Since schema version 3"),
-    "v_e_mps": (pl.Float64, "ground velocity east [m/s]. Since schema version 3"),
-    "v_d_mps": (pl.Float64, "ground velocity down (positive = descending) [m/s]. Since schema version 3"),
-    "latitude_deg": (pl.Float64, "geodetic latitude of the trim [deg]"),
-    "longitude_deg": (pl.Float64, "longitude of the trim [deg]"),
+    "v_e_mps": ("Float64", "ground velocity east [m/s]. Since schema version 3"),
+    "v_d_mps": ("Float64", "ground velocity down (positive = descending) [m/s]. Since schema version 3"),
+    "latitude_deg": ("Float64", "geodetic latitude of the trim [deg]"),
+    "longitude_deg": ("Float64", "longitude of the trim [deg]"),
     # diagnostics
-    "converged": (pl.Boolean, "trim met the solver's tolerance"),
-    "residual_max": (pl.Float64, "max |residual| over the six accelerations (inf if any is NaN)"),
-    "fail_reason": (pl.String, "why the trim failed; null when converged"),
-    "solve_time_s": (pl.Float64, "wall time of the solve [s] (the only non-reproducible column)"),
-    "residual_udot_mps2": (pl.Float64, "residual body x acceleration [m/s^2]"),
-    "residual_vdot_mps2": (pl.Float64, "residual body y acceleration [m/s^2]"),
-    "residual_wdot_mps2": (pl.Float64, "residual body z acceleration [m/s^2]"),
-    "residual_pdot_radps2": (pl.Float64, "residual roll acceleration [rad/s^2]"),
-    "residual_qdot_radps2": (pl.Float64, "residual pitch acceleration [rad/s^2]"),
-    "residual_rdot_radps2": (pl.Float64, "residual yaw acceleration [rad/s^2]"),
-    "iterations": (pl.Int64, "solver iterations (0 if the solver does not count them)"),
-    "method": (pl.String, "trim algorithm actually used (e.g. 'root', 'jsbsim')"),
+    "converged": ("Boolean", "trim met the solver's tolerance"),
+    "residual_max": ("Float64", "max |residual| over the six accelerations (inf if any is NaN)"),
+    "fail_reason": ("String", "why the trim failed; null when converged"),
+    "solve_time_s": ("Float64", "wall time of the solve [s] (the only non-reproducible column)"),
+    "residual_udot_mps2": ("Float64", "residual body x acceleration [m/s^2]"),
+    "residual_vdot_mps2": ("Float64", "residual body y acceleration [m/s^2]"),
+    "residual_wdot_mps2": ("Float64", "residual body z acceleration [m/s^2]"),
+    "residual_pdot_radps2": ("Float64", "residual roll acceleration [rad/s^2]"),
+    "residual_qdot_radps2": ("Float64", "residual pitch acceleration [rad/s^2]"),
+    "residual_rdot_radps2": ("Float64", "residual yaw acceleration [rad/s^2]"),
+    "iterations": ("Int64", "solver iterations (0 if the solver does not count them)"),
+    "method": ("String", "trim algorithm actually used (e.g. 'root', 'jsbsim')"),
 }
 
 #: Per-engine columns, ``i`` the engine's index (0, 1, ...): what replaying a trim needs
@@ -110,9 +124,9 @@ _COLUMNS: dict[str, tuple[Any, str]] = {
 #: motor on a 'direct' thruster, no state) have none. How the engines were flown (mixture,
 #: propeller lever, start-up) is in the metadata under 'engines'.
 ENGINE_COLUMNS: dict[str, tuple[Any, str]] = {
-    "rpm": (pl.Float64, "engine {i}'s propeller speed at the trim [rpm] (propeller engines)"),
-    "thrust_n": (pl.Float64, "engine {i}'s thrust along its thruster axis at the trim [N]"),
-    "blade_angle_deg": (pl.Float64, "engine {i}'s propeller blade angle at the trim [deg] "
+    "rpm": ("Float64", "engine {i}'s propeller speed at the trim [rpm] (propeller engines)"),
+    "thrust_n": ("Float64", "engine {i}'s thrust along its thruster axis at the trim [N]"),
+    "blade_angle_deg": ("Float64", "engine {i}'s propeller blade angle at the trim [deg] "
                                     "(variable-pitch propellers)"),
 }
 _ENGINE_COLUMN_RE = re.compile(r"^engine(\d+)_(" + "|".join(ENGINE_COLUMNS) + r")$")
@@ -146,7 +160,7 @@ def param_columns(columns: Iterable[str]) -> list[str]:
 def column_docs(columns: Iterable[str]) -> dict[str, str]:
     """Unit and meaning of ``columns`` (schema, per-engine and parameter ones), in that order."""
     cols = list(columns)
-    out = {c: COLUMN_DOCS[c] for c in SCHEMA if c in cols}
+    out = {c: COLUMN_DOCS[c] for c in COLUMNS if c in cols}
     for c in engine_columns(cols):
         i, q = _ENGINE_COLUMN_RE.match(c).groups()
         out[c] = ENGINE_COLUMNS[q][1].format(i=i)
@@ -156,34 +170,72 @@ def column_docs(columns: Iterable[str]) -> dict[str, str]:
     return out
 
 
-#: The dataset schema: column -> polars dtype, in file order.
-SCHEMA: dict[str, Any] = {k: v[0] for k, v in _COLUMNS.items()}
+#: The dataset's columns, in file order (`SCHEMA` without polars)
+COLUMNS: tuple[str, ...] = tuple(_COLUMNS)
 #: column -> unit / meaning
 COLUMN_DOCS: dict[str, str] = {k: v[1] for k, v in _COLUMNS.items()}
 #: Columns that legitimately differ between two runs of the same config.
 TIMING_COLUMNS: tuple[str, ...] = ("solve_time_s",)
 
 
+def schema_dtypes() -> dict[str, Any]:
+    """`SCHEMA` (column -> polars dtype, in file order), made at the first call (polars
+    imported then)."""
+    got = globals().get("SCHEMA")
+    if got is None:
+        got = globals()["SCHEMA"] = {k: getattr(pl, v[0]) for k, v in _COLUMNS.items()}
+    return got
+
+
+def __getattr__(name: str) -> Any:
+    """``SCHEMA``: the dataset schema, column -> polars dtype, in file order (`schema_dtypes`)."""
+    if name == "SCHEMA":
+        return schema_dtypes()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _column_values(values: list, kind: str) -> Any:
+    """A numpy array of a numeric or boolean column's values (a list where one is None,
+    so that polars keeps it as a null, as from the list); string columns stay lists."""
+    if kind == "String" or any(v is None for v in values):
+        return values
+    return np.array(values, dtype={"Float64": np.float64, "Int64": np.int64, "Boolean": np.bool_}[kind])
+
+
+def columns_from_rows(rows: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
+    """Rows (dicts with at least the schema's columns) -> the dataset's columns (numpy
+    arrays; lists for strings), in schema order, then the per-engine and parameter columns
+    any row has (NaN in rows without them), without polars: what a worker hands back
+    (`frame_from_columns` makes the frame). Raises ValueError naming a missing column."""
+    rows = list(rows)
+    if rows:
+        missing = [c for c in COLUMNS if c not in rows[0]]
+        if missing:
+            raise ValueError(f"row is missing column(s): {', '.join(missing)}")
+    keys = {c for r in rows for c in r}
+    extra = engine_columns(keys) + param_columns(c for r in rows for c in r)
+    nan = math.nan
+    cols = {c: _column_values([r.get(c, nan) for r in rows], _COLUMNS[c][0]) for c in COLUMNS}
+    cols.update({c: _column_values([r.get(c, nan) for r in rows], "Float64") for c in extra})
+    return cols
+
+
+def frame_from_columns(columns: Mapping[str, Any]) -> pl.DataFrame:
+    """`columns_from_rows`'s columns -> a DataFrame with the dataset's dtypes, in that order."""
+    return pl.DataFrame(dict(columns), schema=dataset_schema(columns))
+
+
 def frame_from_rows(rows: Iterable[Mapping[str, Any]]) -> pl.DataFrame:
     """Rows (dicts with at least the schema's columns) -> a DataFrame with exactly the
     schema's columns and dtypes, in schema order, then the per-engine columns any row has
     (NaN in rows without them). Raises ValueError naming a missing column."""
-    rows = list(rows)
-    if rows:
-        missing = [c for c in SCHEMA if c not in rows[0]]
-        if missing:
-            raise ValueError(f"row is missing column(s): {', '.join(missing)}")
-    engines = engine_columns({c for r in rows for c in r})
-    params = param_columns(c for r in rows for c in r)
-    schema = {**SCHEMA, **{c: pl.Float64 for c in engines + params}}
-    data = {c: [r.get(c, float("nan")) for r in rows] for c in schema}
-    return pl.DataFrame(data, schema=schema)
+    return frame_from_columns(columns_from_rows(rows))
 
 
 def dataset_schema(columns: Iterable[str]) -> dict[str, Any]:
     """Column -> dtype of a dataset with these columns: the schema, then its per-engine ones."""
     columns = list(columns)
-    return {**SCHEMA, **{c: pl.Float64 for c in engine_columns(columns) + param_columns(columns)}}
+    return {**schema_dtypes(), **{c: pl.Float64 for c in engine_columns(columns) + param_columns(columns)}}
 
 
 def validate_schema(schema: Mapping[str, Any], *, where: str = "dataset") -> None:
@@ -276,7 +328,7 @@ def comparable(df: pl.DataFrame, *, ignore: Iterable[str] = TIMING_COLUMNS) -> p
 
 def schema_doc() -> str:
     """A text table of the schema (column, dtype, meaning), the per-engine columns last."""
-    rows = [(c, SCHEMA[c], COLUMN_DOCS[c]) for c in SCHEMA]
+    rows = [(c, schema_dtypes()[c], COLUMN_DOCS[c]) for c in COLUMNS]
     rows += [(f"engine{{i}}_{q}", t, doc.format(i="i") + " (airframes with engine state)")
              for q, (t, doc) in ENGINE_COLUMNS.items()]
     w = max(len(r[0]) for r in rows)

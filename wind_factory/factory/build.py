@@ -48,6 +48,7 @@ from .parts import (
 )
 from .provenance import dataset_metadata
 from .report import BuildReport
+from .work import as_frame
 
 
 def _check_output(out: Path, parts: Path, plan: BuildPlan, resume: bool, overwrite: bool) -> None:
@@ -117,10 +118,13 @@ def _build(plan: BuildPlan, out: Path, parts: Path, resume: bool, progress: bool
     prog = Progress(c.samples, sum(len(job.sample_ids(k)) for k in have),
                     converged_count(parts, have), progress)
     solved = 0
+    frames: dict = {}  # chunk -> its frame, solved this run: assembled without reading it back
 
-    def on_result(chunk_id, frame) -> None:
+    def on_result(chunk_id, rows) -> None:
         nonlocal solved
+        frame = as_frame(rows)
         write_part(parts, chunk_id, frame, plan.config_hash)
+        frames[chunk_id] = frame
         solved += frame.height
 
     t_solve = time.perf_counter()
@@ -136,7 +140,7 @@ def _build(plan: BuildPlan, out: Path, parts: Path, resume: bool, progress: bool
         prog.close()
     solve_wall = time.perf_counter() - t_solve
 
-    df = assemble(parts, job)
+    df = assemble(parts, job, frames)
     converged = int(df["converged"].sum())
     meta = dataset_metadata(plan, converged, df.columns)
     out.parent.mkdir(parents=True, exist_ok=True)

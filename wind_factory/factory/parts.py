@@ -107,12 +107,14 @@ def converged_count(parts: Path, chunks: set[int]) -> int:
                           for c in sorted(chunks)])["converged"].sum())
 
 
-def assemble(parts: Path, job: ChunkJob) -> pl.DataFrame:
+def assemble(parts: Path, job: ChunkJob, frames: dict[int, pl.DataFrame] | None = None) -> pl.DataFrame:
     """All parts, in sample order, cast to the dataset schema; BuildFailed unless they hold
-    exactly the sample ids 0..samples-1."""
+    exactly the sample ids 0..samples-1. `frames`: chunks already in memory (those solved
+    in this run, equal to their parts), read from disk otherwise."""
+    frames = frames or {}
     # diagonal: a chunk whose every trim raised has no per-engine columns (NaN-filled below)
-    df = pl.concat([pl.read_parquet(part_path(parts, c)) for c in range(job.n_chunks)],
-                   how="diagonal").sort("sample_id")
+    df = pl.concat([frames[c] if c in frames else pl.read_parquet(part_path(parts, c))
+                    for c in range(job.n_chunks)], how="diagonal").sort("sample_id")
     ids, n = df["sample_id"], job.samples
     if df.height != n or ids.n_unique() != n or ids.min() != 0 or ids.max() != n - 1:
         raise BuildFailed(f"parts in {parts} do not add up to sample ids 0..{n - 1}")

@@ -173,13 +173,32 @@ def sample_generator(seed: int, sample_id: int) -> np.random.Generator:
     return np.random.Generator(np.random.Philox(key=np.array([seed, sample_id], dtype=np.uint64)))
 
 
+class _Draws:
+    """Sample draws from one reused Philox, its state set to what ``Philox(key=[seed, i])``
+    starts from (counter 0, empty buffer) before each sample: the same numbers as
+    `sample_generator` (tests/test_factory_sampling.py compares them), ~1.5 us a sample
+    instead of ~16 us for a new bit generator."""
+
+    def __init__(self) -> None:
+        self.bits = np.random.Philox(key=np.zeros(2, dtype=np.uint64))
+        self.gen = np.random.Generator(self.bits)
+        self.zeros = np.zeros(4, dtype=np.uint64)
+
+    def uniforms(self, seed: int, sample_id: int, n: int) -> list[float]:
+        z = self.zeros
+        self.bits.state = {"bit_generator": "Philox",
+                           "state": {"counter": z, "key": np.array([seed, sample_id], dtype=np.uint64)},
+                           "buffer": z, "buffer_pos": 4, "has_uint32": 0, "uinteger": 0}
+        return self.gen.random(n).tolist()
+
+
 def _scale(u: float, lo: float, hi: float) -> float:
     return lo + (hi - lo) * u
 
 
-def sample_spec(cfg: SamplingConfig, seed: int, sample_id: int) -> TrimSpec:
+def sample_spec(cfg: SamplingConfig, seed: int, sample_id: int, draws: _Draws | None = None) -> TrimSpec:
     turning = cfg.lateral == "coordinated"
-    u = sample_generator(seed, sample_id).random(N_DRAWS + 1 if turning else N_DRAWS)
+    u = (draws or _Draws()).uniforms(seed, sample_id, N_DRAWS + 1 if turning else N_DRAWS)
     v = _scale(u[0], *cfg.airspeed_range_mps)
     h = _scale(u[1], *cfg.altitude_range_m)
     gamma = math.radians(_scale(u[2], *cfg.gamma_range_deg))
@@ -203,4 +222,5 @@ def sample_spec(cfg: SamplingConfig, seed: int, sample_id: int) -> TrimSpec:
 
 
 def sample_specs(cfg: SamplingConfig, seed: int, sample_ids: Iterable[int]) -> list[TrimSpec]:
-    return [sample_spec(cfg, seed, int(i)) for i in sample_ids]
+    draws = _Draws()
+    return [sample_spec(cfg, seed, int(i), draws) for i in sample_ids]

@@ -2,9 +2,10 @@
 a table of rows.
 
 `ChunkJob` holds everything a worker needs (picklable: it travels to worker processes, and
-later to other machines); `solve_chunk` turns one chunk id into its rows as a DataFrame.
+later to other machines); `solve_chunk` turns one chunk id into its rows as columns.
 A runner (`pool.PoolRunner`, `dask_runner.DaskRunner`; the seam is `runner`) only decides
-where `solve_chunk` runs; the results come back to the client, which writes them as parts
+where `solve_chunk` runs; the results (`ChunkRows`: numpy columns, so that a worker never
+imports polars) come back to the client, which makes them a frame and writes it as a part
 (`parts`). Sample i's
 spec depends only on (seed, i) and every chunk is solved in sub-batches of `batch_size`
 counted from the chunk's start, so a chunk's rows do not depend on which runner, worker
@@ -16,13 +17,16 @@ from __future__ import annotations
 
 import inspect
 from dataclasses import dataclass, replace
-from typing import Any, Callable, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
-import polars as pl
+import numpy as np
 
 from .. import dataset as ds
 from ..trim.spec import TrimResult, TrimSpec
 from .sampling import SamplingConfig, sample_specs
+
+if TYPE_CHECKING:  # pragma: no cover
+    import polars as pl
 
 #: 'worker': one solver per worker, built once and reused; 'chunk': a fresh one per chunk
 SOLVER_SCOPES = ("worker", "chunk")
@@ -77,7 +81,7 @@ class ChunkJob:
         return self.make_solver() if self.solver_scope == "worker" else None
 
     def run_task(self, state: Any, chunk_id: int,
-                 report: Callable[[int, int], None] | None = None) -> pl.DataFrame:
+                 report: Callable[[int, int], None] | None = None) -> "ChunkRows":
         return solve_chunk(self, chunk_id, state, report)
 
     def task_size(self, chunk_id: int) -> int:
@@ -95,9 +99,34 @@ class ChunkJob:
             return {"aircraft file sha256": f"not found: {e}"}
 
     @staticmethod
-    def result_progress(frame: pl.DataFrame) -> tuple[int, int]:
+    def result_progress(rows: "ChunkRows") -> tuple[int, int]:
         """(rows, converged rows) of a finished chunk."""
-        return frame.height, int(frame["converged"].sum())
+        return rows.height, rows.converged
+
+
+@dataclass(frozen=True)
+class ChunkRows:
+    """A solved chunk's rows as the dataset's columns (`dataset.columns_from_rows`: numpy
+    arrays, lists for strings): what a worker hands back, made and pickled without polars;
+    `frame` is the DataFrame (the client's, which writes it)."""
+
+    columns: dict[str, Any]
+
+    @property
+    def height(self) -> int:
+        return len(self.columns["sample_id"])
+
+    @property
+    def converged(self) -> int:
+        return int(np.count_nonzero(self.columns["converged"]))
+
+    def frame(self) -> "pl.DataFrame":
+        return ds.frame_from_columns(self.columns)
+
+
+def as_frame(result: Any) -> "pl.DataFrame":
+    """A chunk's result as a DataFrame: `ChunkRows`' frame, or the frame a job returned."""
+    return result.frame() if isinstance(result, ChunkRows) else result
 
 
 def _failed_result(spec: TrimSpec, method: str, exc: BaseException) -> TrimResult:
@@ -133,6 +162,7 @@ def solve_rows(solver: Any, job: ChunkJob, ids: Sequence[int],
     """The dataset rows of sample `ids`, solved in batches of ``job.batch_size``;
     ``on_batch(rows done, rows converged)`` after each batch."""
     rows: list[dict[str, Any]] = []
+    converged = 0
     for b0 in range(0, len(ids), job.batch_size):
         bid = ids[b0:b0 + job.batch_size]
         specs = sample_specs(job.sampling, job.seed, bid)
@@ -143,17 +173,19 @@ def solve_rows(solver: Any, job: ChunkJob, ids: Sequence[int],
             row = r.as_row()
             row.update(sample_id=int(i), aircraft=job.aircraft, backend=job.backend,
                        fidelity=job.fidelity)
-            row.update({ds.PARAM_PREFIX + k: v for k, v in s.params})
+            if s.params:
+                row.update({ds.PARAM_PREFIX + k: v for k, v in s.params})
+            converged += bool(row["converged"])
             rows.append(row)
         if on_batch is not None:
-            on_batch(len(rows), sum(1 for r in rows if r["converged"]))
+            on_batch(len(rows), converged)
     return rows
 
 
 def solve_chunk(job: ChunkJob, chunk_id: int, solver: Any = None,
-                on_batch: Callable[[int, int], None] | None = None) -> pl.DataFrame:
-    """Chunk `chunk_id`'s rows (the dataset schema). `solver`: the worker's reused solver
-    (scope 'worker'); a fresh one is built when it is None or the scope is 'chunk'."""
+                on_batch: Callable[[int, int], None] | None = None) -> ChunkRows:
+    """Chunk `chunk_id`'s rows (the dataset schema's columns). `solver`: the worker's reused
+    solver (scope 'worker'); a fresh one is built when it is None or the scope is 'chunk'."""
     if solver is None or job.solver_scope == "chunk":
         solver = job.make_solver()
-    return ds.frame_from_rows(solve_rows(solver, job, list(job.sample_ids(chunk_id)), on_batch))
+    return ChunkRows(ds.columns_from_rows(solve_rows(solver, job, list(job.sample_ids(chunk_id)), on_batch)))
