@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Build the trim dataset: ``python scripts/build_dataset.py --workers 2`` (see --help).
 
-Thin wrapper around `wind_factory.factory.cli.main` (console script ``wf-build-dataset``).
+Thin wrapper around `wind_factory.factory.cli.script` (console script ``wf-build-dataset``).
 The import is inside the main guard: a spawned worker process runs this file again as
 ``__mp_main__``, and imports only what its trims need (not the command line, the builder
 or polars).
@@ -11,6 +11,6 @@ from pathlib import Path
 
 if __name__ == "__main__":
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from wind_factory.factory.cli import main
+    from wind_factory.factory.cli import script
 
-    raise SystemExit(main())
+    raise SystemExit(script())

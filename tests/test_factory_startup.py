@@ -5,19 +5,32 @@
 * the rows' columns made without polars (`dataset.columns_from_rows`, what a worker hands
   back) make the same frame as the row-wise construction they replace (written out here as
   the reference: a list per column, polars converting), NaN-filled engine columns, nulls
-  and all.
+  and all;
+* ``build_dataset.py --workers 1`` solves in its own process (no spawned worker, on the
+  solver its checks built) and its JSBSim dataset equals a 2-process pool's bit for bit,
+  for both JSBSim methods; and so does an in-process build that runs after other JSBSim
+  work (another fidelity, the other method, other specs) in the same process. Both run in
+  a fresh interpreter (a subprocess): that is the command's case; the pytest process's own
+  history is what `wind_factory.runner.make_runner` keeps a pool for.
 """
 
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import polars as pl
 import pytest
 
 from wind_factory import dataset as ds
+from wind_factory.factory.aircraft import REPO_ROOT
 from wind_factory.factory.sampling import SamplingConfig, _Draws, sample_generator, sample_spec
+
+SCRIPT = REPO_ROOT / "scripts" / "build_dataset.py"
 
 
 def test_reused_philox_draws_equal_a_new_generator_per_sample():
@@ -82,3 +95,64 @@ def test_a_row_missing_a_schema_column_is_named():
     del rows[0]["theta_rad"]
     with pytest.raises(ValueError, match="theta_rad"):
         ds.columns_from_rows(rows)
+
+
+# ------------------------------------------------------------------ one worker, this process
+N, SEED = 150, 23
+#: another fidelity, the other method, other specs: JSBSim work the process does first
+OTHER_WORK = """
+from wind_factory.factory.sampling import SamplingConfig, sample_specs
+from wind_factory.trim import make_solver
+for fidelity, method in (("paper", "jsbsim"), ("full", "root"), ("full", "jsbsim")):
+    make_solver(backend="jsbsim", fidelity=fidelity, method=method).solve_many(
+        sample_specs(SamplingConfig(), 99, range(40)))
+"""
+
+
+def _env():
+    env = {k: v for k, v in os.environ.items() if k not in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")}
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO_ROOT), env.get("PYTHONPATH", "")])
+    return env
+
+
+def _cli(out: Path, workers: int, method: str, chunk: int) -> str:
+    r = subprocess.run([sys.executable, str(SCRIPT), "--samples", str(N), "--seed", str(SEED),
+                        "--workers", str(workers), "--method", method, "--chunk-size", str(chunk),
+                        "--batch-size", "7", "--no-progress", "--out", str(out)],
+                       capture_output=True, text=True, timeout=300, env=_env(), cwd=out.parent)
+    assert r.returncode == 0, r.stderr
+    return r.stdout
+
+
+def _after_other_work(out: Path, method: str) -> None:
+    code = OTHER_WORK + f"""
+from wind_factory.factory import BuildConfig, build_dataset
+from wind_factory.runner import InProcessRunner
+build_dataset(BuildConfig(samples={N}, seed={SEED}, workers=1, method={method!r}, chunk_size=40,
+                          batch_size=7), {str(out)!r}, progress=False, runner=InProcessRunner())
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                       env=_env(), cwd=out.parent)
+    assert r.returncode == 0, r.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("method", ["root", "jsbsim"])
+def test_one_worker_in_this_process_equals_a_pool_bit_for_bit(tmp_path, method):
+    """JSBSim at the full level, every column but solve_time_s exactly (NaN equal to NaN,
+    fail reasons included); chunking differs (150 in one chunk / 40 / 25 a chunk), so a
+    solver's history within a build cannot hide either."""
+    one = _cli(tmp_path / "one.parquet", 1, method, N)
+    assert "on 1 worker (this process)" in one
+    assert "worker process(es)" in _cli(tmp_path / "pool.parquet", 2, method, 25)
+    _after_other_work(tmp_path / "after.parquet", method)
+    ref = ds.comparable(ds.read_dataset(tmp_path / "pool.parquet"))
+    assert ref.height == N and ref["converged"].mean() > 0.8   # real trims
+    for name in ("one", "after"):
+        got = ds.comparable(ds.read_dataset(tmp_path / f"{name}.parquet"))
+        assert got.equals(ref), name
+    # the check of the check: one ulp in one control is seen
+    i = int(np.flatnonzero(ref["converged"].to_numpy())[0])
+    bumped = ref.with_columns(pl.Series("throttle", [float(np.nextafter(v, 2.0)) if k == i else v
+                                                     for k, v in enumerate(ref["throttle"])]))
+    assert not bumped.equals(ref)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import math
+import operator
 import os
 import re
 from pathlib import Path
@@ -197,9 +198,12 @@ def __getattr__(name: str) -> Any:
 def _column_values(values: list, kind: str) -> Any:
     """A numpy array of a numeric or boolean column's values (a list where one is None,
     so that polars keeps it as a null, as from the list); string columns stay lists."""
-    if kind == "String" or any(v is None for v in values):
+    if kind == "String" or None in values:
         return values
     return np.array(values, dtype={"Float64": np.float64, "Int64": np.int64, "Boolean": np.bool_}[kind])
+
+
+_SCHEMA_ITEMS = operator.itemgetter(*COLUMNS)
 
 
 def columns_from_rows(rows: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
@@ -212,10 +216,16 @@ def columns_from_rows(rows: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
         missing = [c for c in COLUMNS if c not in rows[0]]
         if missing:
             raise ValueError(f"row is missing column(s): {', '.join(missing)}")
-    keys = {c for r in rows for c in r}
-    extra = engine_columns(keys) + param_columns(c for r in rows for c in r)
     nan = math.nan
-    cols = {c: _column_values([r.get(c, nan) for r in rows], _COLUMNS[c][0]) for c in COLUMNS}
+    try:  # every row has every schema column (as_row's rows): one C-level pass per row
+        values = list(zip(*map(_SCHEMA_ITEMS, rows), strict=True)) if rows else [()] * len(COLUMNS)
+    except KeyError:
+        values = [[r.get(c, nan) for r in rows] for c in COLUMNS]
+    cols = {c: _column_values(list(v), _COLUMNS[c][0]) for c, v in zip(COLUMNS, values, strict=True)}
+    extra: list[str] = []
+    n = len(COLUMNS)
+    if any(len(r) != n for r in rows):  # per-engine or parameter columns (or a row short of one)
+        extra = engine_columns({c for r in rows for c in r}) + param_columns(c for r in rows for c in r)
     cols.update({c: _column_values([r.get(c, nan) for r in rows], "Float64") for c in extra})
     return cols
 

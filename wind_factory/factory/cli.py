@@ -24,7 +24,9 @@ from .config import (
     DEFAULT_CHUNK_SIZE,
     DEFAULT_SAMPLES,
     DEFAULT_WORKERS,
+    SAMPLING_BASE_ENVELOPE,
     BuildConfig,
+    BuildPlan,
     FactoryError,
 )
 from .parts import parts_dir_for
@@ -222,8 +224,33 @@ class _Signalled(KeyboardInterrupt):
     pass
 
 
+def local_runner(plan: BuildPlan, fresh_process: bool) -> Any:
+    """The runner of a build the command line starts: one local worker in this process
+    (`InProcessRunner`, on the solver the checks built: no spawned interpreter, no second
+    JSBSim load) when `fresh_process` (this process was started for this build alone: the
+    script and the console command; not a caller of `main` in a process with a history of
+    its own, where JSBSim rows have differed from a pool's at round-off, see
+    `wind_factory.runner.make_runner`) and the build asks for one local worker and no
+    airframe envelope was swept here first (other JSBSim trims in this process); None
+    (the config's runner: `BuildConfig.make_runner`) otherwise."""
+    c = plan.config
+    if not (fresh_process and c.runner == "multiprocessing" and c.workers == 1
+            and plan.sampling_source.get("base") != SAMPLING_BASE_ENVELOPE):
+        return None
+    from ..runner.inprocess import InProcessRunner
+    return InProcessRunner(state=plan.probe_solver if c.solver_scope == "worker" else None)
+
+
+def script() -> int:
+    """The console command ``wf-build-dataset`` (and scripts/build_dataset.py): `main` in a
+    process started for this build alone."""
+    return main(fresh_process=True)
+
+
 @command(PROG)
-def main(argv: Sequence[str] | None = None) -> int:
+def main(argv: Sequence[str] | None = None, *, fresh_process: bool = False) -> int:
+    """The command; `fresh_process`: this process was started for this build alone, so one
+    local worker solves here (`local_runner`)."""
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -252,7 +279,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         old = {s: signal.signal(s, on_signal) for s in (signal.SIGTERM, signal.SIGINT)}
         try:
             report = build_dataset(plan, out, resume=args.resume, overwrite=args.overwrite,
-                                   progress=not args.no_progress)
+                                   progress=not args.no_progress,
+                                   runner=local_runner(plan, fresh_process))
         finally:
             for s, h in old.items():
                 signal.signal(s, h)

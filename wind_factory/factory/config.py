@@ -27,7 +27,7 @@ import math
 import multiprocessing as mp
 import os
 import pickle
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
 from typing import Any, Callable, Mapping
@@ -229,7 +229,7 @@ class BuildConfig:
             raise FactoryError(f"lateral 'coordinated': the {self.backend} solver of aircraft {ac.name} "
                                f"cannot trim turns (they need an in-house model of the airframe and no "
                                f"engine states)")
-        return replace(plan, solver_method=str(getattr(probe, "method", method)))
+        return replace(plan, solver_method=str(getattr(probe, "method", method)), probe_solver=probe)
 
     def _load_randomise(self, ac: ResolvedAircraft, fidelity: str):
         """The randomisation file checked against the airframe the build flies (its paper
@@ -292,6 +292,9 @@ class BuildPlan:
     solver_factory: Callable[..., Any]
     solver_method: str | None = None
     randomise: Any = None        # a `wind_factory.randomise.RandomiseSpec`, or None
+    #: the solver `BuildConfig.resolve` built to see that it builds (no trim solved on it):
+    #: the command line's one in-process worker solves on it (`cli.local_runner`)
+    probe_solver: Any = field(default=None, repr=False, compare=False)
 
     @property
     def solver_kwargs(self) -> dict[str, Any]:

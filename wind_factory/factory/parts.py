@@ -63,9 +63,11 @@ def diff_keys(a: Any, b: Any, prefix: str = "") -> list[str]:
 
 
 def write_part(parts: Path, chunk_id: int, df: pl.DataFrame, config_hash: str) -> None:
+    """Chunk `chunk_id`'s frame as its part, atomically; uncompressed (a part lives until
+    the build ends: ~2.5x faster to write than zstd, ~0.4 MB a 250-row chunk)."""
     meta = {PART_META_KEY: json.dumps({"config_hash": config_hash, "chunk": chunk_id})}
     with atomic_path(part_path(parts, chunk_id)) as tmp:
-        df.write_parquet(tmp, metadata=meta)
+        df.write_parquet(tmp, metadata=meta, compression="uncompressed")
 
 
 def _valid_part(path: Path, chunk_id: int, job: ChunkJob, config_hash: str) -> bool:

@@ -28,6 +28,7 @@ class _CapturingLogger(jsbsim.FGLogger):
     def __init__(self) -> None:
         super().__init__()
         self.records: list[tuple[int, str]] = []
+        self.count = 0   # messages flushed so far (`records` keeps the last 50)
         self._level = 0
         self._buf: list[str] = []
 
@@ -48,11 +49,15 @@ class _CapturingLogger(jsbsim.FGLogger):
         text = "".join(self._buf).strip()
         if text:
             self.records.append((self._level, text))
+            self.count += 1
             del self.records[:-50]
         self._buf = []
 
-    def last_error(self) -> str:
-        for level, text in reversed(self.records):
+    def last_error(self, since: int = 0) -> str:
+        """The last error message, of those after the first `since` (a `count` taken before
+        the call that failed: an error an earlier case logged is not this one's reason)."""
+        new = self.records[max(0, len(self.records) - (self.count - since)):]
+        for level, text in reversed(new):
             if level >= int(jsbsim.LogLevel.ERROR):
                 return " ".join(text.split())
         return ""
@@ -80,7 +85,7 @@ def open_fdm(aircraft: str | os.PathLike = "maraal",
     Raises AircraftLoadError naming the file and JSBSim's reason."""
     loc = locate_aircraft(aircraft, root)
     name, xml = loc.name, loc.xml_path
-    _quiet()
+    since = _quiet().count
     fdm = jsbsim.FGFDMExec(str(loc.root_dir))
     fdm.set_debug_level(0)
     # An aircraft's own <output> element would write a CSV file at run_ic(), whatever
@@ -104,7 +109,7 @@ def open_fdm(aircraft: str | os.PathLike = "maraal",
     except Exception as exc:  # JSBSim raises its own exception types, at load or first run
         raise AircraftLoadError(f"aircraft file {xml}: {' '.join(str(exc).split())}") from None
     if not ok:
-        why = last_error()
+        why = _quiet().last_error(since)
         raise AircraftLoadError(f"aircraft file {xml}: JSBSim could not load it{': ' + why if why else ''}")
     return fdm
 
@@ -132,9 +137,12 @@ class suspended:
 def simple_trim(fdm, mode: int) -> str | None:
     """JSBSim's own trim (``simulation/do_simple_trim``) in ``mode``: None when JSBSim
     reports success (check the accelerations anyway: modes 0 and 3 leave residuals), else
-    its reason on one line."""
+    its reason on one line: JSBSim's last error message of this trim (never one an earlier
+    trim in this process logged: the reason would then depend on what the process solved
+    before), else the exception's."""
+    since = _quiet().count
     try:
         put(fdm, P.trim_mode, mode)
     except RuntimeError as exc:  # jsbsim.TrimFailureError
-        return " ".join((last_error() or str(exc)).split())
+        return " ".join((_quiet().last_error(since) or str(exc)).split())
     return None

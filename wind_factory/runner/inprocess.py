@@ -1,13 +1,15 @@
 """The in-process runner: one worker, this process (the runner contract: `seam`).
 
 What a caller gets who passes it (``build_dataset(config, out, runner=InProcessRunner())``;
-`make_runner` never picks it): the tasks run here, one after the other, on one state built
+`make_runner` never picks it; the build command does for ``--workers 1`` in a process
+started for that build alone, `wind_factory.factory.cli.local_runner`): the tasks run here, one after the other, on one state built
 once (``job.worker_state()``), so a small job does not pay for a spawned interpreter (about
 a second of imports, measured in benchmarks/bench_startup.py). The same job code on the same
 state in the same order; but this process's own state can reach JSBSim trims: in the full
 test suite JSBSim rows solved here differed at round-off (and in two failure reasons) from a
 pool's, which a fresh process did not reproduce (see `make_runner`). For JSBSim datasets
-that must equal a pool's bit for bit, use the pool.
+that must equal a pool's bit for bit, use the pool, or a fresh process that has done
+nothing else (the build command's case, checked by tests/test_factory_startup.py).
 
 What it gives up, documented here: a task that crashes the interpreter (a JSBSim abort)
 ends the run instead of being redone on a fresh process; the results already handed to
@@ -19,7 +21,7 @@ to kill but the client. A task that raises is a `BuildFailed`, as in the pool.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Iterable
+from typing import Any, Iterable
 
 from ..errors import BuildFailed
 from .pool import deferred_signals
@@ -27,10 +29,15 @@ from .seam import OnResult, ProgressSink, TaskJob
 
 
 class InProcessRunner:
-    """Tasks one after the other in this process, on one reused worker state."""
+    """Tasks one after the other in this process, on one reused worker state. `state`: a
+    worker state already built (``job.worker_state()``'s, e.g. the solver a build's checks
+    built and used for nothing else), taken by the first `run` instead of building one."""
 
     name = "multiprocessing"   # what the user asked for: one local worker
     workers = 1
+
+    def __init__(self, state: Any = None) -> None:
+        self._state = state
 
     def open(self) -> None:
         """Nothing to start."""
@@ -48,7 +55,7 @@ class InProcessRunner:
         if not todo:
             return 0
         try:
-            state = job.worker_state()
+            state, self._state = (self._state if self._state is not None else job.worker_state()), None
         except Exception as e:  # as a pool whose worker cannot build its state
             msg = " ".join(str(e).split())
             raise BuildFailed(f"the {job.state_name} does not build: {type(e).__name__}: {msg}") from e
