@@ -1,7 +1,8 @@
 """The README's main job, timed: ``scripts/build_dataset.py --workers 2`` (25,000 Maraal trims
-on JSBSim at full fidelity), its wall time, converged count and the machine's load, written to
-``results/default_build.json`` (the README's opening figures come from it:
-tests/test_results_readme.py checks them).
+on JSBSim at full fidelity), its wall time, CPU time (user + sys of the command and its
+workers: the figure a shared machine's load disturbs least), converged count and the
+machine's load before and after, written to ``results/default_build.json`` (the README's
+opening figures come from it: tests/test_results_readme.py checks them).
 
     .venv/bin/python benchmarks/default_build.py [--out data/x.parquet] [--result results/default_build.json]
 
@@ -14,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import time
@@ -64,13 +66,17 @@ def main(argv=None) -> int:
     cmd = [sys.executable, str(ROOT / "scripts" / "build_dataset.py"), "--workers", "2", "--no-progress",
            "--out", a.out, "--overwrite"]
     load0 = os.getloadavg()[0]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(cmd, check=True, cwd=ROOT)
     wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     df = ds.read_dataset(a.out)
     out = {"command": "scripts/build_dataset.py --workers 2", "wall_s": round(wall, 1),
-           "samples": df.height, "converged": int(df["converged"].sum()),
+           "cpu_s": round(cpu, 1), "samples": df.height, "converged": int(df["converged"].sum()),
            "cores": os.cpu_count(), "load_average_1min_before": round(load0, 2),
+           "load_average_1min_after": round(os.getloadavg()[0], 2),
            "date": time.strftime("%Y-%m-%d", time.gmtime())}
     if a.compare:
         out["compare"] = {"against": Path(a.compare).name, **compare(Path(a.out), Path(a.compare))}

@@ -30,10 +30,15 @@ def make_runner(runner: str = DEFAULT_RUNNER, *, workers: int, mp_context: str =
     """The runner called `runner` ('multiprocessing' or 'dask'); nothing is started yet.
     'multiprocessing' is a pool of `workers` fresh processes, one worker included: in the
     client's own process (`InProcessRunner`, which a caller may pass to `build_dataset`
-    itself) the rows are not always bit-identical to a pool's. Seen in the full test suite
+    itself) the rows were not always bit-identical to a pool's. Seen in the full test suite
     (JSBSim rows, one worker in the pytest process against two pool workers: fail reasons and
-    values at round-off), not reproduced in a fresh process, cause not found: the client's
-    process state (its earlier JSBSim and library use) reaches the trims."""
+    values at round-off), not reproduced in a fresh process. The fail reasons' cause was
+    found and removed (JSBSim's trim failure took the last error message the process had
+    logged, possibly an earlier case's: `wind_factory.jsbsim.fdmexec.simple_trim`); the
+    values' was not, so a caller's process with a history of its own keeps a pool. The build
+    command, a process started for that build alone, solves one worker in itself
+    (`wind_factory.factory.cli.local_runner`; equal to a pool bit for bit, also after other
+    JSBSim work in that process: tests/test_factory_startup.py)."""
     if runner == "multiprocessing":
         return PoolRunner(workers, mp_context)
     if runner == "dask":
