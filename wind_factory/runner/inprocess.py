@@ -2,8 +2,9 @@
 
 What a caller gets who passes it (``build_dataset(config, out, runner=InProcessRunner())``;
 `make_runner` never picks it; the build command does for ``--workers 1`` in a process
-started for that build alone, `wind_factory.factory.cli.local_runner`): the tasks run here, one after the other, on one state built
-once (``job.worker_state()``), so a small job does not pay for a spawned interpreter (about
+started for that build alone, `wind_factory.factory.cli.local_runner`): the tasks run
+here, one after the other, on one state built once (``job.worker_state()``, or the one
+given), so a small job does not pay for a spawned interpreter (about
 a second of imports, measured in benchmarks/bench_startup.py). The same job code on the same
 state in the same order; but this process's own state can reach JSBSim trims: in the full
 test suite JSBSim rows solved here differed at round-off (and in two failure reasons) from a
