@@ -130,7 +130,7 @@ def check_jsbsim_loads(ac: ResolvedAircraft, *, timeout_s: float = 120.0, cache:
     """Load the aircraft in a fresh JSBSim (in a subprocess: JSBSim chatters on stdout and
     may abort on a bad file). Raises ValueError with JSBSim's last complaint on failure.
     cache: skip the subprocess when the same files passed before (`loadcache`: keyed by the
-    sha256 of every file JSBSim is pointed at and the JSBSim version; only passes are kept)."""
+    sha256 of every file JSBSim is pointed at and the installed JSBSim; only passes are kept)."""
     loc = AircraftLocation(name=ac.name, root_dir=ac.root_dir, xml_path=ac.xml_path, source=ac.source)
     args = [str(ac.root_dir), str(ac.xml_path.parent), ac.name, str(loc.support_dir("engine")),
             str(loc.support_dir("systems"))]  # the folders open_fdm gives JSBSim

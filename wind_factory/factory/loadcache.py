@@ -3,10 +3,10 @@ not loaded again in a subprocess on the next build (about 0.3 s of a small build
 
 The verdict is keyed by what JSBSim read and what read it: the sha256 of every file under
 the aircraft's folder and the engine and systems folders JSBSim is given (relative names
-and contents), the folders and model name passed to it, and the JSBSim version and
-install place. Any change to any of these is a new key, so the check runs again. Only
-"loads" is remembered: an aircraft that fails is checked (and refused with JSBSim's own
-complaint) every time.
+and contents), the folders and model name passed to it, and the installed JSBSim (its
+place and its compiled module's size and time). Any change to any of these is a new key,
+so the check runs again. Only "loads" is remembered: an aircraft that fails is checked
+(and refused with JSBSim's own complaint) every time.
 
 The file: ``$XDG_CACHE_HOME/wind-factory/jsbsim-load-checks.json`` (else
 ``~/.cache/wind-factory/``), a JSON object written atomically (`fileio.atomic_write_text`;
@@ -21,9 +21,9 @@ from __future__ import annotations
 
 import datetime as _dt
 import hashlib
+import importlib.util
 import json
 import os
-from importlib import metadata
 from pathlib import Path
 from typing import Sequence
 
@@ -48,12 +48,22 @@ def cache_path() -> Path | None:
 
 
 def _jsbsim_identity() -> str:
-    """The JSBSim that checks: its version and where it is installed (no import of it)."""
-    try:
-        dist = metadata.distribution("jsbsim")
-        return f"{dist.version} {dist.locate_file('')}"
-    except metadata.PackageNotFoundError:
+    """The JSBSim that checks, without importing it or reading its package metadata
+    (importlib.metadata costs ~15-40 ms of a small build's start-up): where its package is
+    installed and the size and modification time of every compiled module there (a new
+    version or a reinstall is a new identity, so the check runs again)."""
+    spec = importlib.util.find_spec("jsbsim")
+    if spec is None or not spec.submodule_search_locations:
         return "jsbsim not installed"
+    where = Path(list(spec.submodule_search_locations)[0])
+    parts = [str(where)]
+    for p in sorted(where.glob("*.so")) + sorted(where.glob("*.pyd")):
+        try:
+            st = p.stat()
+        except OSError:
+            continue
+        parts.append(f"{p.name}:{st.st_size}:{st.st_mtime_ns}")
+    return " ".join(parts)
 
 
 def _hash_tree(h: "hashlib._Hash", root: Path, budget: list[int]) -> bool:

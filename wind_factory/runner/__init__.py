@@ -17,8 +17,8 @@ May import: the standard library, numpy/tqdm/dask, and `wind_factory.errors`,
 `wind_factory.versions`. Never the factory, the flights or the physics (they import it).
 """
 
-from .inprocess import InProcessRunner
-from .pool import PoolRunner
+from typing import Any
+
 from .seam import DEFAULT_DASK_TIMEOUT_S, DEFAULT_RUNNER, RUNNERS, Runner, TaskJob, check_dask_address
 
 __all__ = ["Runner", "TaskJob", "make_runner", "RUNNERS", "DEFAULT_RUNNER", "check_dask_address",
@@ -40,9 +40,22 @@ def make_runner(runner: str = DEFAULT_RUNNER, *, workers: int, mp_context: str =
     (`wind_factory.factory.cli.local_runner`; equal to a pool bit for bit, also after other
     JSBSim work in that process: tests/test_factory_startup.py)."""
     if runner == "multiprocessing":
+        from .pool import PoolRunner
         return PoolRunner(workers, mp_context)
     if runner == "dask":
         from .dask_runner import DaskRunner
         return DaskRunner(workers=workers, address=dask_address,
                           timeout_s=dask_timeout_s or DEFAULT_DASK_TIMEOUT_S)
     raise ValueError(f"unknown runner {runner!r} (one of {RUNNERS})")
+
+
+def __getattr__(name: str) -> Any:
+    """`PoolRunner`, `InProcessRunner`: imported at first use (a build on one local worker in
+    its own process never loads the pool's multiprocessing machinery)."""
+    if name == "PoolRunner":
+        from .pool import PoolRunner
+        return PoolRunner
+    if name == "InProcessRunner":
+        from .inprocess import InProcessRunner
+        return InProcessRunner
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

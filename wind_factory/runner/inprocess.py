@@ -25,8 +25,8 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from ..errors import BuildFailed
-from .pool import deferred_signals
 from .seam import OnResult, ProgressSink, TaskJob
+from .signals import deferred_signals
 
 
 class InProcessRunner:
