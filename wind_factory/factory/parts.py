@@ -16,14 +16,15 @@ import re
 from pathlib import Path
 from typing import Any
 
-import polars as pl
-
 from .. import dataset as ds
 from ..errors import BuildFailed
 from ..fileio import atomic_path, atomic_write_text, is_temp_name
 from .config import FactoryError
 from .work import ChunkJob
 
+#: polars, imported at its first use (`dataset.pl`): in a build on worker processes, when the
+#: first chunk comes back, while the workers solve on, not before they are started
+pl = ds.pl
 MANIFEST_NAME = "manifest.json"
 PART_RE = re.compile(r"^part-(\d{6})\.parquet$")
 PART_META_KEY = "wind_factory.part"
