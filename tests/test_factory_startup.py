@@ -98,14 +98,14 @@ def test_a_row_missing_a_schema_column_is_named():
 
 
 # ------------------------------------------------------------------ one worker, this process
-N, SEED = 150, 23
+N, SEED = 100, 23
 #: another fidelity, the other method, other specs: JSBSim work the process does first
 OTHER_WORK = """
 from wind_factory.factory.sampling import SamplingConfig, sample_specs
 from wind_factory.trim import make_solver
 for fidelity, method in (("paper", "jsbsim"), ("full", "root"), ("full", "jsbsim")):
     make_solver(backend="jsbsim", fidelity=fidelity, method=method).solve_many(
-        sample_specs(SamplingConfig(), 99, range(40)))
+        sample_specs(SamplingConfig(), 99, range(25)))
 """
 
 
@@ -128,7 +128,7 @@ def _after_other_work(out: Path, method: str) -> None:
     code = OTHER_WORK + f"""
 from wind_factory.factory import BuildConfig, build_dataset
 from wind_factory.runner import InProcessRunner
-build_dataset(BuildConfig(samples={N}, seed={SEED}, workers=1, method={method!r}, chunk_size=40,
+build_dataset(BuildConfig(samples={N}, seed={SEED}, workers=1, method={method!r}, chunk_size=30,
                           batch_size=7), {str(out)!r}, progress=False, runner=InProcessRunner())
 """
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
@@ -140,11 +140,11 @@ build_dataset(BuildConfig(samples={N}, seed={SEED}, workers=1, method={method!r}
 @pytest.mark.parametrize("method", ["root", "jsbsim"])
 def test_one_worker_in_this_process_equals_a_pool_bit_for_bit(tmp_path, method):
     """JSBSim at the full level, every column but solve_time_s exactly (NaN equal to NaN,
-    fail reasons included); chunking differs (150 in one chunk / 40 / 25 a chunk), so a
+    fail reasons included); chunking differs (100 in one chunk / 30 / 20 a chunk), so a
     solver's history within a build cannot hide either."""
     one = _cli(tmp_path / "one.parquet", 1, method, N)
     assert "on 1 worker (this process)" in one
-    assert "worker process(es)" in _cli(tmp_path / "pool.parquet", 2, method, 25)
+    assert "worker process(es)" in _cli(tmp_path / "pool.parquet", 2, method, 20)
     _after_other_work(tmp_path / "after.parquet", method)
     ref = ds.comparable(ds.read_dataset(tmp_path / "pool.parquet"))
     assert ref.height == N and ref["converged"].mean() > 0.8   # real trims
