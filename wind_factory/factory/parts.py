@@ -16,14 +16,15 @@ import re
 from pathlib import Path
 from typing import Any
 
-import polars as pl
-
 from .. import dataset as ds
 from ..errors import BuildFailed
 from ..fileio import atomic_path, atomic_write_text, is_temp_name
 from .config import FactoryError
 from .work import ChunkJob
 
+#: polars, imported at its first use (`dataset.pl`): in a build on worker processes, when the
+#: first chunk comes back, while the workers solve on, not before they are started
+pl = ds.pl
 MANIFEST_NAME = "manifest.json"
 PART_RE = re.compile(r"^part-(\d{6})\.parquet$")
 PART_META_KEY = "wind_factory.part"
@@ -63,9 +64,11 @@ def diff_keys(a: Any, b: Any, prefix: str = "") -> list[str]:
 
 
 def write_part(parts: Path, chunk_id: int, df: pl.DataFrame, config_hash: str) -> None:
+    """Chunk `chunk_id`'s frame as its part, atomically; uncompressed (a part lives until
+    the build ends: ~2.5x faster to write than zstd, ~0.4 MB a 250-row chunk)."""
     meta = {PART_META_KEY: json.dumps({"config_hash": config_hash, "chunk": chunk_id})}
     with atomic_path(part_path(parts, chunk_id)) as tmp:
-        df.write_parquet(tmp, metadata=meta)
+        df.write_parquet(tmp, metadata=meta, compression="uncompressed")
 
 
 def _valid_part(path: Path, chunk_id: int, job: ChunkJob, config_hash: str) -> bool:
@@ -107,12 +110,14 @@ def converged_count(parts: Path, chunks: set[int]) -> int:
                           for c in sorted(chunks)])["converged"].sum())
 
 
-def assemble(parts: Path, job: ChunkJob) -> pl.DataFrame:
+def assemble(parts: Path, job: ChunkJob, frames: dict[int, pl.DataFrame] | None = None) -> pl.DataFrame:
     """All parts, in sample order, cast to the dataset schema; BuildFailed unless they hold
-    exactly the sample ids 0..samples-1."""
+    exactly the sample ids 0..samples-1. `frames`: chunks already in memory (those solved
+    in this run, equal to their parts), read from disk otherwise."""
+    frames = frames or {}
     # diagonal: a chunk whose every trim raised has no per-engine columns (NaN-filled below)
-    df = pl.concat([pl.read_parquet(part_path(parts, c)) for c in range(job.n_chunks)],
-                   how="diagonal").sort("sample_id")
+    df = pl.concat([frames[c] if c in frames else pl.read_parquet(part_path(parts, c))
+                    for c in range(job.n_chunks)], how="diagonal").sort("sample_id")
     ids, n = df["sample_id"], job.samples
     if df.height != n or ids.n_unique() != n or ids.min() != 0 or ids.max() != n - 1:
         raise BuildFailed(f"parts in {parts} do not add up to sample ids 0..{n - 1}")
