@@ -50,7 +50,11 @@ from .work import SOLVER_SCOPES, ChunkJob, call_solver_factory
 
 DEFAULT_SAMPLES = 25_000
 DEFAULT_CHUNK_SIZE = 250
-DEFAULT_BATCH_SIZE = 25
+#: specs per solve_many call: a whole chunk. The JSBSim root-finder's batched warm start
+#: (in-house trims of the batch at once, `trim.jsbsim_fast.prepare`) costs ~5 ms of CPU a
+#: call, ~190 us a trim at 25 specs and ~20 us at 250; every row is the same in any batch
+#: (tests/test_trim_fast_warm.py, tests/test_trim_table.py), so the size changes speed only
+DEFAULT_BATCH_SIZE = DEFAULT_CHUNK_SIZE
 DEFAULT_WORKERS = 2
 DEFAULT_SOLVER_FACTORY = "wind_factory.trim:make_solver"
 #: The factory's method where it differs from make_solver's default: the in-house model's
