@@ -192,10 +192,17 @@ def _project_sources() -> dict[str, tuple[str, bool]]:
     return out
 
 
-def test_no_import_cycle_anywhere():
+@pytest.fixture(scope="module")
+def project():
+    """The four packages' sources and their import graph, built once (~1 s of CPU) for the
+    tests that read them; nothing mutates either."""
     sources = _project_sources()
+    return sources, import_graph(sources)
+
+
+def test_no_import_cycle_anywhere(project):
+    sources, graph = project
     assert "wind_factory.runner.seam" in sources and "cnn.train" in sources  # the walk sees them
-    graph = import_graph(sources)
     assert sum(len(v) for v in graph.values()) > 100  # the graph is not empty by a bug
     found = cycles(graph)
     assert found == [], "import cycles:\n" + "\n".join(" <-> ".join(c) for c in found)
@@ -258,9 +265,8 @@ def layer_violations(graph: dict[str, set[str]]) -> list[str]:
     return bad
 
 
-def test_low_layers_import_only_what_they_may():
-    sources = _project_sources()
-    bad = layer_violations(import_graph(sources))
+def test_low_layers_import_only_what_they_may(project):
+    bad = layer_violations(project[1])
     assert bad == [], "\n".join(bad)
     for unit in LOW_LAYERS:  # each package's docstring says what it may import
         path = ROOT / (unit.replace(".", "/") + "/__init__.py")
