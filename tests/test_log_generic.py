@@ -87,9 +87,19 @@ def tables(tmp_path_factory):
     return d
 
 
+@pytest.fixture(scope="module")
+def schema_segments(tables, tmp_path_factory):
+    """estimate_wind's pieces of the flight in schema names (no mapping): the reference both
+    mappings' runs are compared with, run once for both (read-only)."""
+    out = tmp_path_factory.mktemp("schema_run")
+    assert estimate_main(["--log", str(tables / "schema.csv"), "--segment-s", "20", "--out", str(out)]) == 0
+    return pl.read_parquet(out / "segments.parquet")
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("mapping", ["deg.toml", "quat.toml"])
-def test_a_mapping_with_degrees_or_a_quaternion_gives_the_same_results(tables, tmp_path, mapping, capsys):
+def test_a_mapping_with_degrees_or_a_quaternion_gives_the_same_results(tables, schema_segments, tmp_path,
+                                                                      mapping, capsys):
     """The same flight in schema names (no mapping) and through a mapping (ms, km/h, feet, an
     up-positive climb rate; degrees, or a quaternion): the resampled logs agree to 1e-9 and so
     do every method's per-piece winds. Reference for the values: the kinematics above make the
@@ -104,13 +114,11 @@ def test_a_mapping_with_degrees_or_a_quaternion_gives_the_same_results(tables, t
             assert np.abs(np.angle(np.exp(1j * (x - y)))).max() < 1e-9
         else:
             assert np.abs(x - y).max() < 1e-9, c
-    outs = []
-    runs = ((tables / "schema.csv", []), (tables / "other.parquet", ["--mapping", tables / mapping]))
-    for log, extra in runs:
-        out = tmp_path / f"r{len(outs)}"
-        rc = estimate_main([str(x) for x in ["--log", log, *extra, "--segment-s", "20", "--out", out]])
-        assert rc == 0, capsys.readouterr().err
-        outs.append(pl.read_parquet(out / "segments.parquet"))
+    out = tmp_path / "r1"
+    rc = estimate_main([str(x) for x in ["--log", tables / "other.parquet", "--mapping", tables / mapping,
+                                         "--segment-s", "20", "--out", out]])
+    assert rc == 0, capsys.readouterr().err
+    outs = [schema_segments, pl.read_parquet(out / "segments.parquet")]
     assert outs[0].columns == outs[1].columns and outs[0].height >= 2
     for c in outs[0].columns:
         if outs[0][c].dtype.is_numeric():

@@ -28,16 +28,20 @@ from wind_factory.factory.aircraft import REPO_ROOT
 from wind_factory.jsbsim.properties import P
 from wind_factory.model.airframe import load_airframe
 from wind_factory.randomise import RandomiseError, load_randomise, nominal_parameters
+from wind_factory.runner import InProcessRunner
 from wind_factory.trim.jsbsim_trim import JSBSIM_ACC_TOL
 
 EXAMPLE = REPO_ROOT / "aircraft" / "maraal" / "randomise.toml"
 PARAM = ds.PARAM_PREFIX
 
 
-def _build(tmp_path, name, **kw):
+def _build(tmp_path, name, runner=None, **kw):
+    """One worker: a pool process, or with `runner` InProcessRunner() this process (no worker
+    start-up, ~1 s of CPU; the same rows, tests/test_factory_build.py). The reproducibility
+    test keeps the pool: a randomised build through a worker process is built there."""
     cfg = BuildConfig(workers=1, chunk_size=kw.pop("chunk_size", 10), **kw)
     out = tmp_path / f"{name}.parquet"
-    build_dataset(cfg, out, progress=False)
+    build_dataset(cfg, out, progress=False, runner=runner)
     return pl.read_parquet(out), ds.read_metadata(out)
 
 
@@ -108,7 +112,7 @@ def _replay(rows, model, *, with_params=True):
                                                     ("jsbsim", "full", "maraal")])
 def test_every_converged_trim_is_a_trim_of_its_airframe(tmp_path, backend, fidelity, model):
     rows, _ = _build(tmp_path, backend + fidelity, samples=12, backend=backend, fidelity=fidelity,
-                     randomise=str(EXAMPLE))
+                     randomise=str(EXAMPLE), runner=InProcessRunner())
     assert rows["converged"].sum() >= 9
     ratio = _replay(rows, model)
     assert np.all(ratio < 1.0), ratio
@@ -136,8 +140,9 @@ def _nominal_file(tmp_path, fidelity):
 def test_nominal_rows_equal_a_build_without_randomise(tmp_path, backend):
     fid = "paper" if backend == "inhouse" else "full"
     f = _nominal_file(tmp_path, fid)
-    a, _ = _build(tmp_path, "plain", samples=10, backend=backend, fidelity=fid)
-    b, _ = _build(tmp_path, "nominal", samples=10, backend=backend, fidelity=fid, randomise=str(f))
+    a, _ = _build(tmp_path, "plain", samples=10, backend=backend, fidelity=fid, runner=InProcessRunner())
+    b, _ = _build(tmp_path, "nominal", samples=10, backend=backend, fidelity=fid, randomise=str(f),
+                  runner=InProcessRunner())
     keep = [c for c in a.columns if c != "solve_time_s"]
     assert b.select(keep).equals(a.select(keep))
 

@@ -9,6 +9,7 @@ import pytest
 from evaluation import robustness as rb
 from wind_factory.factory import BuildConfig, build_dataset
 from wind_factory.factory.aircraft import REPO_ROOT
+from wind_factory.runner import InProcessRunner
 
 RAND = str(REPO_ROOT / "aircraft" / "maraal" / "randomise.toml")
 NEIGHBOUR = str(REPO_ROOT / "aircraft" / "maraal" / "neighbour.toml")
@@ -28,7 +29,11 @@ def paths(tmp_path_factory):
     out = {}
     for role, kw in specs.items():
         out[role] = str(d / f"{role}.parquet")
-        build_dataset(BuildConfig(workers=1, chunk_size=60, **kw), out[role], progress=False)
+        # solved in this process: the report, not the runners, is under test here (a pool
+        # worker's start-up costs ~1 s of CPU a build; InProcessRunner gives a pool's rows:
+        # tests/test_factory_build.py)
+        build_dataset(BuildConfig(workers=1, chunk_size=60, **kw), out[role], progress=False,
+                      runner=InProcessRunner())
     return out
 
 
