@@ -215,11 +215,13 @@ def test_same_draws_leave_the_training_samples_out(tmp_path):
     sample_ids (sample i depends only on seed and i): its hash differs, and the rows of the
     run's training and validation ids are left out, exactly those."""
     from wind_factory.factory import BuildConfig, build_dataset
+    from wind_factory.runner import InProcessRunner
 
     small, big = tmp_path / "small.parquet", tmp_path / "big.parquet"
     for path, n in ((small, 200), (big, 260)):
         cfg = BuildConfig(workers=1, samples=n, backend="inhouse", sampling={"lateral": "crab"})
-        build_dataset(cfg, path, progress=False)
+        # in this process: no worker start-up (~1 s of CPU a build), a pool's rows
+        build_dataset(cfg, path, progress=False, runner=InProcessRunner())
     out = tmp_path / "run"
     assert train_main(["--data", str(small), "--out", str(out), "--epochs", "1", "--no-progress",
                        "--no-figures", "--inputs", "autopilot"]) == 0
