@@ -16,6 +16,7 @@ Run: .venv/bin/python -m pytest tests/test_factory_determinism.py -q   (~3-4 min
 from __future__ import annotations
 
 import os
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import polars as pl
@@ -69,10 +70,17 @@ def builds(request, tmp_path_factory):
     method, fidelity = request.param
     d = tmp_path_factory.mktemp(f"det_{method}_{fidelity}")
     kw = dict(method=method, fidelity=fidelity)
-    out = {"two": _build(d / "w2.parquet", workers=2, **kw),
-           "repeat": _build(d / "w2b.parquet", workers=2, **kw),
-           "one": _build(d / "w1.parquet", workers=1, **kw)}
+    # the one-worker build runs in a thread beside the two 2-worker builds: alone it keeps one
+    # core of two busy, beside them 3 worker processes share 2 cores (~25 % less wall time for
+    # the same trims). Each worker is its own process with its own solver, and which process
+    # runs when is exactly what the dataset must not depend on (what this module checks).
+    with ThreadPoolExecutor(max_workers=1) as beside:
+        one = beside.submit(_build, d / "w1.parquet", workers=1, **kw)
+        out = {"two": _build(d / "w2.parquet", workers=2, **kw),
+               "repeat": _build(d / "w2b.parquet", workers=2, **kw),
+               "one": one.result()}
     if (method, fidelity) == ("root", "paper"):     # the user's case (issue 10)
+        # alone: its fault hook is an environment variable, which any build's workers inherit
         out["killed"] = _build(d / "k.parquet", workers=2, kill_chunk=KILL_CHUNK, **kw)
     return out
 
