@@ -14,6 +14,8 @@ References, independent of the code under test:
 
 import contextlib
 import io
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import pytest
@@ -94,6 +96,21 @@ def _ratio_flag(model, a_path, b_path, gain=1.0):
     return cost_criterion(t.ratio, t.pvalue, th, th.alpha / 3), t  # 3 criteria: KS, classifier, cost
 
 
+def _pair(a_path, b_path, model_path, out):
+    """One pair through the pipeline (`cli.run` without training) and the cost criterion,
+    also with B's throttle 5 % high: (verdict says shift, its below-minimum notes, cost
+    criterion says shift, RMSE ratio, cost criterion says shift at 5 % gain). Module level:
+    it runs in a pool process."""
+    from cnn.export import load_exported
+
+    model = load_exported(model_path)
+    rep, _ = cli.run(a_path, b_path, cli.ShiftOptions(out=out, paired=False, skip_training=True,
+                                                      figures=False))
+    cost_flag, t = _ratio_flag(model, a_path, b_path)
+    return (bool(rep.flags.shift_detected), list(rep.flags.below_minimum_effect), bool(cost_flag),
+            float(t.ratio), bool(_ratio_flag(model, a_path, b_path, gain=1.05)[0]))
+
+
 @pytest.mark.slow
 def test_same_distribution_pairs_are_flagged_at_most_once_in_twenty(seeds, null_run, tmp_path):
     """20 disjoint pairs of seeds (404, 405), (406, 407), ...: the statistics through the whole
@@ -104,20 +121,18 @@ def test_same_distribution_pairs_are_flagged_at_most_once_in_twenty(seeds, null_
     with B's throttle 5 % high: the cost criterion is the only one that can see that error
     without pairs, and with ~195 test rows a side and a 50-epoch CNN its power is well below 1
     (measured: 15 of 20); at least half must be flagged."""
-    from cnn.export import load_exported
-
-    model = load_exported(null_run[3] / "model_a.onnx")
+    # the pairs are independent: two processes share them (each pair is single-threaded)
+    args = [(seeds[404 + 2 * k], seeds[405 + 2 * k], null_run[3] / "model_a.onnx", tmp_path / f"p{k}")
+            for k in range(PAIRS)]
+    with ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        results = list(pool.map(_pair, *zip(*args, strict=True)))
     flagged, small, thr_flagged, ratios = [], 0, 0, []
-    for k in range(PAIRS):
-        a, b = seeds[404 + 2 * k], seeds[405 + 2 * k]
-        rep, _ = cli.run(a, b, cli.ShiftOptions(out=tmp_path / f"p{k}", paired=False, skip_training=True,
-                                                  figures=False))
-        cost_flag, t = _ratio_flag(model, a, b)
-        ratios.append(t.ratio)
-        if rep.flags.shift_detected or cost_flag:
-            flagged.append((k, rep.flags.below_minimum_effect, t.ratio))
-        small += bool(rep.flags.below_minimum_effect)
-        thr_flagged += _ratio_flag(model, a, b, gain=1.05)[0]
+    for k, (shift_detected, below_minimum_effect, cost_flag, ratio, thr_flag) in enumerate(results):
+        ratios.append(ratio)
+        if shift_detected or cost_flag:
+            flagged.append((k, below_minimum_effect, ratio))
+        small += bool(below_minimum_effect)
+        thr_flagged += thr_flag
     assert len(flagged) <= 1, (flagged, ratios)
     assert small >= 1  # the floors are what keeps some of them unflagged (p-values alone flag them)
     assert thr_flagged >= PAIRS // 2, thr_flagged
