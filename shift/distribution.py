@@ -145,9 +145,14 @@ def domain_classifier(xa: np.ndarray, xb: np.ndarray, *, seed: int, folds: int =
     Mann-Whitney p-value of the out-of-fold scores, and permutation importances (mean drop
     of fold AUC when one input is shuffled in the test fold). `threads`: OpenMP / BLAS
     threads of scikit-learn (the results do not depend on it; on a busy machine more
-    threads than free cores spin and cost several times the CPU)."""
+    threads than free cores spin and cost several times the CPU). The estimators are imported
+    before the limit is set: threadpoolctl limits only the runtimes already loaded, and
+    scikit-learn's OpenMP runtime loads with them (imported inside the limit, the first
+    classifier of a process ran one OpenMP thread per core: 22.6 s of CPU for one 1,300-row
+    pair on a busy 2-core machine instead of 1.8 s)."""
     from threadpoolctl import threadpool_limits
 
+    _classifiers(seed)   # scikit-learn's modules and its OpenMP runtime loaded before the limit
     with threadpool_limits(limits=threads):
         return _domain_classifier(xa, xb, seed=seed, folds=folds, importance_repeats=importance_repeats)
 

@@ -6,16 +6,8 @@ import json
 from pathlib import Path
 
 import polars as pl
-import sklearn.ensemble  # noqa: F401  (see below)
 
 from wind_factory import dataset as ds
-
-# scikit-learn's OpenMP runtime is loaded here, before any test runs the domain classifier:
-# `shift.distribution.domain_classifier` limits OpenMP to its `threads` (1) with threadpoolctl,
-# which only reaches runtimes already loaded, and it imports the estimators inside that block;
-# in a fresh process the first classifier hence ran with one OpenMP thread per core, which on
-# a busy 2-core machine spins (measured: 22.6 s of CPU for one 1,300-row pair instead of 1.8 s).
-# The results do not depend on the thread count (the function's docstring); only the time does.
 
 
 def build_inhouse(path: Path, *, samples: int, seed: int) -> Path:
