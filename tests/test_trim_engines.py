@@ -99,6 +99,30 @@ def test_carried_accelerations_are_the_fresh_steady_ones(solved):
         assert (np.max(np.abs(acc - ref)) < SAME_TOL) == ok, (name, engines, acc - ref)
 
 
+def test_a_newton_steps_loosely_settled_residual_is_the_settled_one_to_its_digits(solved):
+    """A Newton step's residual (`jsbsim_engines.STEP_RTOL`: passes until no acceleration
+    moves by more than STEP_RTOL x the largest) away from the trim (throttle 0.05, pitch
+    0.01 rad off: accelerations ~1e-1), carried from the trimmed state, agrees with a fresh
+    FDM's fully settled evaluation to 10 x STEP_RTOL of its largest acceleration (the lags
+    contract by <= ~1e-2 a pass, so what the last pass leaves is ~1e-2 of its own move, far
+    below STEP_RTOL); after one pass only (the lags of the state before carried) it does
+    not."""
+    from wind_factory.trim import jsbsim_engines as je
+    name, solver, res = solved
+    r = res[0]
+    st = _state(solver, r, throttle=r.throttle + 0.05, theta_rad=r.theta_rad + 0.01)
+    ref = _fresh(name, st)
+    tol = 10 * je.STEP_RTOL * np.max(np.abs(ref))
+    assert np.max(np.abs(ref)) > 1e-2, ref
+    fz = solver._frozen
+    for max_passes, ok in ((40, True), (1, False)):
+        fz.start(_state(solver, r), canonical=False)
+        with suspended(fz.fdm):
+            jeng.steady_state(fz.fdm, fz.engines)
+        acc = np.array(jst.carried_accelerations(fz, st, rtol=je.STEP_RTOL, max_passes=max_passes))
+        assert (np.max(np.abs(acc - ref)) < tol) == ok, (name, max_passes, np.max(np.abs(acc - ref)), tol)
+
+
 def test_presolved_steady_state_is_the_old_one(solved):
     """`engines.steady_state` with ``presolve`` (JSBSim's GetSteadyState first) ends at the
     RPM and blade angle of the old solve (1e-10 relative, 1e-8 deg: both end on RPM steps

@@ -414,7 +414,7 @@ CARRIED_SETTLE_ATOL = 1e-11
 
 
 def carried_accelerations(fz: Frozen, state: FrozenState, *, ic: bool = True, engines: bool = True,
-                          max_passes: int = 40, memo: dict | None = None) -> list[float]:
+                          max_passes: int = 40, memo: dict | None = None, rtol: float = 0.0) -> list[float]:
     """A root-finder's residual within one trim, carried from the evaluation before: the
     state imposed (`restart`; ``ic`` False: only its commands, on the state the FDM holds),
     the engines brought to steady state from the one they hold (``engines``:
@@ -423,7 +423,10 @@ def carried_accelerations(fz: Frozen, state: FrozenState, *, ic: bool = True, en
     bit for bit, ~3 passes more; with one pass only, the one-frame lags would carry a share
     of the evaluation before, which differs between a residual and its finite differences).
     Verify a root from a full `Frozen.start`, settled (`engines.steady_state`). ``memo``:
-    `engines.near_steady_state`'s, kept over ONE trim's evaluations."""
+    `engines.near_steady_state`'s, kept over ONE trim's evaluations. ``rtol``: settled
+    once no acceleration moves by more than ``rtol`` x the largest of them either (far from
+    a root a root-finder's step needs its residual to a few digits only: 3-4 passes instead
+    of 5-7; near one CARRIED_SETTLE_ATOL rules)."""
     if ic:
         restart(fz, state)
     else:
@@ -437,7 +440,7 @@ def carried_accelerations(fz: Frozen, state: FrozenState, *, ic: bool = True, en
             fz.fdm.run()
             cur = fz.read_accelerations()
             if prev is not None and max(abs(a - b) for a, b in zip(cur, prev, strict=True)) \
-                    <= CARRIED_SETTLE_ATOL:
+                    <= max(CARRIED_SETTLE_ATOL, rtol * max(abs(a) for a in cur)):
                 break
             prev = cur
         return cur

@@ -65,6 +65,13 @@ _ATTITUDE_COLS = (0, 1)
 _THROTTLE_COL = 5
 
 
+#: `state.carried_accelerations`' relative settling tolerance of a Newton step's residual:
+#: its lags' share left ~1e-6 of itself (the step and the residual-norm test need a few
+#: digits; near the root CARRIED_SETTLE_ATOL rules, so the converged point is unchanged).
+#: A residual that a forward difference is taken from is settled to CARRIED_SETTLE_ATOL
+#: (its error / FD_STEP enters the Jacobian)
+STEP_RTOL = 1e-6
+
 _INV_SCALE = [1.0 / float(k) for k in eq.RESIDUAL_SCALE]
 
 
@@ -81,16 +88,18 @@ class Evaluations:
         self._at: list[float] | None = None   # the unknowns the FDM holds (after `residual`)
         self._memo: dict = {}   # `engines.near_steady_state`'s, this trim's only
 
-    def _pass(self, z: list[float], *, ic: bool, engines: bool, max_passes: int = 40) -> list[float]:
+    def _pass(self, z: list[float], *, ic: bool, engines: bool, max_passes: int = 40,
+              rtol: float = 0.0) -> list[float]:
         acc = jst.carried_accelerations(self.fz, self.make_state(z), ic=ic, engines=engines,
-                                        max_passes=max_passes, memo=self._memo)
+                                        max_passes=max_passes, memo=self._memo, rtol=rtol)
         self.counts["evaluations"] += 1
         return [a * k for a, k in zip(acc, _INV_SCALE, strict=True)]
 
-    def residual(self, z: list[float]) -> list[float]:
-        """The settled accelerations at z with the engines in steady state, scaled."""
-        f = self._pass(z, ic=True, engines=True)
-        self._at = list(z)
+    def residual(self, z: list[float], *, rtol: float = 0.0) -> list[float]:
+        """The settled accelerations at z with the engines in steady state, scaled (``rtol``:
+        `state.carried_accelerations`'; a Jacobian at z settles its residual again)."""
+        f = self._pass(z, ic=True, engines=True, rtol=rtol)
+        self._at = list(z) if rtol == 0.0 else None
         return f
 
     def jacobian(self, z: list[float], f: list[float], hi: list[float]) -> np.ndarray:
@@ -119,7 +128,7 @@ def _norm(v: list[float]) -> float:
 #: the unknowns: below ROOT_TOL x POLISH one step more (kept where it lowers the residual),
 #: so that the point is the root's to round-off whatever path led there (a small command,
 #: ~1e-4, otherwise moves by ~1e-8 of itself between two paths)
-POLISH = 1e-2
+POLISH = 1e-1
 
 
 def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int = 30,
@@ -131,7 +140,7 @@ def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int 
     (None: forward differences at z0)."""
     lo, hi = [float(v) for v in lo], [float(v) for v in hi]
     z = [min(max(float(v), a), b) for v, a, b in zip(np.ravel(z0), lo, hi, strict=True)]
-    f = ev.residual(z)
+    f = ev.residual(z, rtol=STEP_RTOL)
     J = J0
     need_J = J0 is None
     stall = iters = 0
@@ -150,13 +159,13 @@ def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int 
         r0 = _norm(f)
         lam = 1.0
         znew = [min(max(a + s, zl), zh) for a, s, zl, zh in zip(z, step, lo, hi, strict=True)]
-        fnew = ev.residual(znew)
+        fnew = ev.residual(znew, rtol=STEP_RTOL)
         for _ in range(0 if conv else 6):
             if _norm(fnew) < r0:
                 break
             lam *= 0.5
             znew = [min(max(a + lam * s, zl), zh) for a, s, zl, zh in zip(z, step, lo, hi, strict=True)]
-            fnew = ev.residual(znew)
+            fnew = ev.residual(znew, rtol=STEP_RTOL)
         r1 = _norm(fnew)
         if conv and not r1 < r0:   # the polishing step did not lower the residual
             break
