@@ -123,6 +123,38 @@ def test_a_newton_steps_loosely_settled_residual_is_the_settled_one_to_its_digit
         assert (np.max(np.abs(acc - ref)) < tol) == ok, (name, max_passes, np.max(np.abs(acc - ref)), tol)
 
 
+def test_the_first_steps_attitude_columns_follow_the_specs_kinematics(solved):
+    """The first step's Jacobian (`jsbsim_engines._polar_jacobian` given the guess): its
+    theta and bank columns, the polar's derivatives by alpha and beta turned by the spec's
+    own d(alpha, beta)/d(theta, phi) plus gravity's share, agree with forward differences
+    on JSBSim at the guess (the independent reference) to 3 % of each column's norm (the
+    polar's aerodynamic derivatives, interpolated in equivalent airspeed, are ~1 % off at
+    another altitude and alpha: the elevator and rudder columns, which need no kinematics,
+    are off by ~0.1-1.5 %); the polar's own bank column (wings level, no wind: crosswind
+    and bank turn alpha and beta differently) is not (~80 % off)."""
+    from wind_factory.model.airframe import ControlLimits
+    from wind_factory.trim import envelope
+    from wind_factory.trim import jsbsim_engines as je
+    name, solver, _ = solved
+    polar = solver.level_polar()
+    for spec in SPECS[name]:
+        sa = eq.SpecArrays.from_specs([spec])
+        _, hi = eq.bounds(ControlLimits(*solver.limits), sa)
+        vg = sa.v_ground_ned_mps[0].tolist()
+        solver._start(spec, sa.v_ground_ned_mps[0], phi_rad=0.0, theta_rad=spec.gamma_rad,
+                      psi_rad=spec.track_rad)
+        rho = get(solver.fdm, P.rho)
+        z0 = envelope.polar_guess(polar, spec, sa, rho)
+        ev = je.Evaluations(solver._frozen, lambda z, spec=spec, vg=vg: solver._state(spec, vg, z),
+                            dict(solver._counts))
+        z = [float(v) for v in z0[0]]
+        ref = ev.jacobian(z, ev.residual(z), hi[0].tolist())
+        for J0, ok in ((je._polar_jacobian(solver, polar, spec, rho, vg, z0), True),
+                       (je._polar_jacobian(solver, polar, spec, rho), False)):
+            err = [np.linalg.norm(J0[:, j] - ref[:, j]) / np.linalg.norm(ref[:, j]) for j in (0, 1)]
+            assert (max(err) < 0.03) == ok, (name, spec, err)
+
+
 def test_presolved_steady_state_is_the_old_one(solved):
     """`engines.steady_state` with ``presolve`` (JSBSim's GetSteadyState first) ends at the
     RPM and blade angle of the old solve (1e-10 relative, 1e-8 deg: both end on RPM steps

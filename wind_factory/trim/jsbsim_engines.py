@@ -14,8 +14,13 @@ the engines in true steady state vanish (to ROOT_TOL, scaled). What makes a trim
   bit-for-bit repeat; the Jacobian's differences at most 3 passes (`FD_PASSES`), the
   surfaces' without run_ic or engine solve;
 - the first step from the level polar's Jacobian (`polar_jacobians`, once per solver, from
-  the airframe alone, as the polar and the guess), Broyden's update after: ~9-11
-  evaluations a trim instead of ~13-14 (a poor step still gets forward differences);
+  the airframe alone, as the polar and the guess), its theta and bank columns turned to the
+  spec's own kinematics (`_attitude_kinematics`: crosswind and bank turn alpha and beta
+  otherwise than at the polar's wings-level no-wind trims, whose bank column is ~80 % off
+  there), Broyden's update after: ~8-10 evaluations a trim instead of ~13-14 (a poor step
+  still gets forward differences);
+- a Newton step's residual settled to `STEP_RTOL` of itself (far from the root a few
+  digits do), the ones forward differences are taken from to 1e-11;
 - the Newton on Python floats, and one polishing step below ROOT_TOL x `POLISH`, so that
   the point is the root's to round-off whatever path led there.
 
@@ -42,6 +47,8 @@ from ..jsbsim import engines as jeng
 from ..jsbsim import state as jst
 from ..jsbsim.fdmexec import suspended
 from ..model.airframe import ControlLimits
+from ..model.atmosphere import G0_MPS2
+from ..model.frames import ned_to_body_components
 from . import envelope
 from . import equations as eq
 from .envelope import LevelPolar
@@ -214,10 +221,66 @@ def polar_jacobians(solver: "JSBSimSolver", polar: LevelPolar) -> np.ndarray:
     return out
 
 
+def _air_and_gravity(solver: "JSBSimSolver", spec: TrimSpec, vg: list[float], z) -> list[float]:
+    """(alpha, beta [rad], then gravity's body components scaled as the residual) at
+    unknowns z: what the attitude unknowns change besides the rigid body's orientation."""
+    st = solver._state(spec, vg, z)
+    att = (st.phi_rad, st.theta_rad, st.psi_rad)
+    wx, wy, wz = ned_to_body_components(*(float(c) for c in spec.wind_ned_mps), *att)
+    u, v, w = st.u_b_mps - wx, st.v_b_mps - wy, st.w_b_mps - wz
+    gx, gy, gz = ned_to_body_components(0.0, 0.0, G0_MPS2, *att)
+    return [math.atan2(w, u), math.asin(v / math.sqrt(u * u + v * v + w * w)),
+            gx * _INV_SCALE[0], gy * _INV_SCALE[1], gz * _INV_SCALE[2]]
+
+
+def _attitude_kinematics(solver: "JSBSimSolver", spec: TrimSpec, vg: list[float],
+                         z) -> tuple[np.ndarray, np.ndarray]:
+    """d(alpha, beta) / d(z0, z1) (2, 2) and gravity's share of the residual's attitude
+    columns (6, 2), central differences of `_air_and_gravity` (pure kinematics)."""
+    A = np.empty((2, 2))
+    G = np.zeros((6, 2))
+    for j in (0, 1):
+        zp, zm = list(z), list(z)
+        zp[j] += KIN_STEP
+        zm[j] -= KIN_STEP
+        d = [(a - b) / (2.0 * KIN_STEP) for a, b in zip(_air_and_gravity(solver, spec, vg, zp),
+                                                         _air_and_gravity(solver, spec, vg, zm), strict=True)]
+        A[:, j] = d[:2]
+        G[:3, j] = d[2:]
+    return A, G
+
+
+#: central-difference step of `_attitude_kinematics` [rad]
+KIN_STEP = 1e-6
+
+
+def _polar_air_jacobians(solver: "JSBSimSolver", polar: LevelPolar, Js: np.ndarray) -> np.ndarray:
+    """The residual's derivatives by alpha and beta (n, 6, 2) at each polar trim, from its
+    attitude columns less gravity's share (`_attitude_kinematics`: at the polar's wings-level,
+    no-wind trims d(alpha, beta)/d(theta, phi) = ((1, 0), (0, sin alpha)), invertible)."""
+    got = _POLAR_AB.get(solver)
+    if got is not None and got[0] is Js:
+        return got[1]
+    out = np.empty((polar.airspeed_mps.size, 6, 2))
+    for i, V in enumerate(polar.airspeed_mps):
+        spec = envelope.level_spec(float(V), polar.altitude_m)
+        vg = eq.SpecArrays.from_specs([spec]).v_ground_ned_mps[0].tolist()
+        A, G = _attitude_kinematics(solver, spec, vg, [float(v) for v in polar.z[i]])
+        out[i] = (Js[i][:, :2] - G) @ np.linalg.inv(A)
+    _POLAR_AB[solver] = (Js, out)
+    return out
+
+
+_POLAR_AB: "weakref.WeakKeyDictionary[JSBSimSolver, tuple[np.ndarray, np.ndarray]]" = \
+    weakref.WeakKeyDictionary()
+
+
 def _polar_jacobian(solver: "JSBSimSolver", polar: LevelPolar, spec: TrimSpec,
-                    rho: float) -> np.ndarray | None:
+                    rho: float, vg: list[float] | None = None, z0=None) -> np.ndarray | None:
     """The level polar's Jacobian at the spec's equivalent airspeed (interpolated, as
-    `envelope.polar_guess` interpolates its unknowns); None without a polar of two trims."""
+    `envelope.polar_guess` interpolates its unknowns), with ``vg`` (the spec's ground
+    velocity) and ``z0`` (the guess) its attitude columns at the guess's kinematics
+    (`_polar_air_jacobians`, `_attitude_kinematics`); None without a polar of two trims."""
     if polar.airspeed_mps.size < 2:
         return None
     Js = polar_jacobians(solver, polar)
@@ -225,7 +288,14 @@ def _polar_jacobian(solver: "JSBSimSolver", polar: LevelPolar, spec: TrimSpec,
     Vs = polar.airspeed_mps
     k = int(np.clip(np.searchsorted(Vs, Ve) - 1, 0, Vs.size - 2))
     w = float(np.clip((Ve - Vs[k]) / (Vs[k + 1] - Vs[k]), 0.0, 1.0))
-    return (1.0 - w) * Js[k] + w * Js[k + 1]
+    J = (1.0 - w) * Js[k] + w * Js[k + 1]
+    if z0 is not None:
+        # the attitude columns at the spec's own kinematics: its wind, bank and sideslip
+        # turn (alpha, beta) differently than the polar's wings-level no-wind trims
+        F = _polar_air_jacobians(solver, polar, Js)
+        A, G = _attitude_kinematics(solver, spec, vg, [float(v) for v in np.ravel(z0)])
+        J[:, :2] = ((1.0 - w) * F[k] + w * F[k + 1]) @ A + G
+    return J
 
 
 def solve(solver: "JSBSimSolver", spec: TrimSpec, sa: eq.SpecArrays, z0: np.ndarray, lo: np.ndarray,
@@ -240,7 +310,7 @@ def solve(solver: "JSBSimSolver", spec: TrimSpec, sa: eq.SpecArrays, z0: np.ndar
     J0 = None
     if polar is not None:
         built = (got := _POLAR_J.get(solver)) is not None and got[0] is polar
-        J0 = _polar_jacobian(solver, polar, spec, rho)
+        J0 = _polar_jacobian(solver, polar, spec, rho, vg, z0)
         if not built:   # building them ran trims of their own: this trim's start again
             solver._start(spec, sa.v_ground_ned_mps[0], phi_rad=0.0, theta_rad=spec.gamma_rad,
                           psi_rad=spec.track_rad)
