@@ -155,6 +155,45 @@ def test_the_first_steps_attitude_columns_follow_the_specs_kinematics(solved):
             assert (max(err) < 0.03) == ok, (name, spec, err)
 
 
+@pytest.mark.parametrize("lateral", ["sideslip", "crab"])
+def test_attitude_kinematics_are_the_frames_differences(lateral):
+    """`jsbsim_engines._attitude_kinematics` (analytic: each Euler rotation's derivative a
+    cross product) against central differences (step 1e-6 rad: error ~1e-12) of alpha,
+    beta and gravity's body components computed with `model.frames.ned_to_body_components`
+    (the independent reference), to 1e-8; the other lateral mode's second column (the
+    heading instead of the bank, or back) is not that."""
+    import math
+
+    from wind_factory.model.atmosphere import G0_MPS2
+    from wind_factory.model.frames import ned_to_body_components
+    from wind_factory.trim import jsbsim_engines as je
+    solver = make_solver(backend="jsbsim", aircraft="c172x", method="root")
+    spec = TrimSpec(airspeed_mps=40.0, altitude_m=800.0, gamma_rad=0.03, wind_ned_mps=(1.0, 2.5, 0.3),
+                    lateral=lateral, track_rad=0.7)
+    vg = eq.SpecArrays.from_specs([spec]).v_ground_ned_mps[0].tolist()
+    z = [0.08, 0.05, 0.0, 0.0, 0.0, 0.5]
+
+    def kin(z, lat):
+        phi, psi = (0.0, z[1]) if lat == "crab" else (z[1], spec.track_rad)
+        air = [g - w for g, w in zip(vg, spec.wind_ned_mps, strict=True)]
+        u, v, w = (float(c) for c in ned_to_body_components(*air, phi, z[0], psi))
+        g = [float(c) / G0_MPS2 for c in ned_to_body_components(0.0, 0.0, G0_MPS2, phi, z[0], psi)]
+        return [math.atan2(w, u), math.asin(v / math.sqrt(u * u + v * v + w * w)), *g]
+
+    A, G = je._attitude_kinematics(solver, spec, vg, z)
+    other = "crab" if lateral == "sideslip" else "sideslip"
+    for lat, ok in ((lateral, True), (other, False)):
+        ref = np.empty((5, 2))
+        for j in (0, 1):
+            zp, zm = list(z), list(z)
+            zp[j] += 1e-6
+            zm[j] -= 1e-6
+            ref[:, j] = (np.array(kin(zp, lat)) - np.array(kin(zm, lat))) / 2e-6
+        got = np.vstack([A, G[:3]])
+        assert (np.max(np.abs(got - ref)) < 1e-8) == ok, (lat, got - ref)
+        assert np.all(G[3:] == 0.0)
+
+
 def test_presolved_steady_state_is_the_old_one(solved):
     """`engines.steady_state` with ``presolve`` (JSBSim's GetSteadyState first) ends at the
     RPM and blade angle of the old solve (1e-10 relative, 1e-8 deg: both end on RPM steps

@@ -48,7 +48,6 @@ from ..jsbsim import state as jst
 from ..jsbsim.fdmexec import suspended
 from ..model.airframe import ControlLimits
 from ..model.atmosphere import G0_MPS2
-from ..model.frames import ned_to_body_components
 from . import envelope
 from . import equations as eq
 from .envelope import LevelPolar
@@ -93,6 +92,7 @@ class Evaluations:
         self.make_state = make_state    # unknowns -> FrozenState
         self.counts = counts
         self._at: list[float] | None = None   # the unknowns the FDM holds (after `residual`)
+        self._loose = False   # ... settled to STEP_RTOL only
         self._memo: dict = {}   # `engines.near_steady_state`'s, this trim's only
 
     def _pass(self, z: list[float], *, ic: bool, engines: bool, max_passes: int = 40,
@@ -104,9 +104,10 @@ class Evaluations:
 
     def residual(self, z: list[float], *, rtol: float = 0.0) -> list[float]:
         """The settled accelerations at z with the engines in steady state, scaled (``rtol``:
-        `state.carried_accelerations`'; a Jacobian at z settles its residual again)."""
+        `state.carried_accelerations`'; a Jacobian at z continues its passes to 1e-11)."""
         f = self._pass(z, ic=True, engines=True, rtol=rtol)
-        self._at = list(z) if rtol == 0.0 else None
+        self._at = list(z)
+        self._loose = rtol != 0.0
         return f
 
     def jacobian(self, z: list[float], f: list[float], hi: list[float]) -> np.ndarray:
@@ -114,6 +115,8 @@ class Evaluations:
         the upper bound), each column as `_ATTITUDE_COLS` says."""
         if self._at != list(z):
             f = self.residual(z)
+        elif self._loose:   # the FDM holds z's state: its passes continued to 1e-11
+            f = self._pass(z, ic=False, engines=False)
         self.counts["fd_jacobians"] += 1
         J = np.empty((6, 6))
         for j in [j for j in range(6) if j not in _ATTITUDE_COLS] + list(_ATTITUDE_COLS):
@@ -221,37 +224,44 @@ def polar_jacobians(solver: "JSBSimSolver", polar: LevelPolar) -> np.ndarray:
     return out
 
 
-def _air_and_gravity(solver: "JSBSimSolver", spec: TrimSpec, vg: list[float], z) -> list[float]:
-    """(alpha, beta [rad], then gravity's body components scaled as the residual) at
-    unknowns z: what the attitude unknowns change besides the rigid body's orientation."""
-    st = solver._state(spec, vg, z)
-    att = (st.phi_rad, st.theta_rad, st.psi_rad)
-    wx, wy, wz = ned_to_body_components(*(float(c) for c in spec.wind_ned_mps), *att)
-    u, v, w = st.u_b_mps - wx, st.v_b_mps - wy, st.w_b_mps - wz
-    gx, gy, gz = ned_to_body_components(0.0, 0.0, G0_MPS2, *att)
-    return [math.atan2(w, u), math.asin(v / math.sqrt(u * u + v * v + w * w)),
-            gx * _INV_SCALE[0], gy * _INV_SCALE[1], gz * _INV_SCALE[2]]
+def _turned(a, phi: float, theta: float, psi: float) -> list[tuple[float, float, float]]:
+    """The NED vector ``a`` in body axes (C_bn = R_phi R_theta R_psi) and its derivatives by
+    phi, theta and psi (R' R^T of each rotation: the cross product with its axis)."""
+    cf, sf, ct, st, cs, ss = (math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta),
+                              math.cos(psi), math.sin(psi))
+    d = (cs * a[0] + ss * a[1], -ss * a[0] + cs * a[1], a[2])           # R_psi a
+    c = (ct * d[0] - st * d[2], d[1], st * d[0] + ct * d[2])            # R_theta d
+
+    def r_phi(x):
+        return (x[0], cf * x[1] + sf * x[2], -sf * x[1] + cf * x[2])
+
+    def r_theta(x):
+        return (ct * x[0] - st * x[2], x[1], st * x[0] + ct * x[2])
+
+    b = r_phi(c)
+    return [b, (0.0, b[2], -b[1]), r_phi((-c[2], 0.0, c[0])), r_phi(r_theta((d[1], -d[0], 0.0)))]
 
 
 def _attitude_kinematics(solver: "JSBSimSolver", spec: TrimSpec, vg: list[float],
                          z) -> tuple[np.ndarray, np.ndarray]:
     """d(alpha, beta) / d(z0, z1) (2, 2) and gravity's share of the residual's attitude
-    columns (6, 2), central differences of `_air_and_gravity` (pure kinematics)."""
-    A = np.empty((2, 2))
+    columns (6, 2) at unknowns z (z0 theta; z1 the bank, or the heading of a crab):
+    the body axes turning the air-relative velocity and gravity (pure kinematics)."""
+    theta = float(z[0])
+    phi, psi = (0.0, float(z[1])) if spec.lateral == "crab" else (float(z[1]), spec.track_rad)
+    air = [g - w for g, w in zip(vg, spec.wind_ned_mps, strict=True)]
+    (u, v, w), *dv = _turned(air, phi, theta, psi)
+    _, *dg = _turned((0.0, 0.0, G0_MPS2), phi, theta, psi)
+    cols = (dv[1], dv[2] if spec.lateral == "crab" else dv[0])
+    gcols = (dg[1], dg[2] if spec.lateral == "crab" else dg[0])
+    uw2 = u * u + w * w
+    cb = math.sqrt(uw2 / (uw2 + v * v))   # cos(beta); V does not turn
+    V = math.sqrt(uw2 + v * v)
+    A = np.array([[(u * c[2] - w * c[0]) / uw2 for c in cols], [c[1] / (V * cb) for c in cols]])
     G = np.zeros((6, 2))
-    for j in (0, 1):
-        zp, zm = list(z), list(z)
-        zp[j] += KIN_STEP
-        zm[j] -= KIN_STEP
-        d = [(a - b) / (2.0 * KIN_STEP) for a, b in zip(_air_and_gravity(solver, spec, vg, zp),
-                                                         _air_and_gravity(solver, spec, vg, zm), strict=True)]
-        A[:, j] = d[:2]
-        G[:3, j] = d[2:]
+    for j, c in enumerate(gcols):
+        G[:3, j] = [c[i] * _INV_SCALE[i] for i in range(3)]
     return A, G
-
-
-#: central-difference step of `_attitude_kinematics` [rad]
-KIN_STEP = 1e-6
 
 
 def _polar_air_jacobians(solver: "JSBSimSolver", polar: LevelPolar, Js: np.ndarray) -> np.ndarray:
