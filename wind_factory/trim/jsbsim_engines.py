@@ -145,7 +145,9 @@ def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int 
            J0: np.ndarray | None = None) -> eq.NewtonResult:
     """`equations.bounded_newton` for one trim (the same damping: at most 6 halvings until
     the residual norm falls; box clipping; the stall rule; Broyden's update of the Jacobian
-    after every step, a new forward-difference one after a poor step), on `Evaluations`;
+    after every step, a new forward-difference one after a poor step: one that needed halving
+    or lowered the residual norm by under 10 %; Broyden's secant steps that lower it less than
+    4x still converge, faster than 6 differences would), on `Evaluations`;
     converged below ``tol``, then polished (`POLISH`). ``J0``: the first step's Jacobian
     (None: forward differences at z0)."""
     lo, hi = [float(v) for v in lo], [float(v) for v in hi]
@@ -186,7 +188,7 @@ def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int 
         dzz = float(dz @ dz)
         if dzz > 0.0:
             J = J + np.outer((np.subtract(fnew, f) - J @ dz) / dzz, dz)
-        need_J = r1 > 0.25 * r0 or lam < 1.0
+        need_J = r1 > 0.9 * r0 or lam < 1.0
         z, f = znew, fnew
         iters += 1
         if stall >= 3:
