@@ -99,6 +99,101 @@ def test_carried_accelerations_are_the_fresh_steady_ones(solved):
         assert (np.max(np.abs(acc - ref)) < SAME_TOL) == ok, (name, engines, acc - ref)
 
 
+def test_a_newton_steps_loosely_settled_residual_is_the_settled_one_to_its_digits(solved):
+    """A Newton step's residual (`jsbsim_engines.STEP_RTOL`: passes until no acceleration
+    moves by more than STEP_RTOL x the largest) away from the trim (throttle 0.05, pitch
+    0.01 rad off: accelerations ~1e-1), carried from the trimmed state, agrees with a fresh
+    FDM's fully settled evaluation to 10 x STEP_RTOL of its largest acceleration (the lags
+    contract by <= ~1e-2 a pass, so what the last pass leaves is ~1e-2 of its own move, far
+    below STEP_RTOL); after one pass only (the lags of the state before carried) it does
+    not."""
+    from wind_factory.trim import jsbsim_engines as je
+    name, solver, res = solved
+    r = res[0]
+    st = _state(solver, r, throttle=r.throttle + 0.05, theta_rad=r.theta_rad + 0.01)
+    ref = _fresh(name, st)
+    tol = 10 * je.STEP_RTOL * np.max(np.abs(ref))
+    assert np.max(np.abs(ref)) > 1e-2, ref
+    fz = solver._frozen
+    for max_passes, ok in ((40, True), (1, False)):
+        fz.start(_state(solver, r), canonical=False)
+        with suspended(fz.fdm):
+            jeng.steady_state(fz.fdm, fz.engines)
+        acc = np.array(jst.carried_accelerations(fz, st, rtol=je.STEP_RTOL, max_passes=max_passes))
+        assert (np.max(np.abs(acc - ref)) < tol) == ok, (name, max_passes, np.max(np.abs(acc - ref)), tol)
+
+
+def test_the_first_steps_attitude_columns_follow_the_specs_kinematics(solved):
+    """The first step's Jacobian (`jsbsim_engines._polar_jacobian` given the guess): its
+    theta and bank columns, the polar's derivatives by alpha and beta turned by the spec's
+    own d(alpha, beta)/d(theta, phi) plus gravity's share, agree with forward differences
+    on JSBSim at the guess (the independent reference) to 3 % of each column's norm (the
+    polar's aerodynamic derivatives, interpolated in equivalent airspeed, are ~1 % off at
+    another altitude and alpha: the elevator and rudder columns, which need no kinematics,
+    are off by ~0.1-1.5 %); the polar's own bank column (wings level, no wind: crosswind
+    and bank turn alpha and beta differently) is not (~80 % off)."""
+    from wind_factory.model.airframe import ControlLimits
+    from wind_factory.trim import envelope
+    from wind_factory.trim import jsbsim_engines as je
+    name, solver, _ = solved
+    polar = solver.level_polar()
+    for spec in SPECS[name]:
+        sa = eq.SpecArrays.from_specs([spec])
+        _, hi = eq.bounds(ControlLimits(*solver.limits), sa)
+        vg = sa.v_ground_ned_mps[0].tolist()
+        solver._start(spec, sa.v_ground_ned_mps[0], phi_rad=0.0, theta_rad=spec.gamma_rad,
+                      psi_rad=spec.track_rad)
+        rho = get(solver.fdm, P.rho)
+        z0 = envelope.polar_guess(polar, spec, sa, rho)
+        ev = je.Evaluations(solver._frozen, lambda z, spec=spec, vg=vg: solver._state(spec, vg, z),
+                            dict(solver._counts))
+        z = [float(v) for v in z0[0]]
+        ref = ev.jacobian(z, ev.residual(z), hi[0].tolist())
+        for J0, ok in ((je._polar_jacobian(solver, polar, spec, rho, vg, z0), True),
+                       (je._polar_jacobian(solver, polar, spec, rho), False)):
+            err = [np.linalg.norm(J0[:, j] - ref[:, j]) / np.linalg.norm(ref[:, j]) for j in (0, 1)]
+            assert (max(err) < 0.03) == ok, (name, spec, err)
+
+
+@pytest.mark.parametrize("lateral", ["sideslip", "crab"])
+def test_attitude_kinematics_are_the_frames_differences(lateral):
+    """`jsbsim_engines._attitude_kinematics` (analytic: each Euler rotation's derivative a
+    cross product) against central differences (step 1e-6 rad: error ~1e-12) of alpha,
+    beta and gravity's body components computed with `model.frames.ned_to_body_components`
+    (the independent reference), to 1e-8; the other lateral mode's second column (the
+    heading instead of the bank, or back) is not that."""
+    import math
+
+    from wind_factory.model.atmosphere import G0_MPS2
+    from wind_factory.model.frames import ned_to_body_components
+    from wind_factory.trim import jsbsim_engines as je
+    solver = make_solver(backend="jsbsim", aircraft="c172x", method="root")
+    spec = TrimSpec(airspeed_mps=40.0, altitude_m=800.0, gamma_rad=0.03, wind_ned_mps=(1.0, 2.5, 0.3),
+                    lateral=lateral, track_rad=0.7)
+    vg = eq.SpecArrays.from_specs([spec]).v_ground_ned_mps[0].tolist()
+    z = [0.08, 0.05, 0.0, 0.0, 0.0, 0.5]
+
+    def kin(z, lat):
+        phi, psi = (0.0, z[1]) if lat == "crab" else (z[1], spec.track_rad)
+        air = [g - w for g, w in zip(vg, spec.wind_ned_mps, strict=True)]
+        u, v, w = (float(c) for c in ned_to_body_components(*air, phi, z[0], psi))
+        g = [float(c) / G0_MPS2 for c in ned_to_body_components(0.0, 0.0, G0_MPS2, phi, z[0], psi)]
+        return [math.atan2(w, u), math.asin(v / math.sqrt(u * u + v * v + w * w)), *g]
+
+    A, G = je._attitude_kinematics(solver, spec, vg, z)
+    other = "crab" if lateral == "sideslip" else "sideslip"
+    for lat, ok in ((lateral, True), (other, False)):
+        ref = np.empty((5, 2))
+        for j in (0, 1):
+            zp, zm = list(z), list(z)
+            zp[j] += 1e-6
+            zm[j] -= 1e-6
+            ref[:, j] = (np.array(kin(zp, lat)) - np.array(kin(zm, lat))) / 2e-6
+        got = np.vstack([A, G[:3]])
+        assert (np.max(np.abs(got - ref)) < 1e-8) == ok, (lat, got - ref)
+        assert np.all(G[3:] == 0.0)
+
+
 def test_presolved_steady_state_is_the_old_one(solved):
     """`engines.steady_state` with ``presolve`` (JSBSim's GetSteadyState first) ends at the
     RPM and blade angle of the old solve (1e-10 relative, 1e-8 deg: both end on RPM steps

@@ -14,8 +14,13 @@ the engines in true steady state vanish (to ROOT_TOL, scaled). What makes a trim
   bit-for-bit repeat; the Jacobian's differences at most 3 passes (`FD_PASSES`), the
   surfaces' without run_ic or engine solve;
 - the first step from the level polar's Jacobian (`polar_jacobians`, once per solver, from
-  the airframe alone, as the polar and the guess), Broyden's update after: ~9-11
-  evaluations a trim instead of ~13-14 (a poor step still gets forward differences);
+  the airframe alone, as the polar and the guess), its theta and bank columns turned to the
+  spec's own kinematics (`_attitude_kinematics`: crosswind and bank turn alpha and beta
+  otherwise than at the polar's wings-level no-wind trims, whose bank column is ~80 % off
+  there), Broyden's update after: ~8-10 evaluations a trim instead of ~13-14 (a poor step
+  still gets forward differences);
+- a Newton step's residual settled to `STEP_RTOL` of itself (far from the root a few
+  digits do), the ones forward differences are taken from to 1e-11;
 - the Newton on Python floats, and one polishing step below ROOT_TOL x `POLISH`, so that
   the point is the root's to round-off whatever path led there.
 
@@ -42,6 +47,7 @@ from ..jsbsim import engines as jeng
 from ..jsbsim import state as jst
 from ..jsbsim.fdmexec import suspended
 from ..model.airframe import ControlLimits
+from ..model.atmosphere import G0_MPS2
 from . import envelope
 from . import equations as eq
 from .envelope import LevelPolar
@@ -65,6 +71,13 @@ _ATTITUDE_COLS = (0, 1)
 _THROTTLE_COL = 5
 
 
+#: `state.carried_accelerations`' relative settling tolerance of a Newton step's residual:
+#: its lags' share left ~1e-6 of itself (the step and the residual-norm test need a few
+#: digits; near the root CARRIED_SETTLE_ATOL rules, so the converged point is unchanged).
+#: A residual that a forward difference is taken from is settled to CARRIED_SETTLE_ATOL
+#: (its error / FD_STEP enters the Jacobian)
+STEP_RTOL = 1e-6
+
 _INV_SCALE = [1.0 / float(k) for k in eq.RESIDUAL_SCALE]
 
 
@@ -79,18 +92,22 @@ class Evaluations:
         self.make_state = make_state    # unknowns -> FrozenState
         self.counts = counts
         self._at: list[float] | None = None   # the unknowns the FDM holds (after `residual`)
+        self._loose = False   # ... settled to STEP_RTOL only
         self._memo: dict = {}   # `engines.near_steady_state`'s, this trim's only
 
-    def _pass(self, z: list[float], *, ic: bool, engines: bool, max_passes: int = 40) -> list[float]:
+    def _pass(self, z: list[float], *, ic: bool, engines: bool, max_passes: int = 40,
+              rtol: float = 0.0) -> list[float]:
         acc = jst.carried_accelerations(self.fz, self.make_state(z), ic=ic, engines=engines,
-                                        max_passes=max_passes, memo=self._memo)
+                                        max_passes=max_passes, memo=self._memo, rtol=rtol)
         self.counts["evaluations"] += 1
         return [a * k for a, k in zip(acc, _INV_SCALE, strict=True)]
 
-    def residual(self, z: list[float]) -> list[float]:
-        """The settled accelerations at z with the engines in steady state, scaled."""
-        f = self._pass(z, ic=True, engines=True)
+    def residual(self, z: list[float], *, rtol: float = 0.0) -> list[float]:
+        """The settled accelerations at z with the engines in steady state, scaled (``rtol``:
+        `state.carried_accelerations`'; a Jacobian at z continues its passes to 1e-11)."""
+        f = self._pass(z, ic=True, engines=True, rtol=rtol)
         self._at = list(z)
+        self._loose = rtol != 0.0
         return f
 
     def jacobian(self, z: list[float], f: list[float], hi: list[float]) -> np.ndarray:
@@ -98,6 +115,8 @@ class Evaluations:
         the upper bound), each column as `_ATTITUDE_COLS` says."""
         if self._at != list(z):
             f = self.residual(z)
+        elif self._loose:   # the FDM holds z's state: its passes continued to 1e-11
+            f = self._pass(z, ic=False, engines=False)
         self.counts["fd_jacobians"] += 1
         J = np.empty((6, 6))
         for j in [j for j in range(6) if j not in _ATTITUDE_COLS] + list(_ATTITUDE_COLS):
@@ -119,19 +138,21 @@ def _norm(v: list[float]) -> float:
 #: the unknowns: below ROOT_TOL x POLISH one step more (kept where it lowers the residual),
 #: so that the point is the root's to round-off whatever path led there (a small command,
 #: ~1e-4, otherwise moves by ~1e-8 of itself between two paths)
-POLISH = 1e-2
+POLISH = 1e-1
 
 
 def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int = 30,
            J0: np.ndarray | None = None) -> eq.NewtonResult:
     """`equations.bounded_newton` for one trim (the same damping: at most 6 halvings until
     the residual norm falls; box clipping; the stall rule; Broyden's update of the Jacobian
-    after every step, a new forward-difference one after a poor step), on `Evaluations`;
+    after every step, a new forward-difference one after a poor step: one that needed halving
+    or lowered the residual norm by under 10 %; Broyden's secant steps that lower it less than
+    4x still converge, faster than 6 differences would), on `Evaluations`;
     converged below ``tol``, then polished (`POLISH`). ``J0``: the first step's Jacobian
     (None: forward differences at z0)."""
     lo, hi = [float(v) for v in lo], [float(v) for v in hi]
     z = [min(max(float(v), a), b) for v, a, b in zip(np.ravel(z0), lo, hi, strict=True)]
-    f = ev.residual(z)
+    f = ev.residual(z, rtol=STEP_RTOL)
     J = J0
     need_J = J0 is None
     stall = iters = 0
@@ -150,13 +171,13 @@ def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int 
         r0 = _norm(f)
         lam = 1.0
         znew = [min(max(a + s, zl), zh) for a, s, zl, zh in zip(z, step, lo, hi, strict=True)]
-        fnew = ev.residual(znew)
+        fnew = ev.residual(znew, rtol=STEP_RTOL)
         for _ in range(0 if conv else 6):
             if _norm(fnew) < r0:
                 break
             lam *= 0.5
             znew = [min(max(a + lam * s, zl), zh) for a, s, zl, zh in zip(z, step, lo, hi, strict=True)]
-            fnew = ev.residual(znew)
+            fnew = ev.residual(znew, rtol=STEP_RTOL)
         r1 = _norm(fnew)
         if conv and not r1 < r0:   # the polishing step did not lower the residual
             break
@@ -167,7 +188,7 @@ def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int 
         dzz = float(dz @ dz)
         if dzz > 0.0:
             J = J + np.outer((np.subtract(fnew, f) - J @ dz) / dzz, dz)
-        need_J = r1 > 0.25 * r0 or lam < 1.0
+        need_J = r1 > 0.9 * r0 or lam < 1.0
         z, f = znew, fnew
         iters += 1
         if stall >= 3:
@@ -205,10 +226,73 @@ def polar_jacobians(solver: "JSBSimSolver", polar: LevelPolar) -> np.ndarray:
     return out
 
 
+def _turned(a, phi: float, theta: float, psi: float) -> list[tuple[float, float, float]]:
+    """The NED vector ``a`` in body axes (C_bn = R_phi R_theta R_psi) and its derivatives by
+    phi, theta and psi (R' R^T of each rotation: the cross product with its axis)."""
+    cf, sf, ct, st, cs, ss = (math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta),
+                              math.cos(psi), math.sin(psi))
+    d = (cs * a[0] + ss * a[1], -ss * a[0] + cs * a[1], a[2])           # R_psi a
+    c = (ct * d[0] - st * d[2], d[1], st * d[0] + ct * d[2])            # R_theta d
+
+    def r_phi(x):
+        return (x[0], cf * x[1] + sf * x[2], -sf * x[1] + cf * x[2])
+
+    def r_theta(x):
+        return (ct * x[0] - st * x[2], x[1], st * x[0] + ct * x[2])
+
+    b = r_phi(c)
+    return [b, (0.0, b[2], -b[1]), r_phi((-c[2], 0.0, c[0])), r_phi(r_theta((d[1], -d[0], 0.0)))]
+
+
+def _attitude_kinematics(solver: "JSBSimSolver", spec: TrimSpec, vg: list[float],
+                         z) -> tuple[np.ndarray, np.ndarray]:
+    """d(alpha, beta) / d(z0, z1) (2, 2) and gravity's share of the residual's attitude
+    columns (6, 2) at unknowns z (z0 theta; z1 the bank, or the heading of a crab):
+    the body axes turning the air-relative velocity and gravity (pure kinematics)."""
+    theta = float(z[0])
+    phi, psi = (0.0, float(z[1])) if spec.lateral == "crab" else (float(z[1]), spec.track_rad)
+    air = [g - w for g, w in zip(vg, spec.wind_ned_mps, strict=True)]
+    (u, v, w), *dv = _turned(air, phi, theta, psi)
+    _, *dg = _turned((0.0, 0.0, G0_MPS2), phi, theta, psi)
+    cols = (dv[1], dv[2] if spec.lateral == "crab" else dv[0])
+    gcols = (dg[1], dg[2] if spec.lateral == "crab" else dg[0])
+    uw2 = u * u + w * w
+    cb = math.sqrt(uw2 / (uw2 + v * v))   # cos(beta); V does not turn
+    V = math.sqrt(uw2 + v * v)
+    A = np.array([[(u * c[2] - w * c[0]) / uw2 for c in cols], [c[1] / (V * cb) for c in cols]])
+    G = np.zeros((6, 2))
+    for j, c in enumerate(gcols):
+        G[:3, j] = [c[i] * _INV_SCALE[i] for i in range(3)]
+    return A, G
+
+
+def _polar_air_jacobians(solver: "JSBSimSolver", polar: LevelPolar, Js: np.ndarray) -> np.ndarray:
+    """The residual's derivatives by alpha and beta (n, 6, 2) at each polar trim, from its
+    attitude columns less gravity's share (`_attitude_kinematics`: at the polar's wings-level,
+    no-wind trims d(alpha, beta)/d(theta, phi) = ((1, 0), (0, sin alpha)), invertible)."""
+    got = _POLAR_AB.get(solver)
+    if got is not None and got[0] is Js:
+        return got[1]
+    out = np.empty((polar.airspeed_mps.size, 6, 2))
+    for i, V in enumerate(polar.airspeed_mps):
+        spec = envelope.level_spec(float(V), polar.altitude_m)
+        vg = eq.SpecArrays.from_specs([spec]).v_ground_ned_mps[0].tolist()
+        A, G = _attitude_kinematics(solver, spec, vg, [float(v) for v in polar.z[i]])
+        out[i] = (Js[i][:, :2] - G) @ np.linalg.inv(A)
+    _POLAR_AB[solver] = (Js, out)
+    return out
+
+
+_POLAR_AB: "weakref.WeakKeyDictionary[JSBSimSolver, tuple[np.ndarray, np.ndarray]]" = \
+    weakref.WeakKeyDictionary()
+
+
 def _polar_jacobian(solver: "JSBSimSolver", polar: LevelPolar, spec: TrimSpec,
-                    rho: float) -> np.ndarray | None:
+                    rho: float, vg: list[float] | None = None, z0=None) -> np.ndarray | None:
     """The level polar's Jacobian at the spec's equivalent airspeed (interpolated, as
-    `envelope.polar_guess` interpolates its unknowns); None without a polar of two trims."""
+    `envelope.polar_guess` interpolates its unknowns), with ``vg`` (the spec's ground
+    velocity) and ``z0`` (the guess) its attitude columns at the guess's kinematics
+    (`_polar_air_jacobians`, `_attitude_kinematics`); None without a polar of two trims."""
     if polar.airspeed_mps.size < 2:
         return None
     Js = polar_jacobians(solver, polar)
@@ -216,7 +300,14 @@ def _polar_jacobian(solver: "JSBSimSolver", polar: LevelPolar, spec: TrimSpec,
     Vs = polar.airspeed_mps
     k = int(np.clip(np.searchsorted(Vs, Ve) - 1, 0, Vs.size - 2))
     w = float(np.clip((Ve - Vs[k]) / (Vs[k + 1] - Vs[k]), 0.0, 1.0))
-    return (1.0 - w) * Js[k] + w * Js[k + 1]
+    J = (1.0 - w) * Js[k] + w * Js[k + 1]
+    if z0 is not None:
+        # the attitude columns at the spec's own kinematics: its wind, bank and sideslip
+        # turn (alpha, beta) differently than the polar's wings-level no-wind trims
+        F = _polar_air_jacobians(solver, polar, Js)
+        A, G = _attitude_kinematics(solver, spec, vg, [float(v) for v in np.ravel(z0)])
+        J[:, :2] = ((1.0 - w) * F[k] + w * F[k + 1]) @ A + G
+    return J
 
 
 def solve(solver: "JSBSimSolver", spec: TrimSpec, sa: eq.SpecArrays, z0: np.ndarray, lo: np.ndarray,
@@ -231,7 +322,7 @@ def solve(solver: "JSBSimSolver", spec: TrimSpec, sa: eq.SpecArrays, z0: np.ndar
     J0 = None
     if polar is not None:
         built = (got := _POLAR_J.get(solver)) is not None and got[0] is polar
-        J0 = _polar_jacobian(solver, polar, spec, rho)
+        J0 = _polar_jacobian(solver, polar, spec, rho, vg, z0)
         if not built:   # building them ran trims of their own: this trim's start again
             solver._start(spec, sa.v_ground_ned_mps[0], phi_rad=0.0, theta_rad=spec.gamma_rad,
                           psi_rad=spec.track_rad)
