@@ -160,6 +160,7 @@ class Frozen:
         self._nodes: dict[str, object] = {}
         self._engine_cmds = None
         self._plan = None
+        self._start_writes = None
         self._param_setters: dict[str, tuple] = {}
 
     # -- nodes ---------------------------------------------------------------------------
@@ -349,17 +350,62 @@ class Frozen:
         commands ``surfaces`` (elevator, aileron, rudder), ``throttle``, the wind (NED,
         blowing toward) [m/s], the airframe parameters. The same JSBSim calls with the same
         values in the same order as `set_ic`, `set_controls`, `set_wind`, run_ic(),
-        `set_wind` and `engines.start_engines`, through the nodes looked up once."""
-        self._write_ic(head, "ic_body", uvw, pqr, canonical, params)
-        self.set_controls(elevator_cmd=surfaces[0], aileron_cmd=surfaces[1], rudder_cmd=surfaces[2],
-                          throttle=throttle)
-        self.set_wind(wind_ned)
-        self.fdm.run_ic()
-        plan = self._writes()
-        self.set_wind(wind_ned)
-        for set_ in plan["wind_ic"]:
+        `set_wind` and `engines.start_engines`, through the nodes looked up once, in one
+        flat sequence (`_start_plan`: the constant writes' values computed once)."""
+        zero, varied, consts, engines, magneto, gusts, after = self._start_plan()
+        fdm = self.fdm
+        fdm.reset_to_initial_conditions(DONT_EXECUTE_RUN_IC)   # (as `_write_ic`)
+        if params:
+            self._write_parameters(params)
+        if canonical:
+            load_canonical_ic(fdm)
+        for set_ in zero:
             set_(0.0)
-        self._start_engines(plan)
+        for (set_, f), x in zip(varied, (*head, *uvw, *pqr, *surfaces), strict=True):
+            set_(x / f)
+        for set_, v in consts:
+            set_(v)
+        for set_, f, others in engines:
+            set_(throttle / f)
+            for set2, v in others:
+                set2(v)
+        for set_, v in magneto:   # (after every engine's, as `set_controls`)
+            set_(v)
+        gust = [(set_, float(x) / f) for (set_, f), x in zip(gusts, wind_ned, strict=True)]
+        for set_, v in gust:
+            set_(v)
+        fdm.run_ic()
+        for set_, v in gust:
+            set_(v)
+        for set_, v in after:
+            set_(v)
+
+    def _start_plan(self):
+        """`start_values`' writes in its order, looked up once: the zero baseline's setters;
+        (setter, factor) of the head, body velocity, rates and surface commands; (setter,
+        value) of the trim commands; per engine (throttle setter, factor, (setter, value) of
+        its mixture and propeller lever); the magneto's (setter, value), if any; the gusts'
+        (setter, factor); the (setter, value) writes after run_ic() (the IC wind zeroed,
+        `_start_engines`'s). Each value is the one `set_controls` and `_start_engines`
+        compute (the same division)."""
+        if self._start_writes is None:
+            plan = self._writes()
+            consts = [(set_, 0.0 / f) for set_, f in plan["trims"]]
+            engines = [(set_, f, [(set2, (eng.MIXTURE if which == "mixture" else eng.PROPELLER_ADVANCE) / f2)
+                                  for (set2, f2), which in others])
+                       for (set_, f), others in plan["engines"]]
+            magneto = []
+            if plan["magneto"] is not None:
+                set_, f = plan["magneto"]
+                magneto = [(set_, eng.MAGNETOS / f)]
+            after = [(set_, 0.0) for set_ in plan["wind_ic"]]
+            starts = plan["start_engines"]
+            if starts is not None:
+                before, running, post = starts
+                after += [*before, (running, -1.0 / P.set_running.to_si), *post]
+            self._start_writes = (plan["ic_zero"], plan["ic_head"] + plan["ic_body"] + plan["ic_tail"]
+                                  + plan["surfaces"], consts, engines, magneto, plan["gusts"], after)
+        return self._start_writes
 
     def _start_engines(self, plan) -> None:
         """`engines.start_engines` through the nodes (the same writes in the same order)."""
