@@ -161,6 +161,7 @@ class Frozen:
         self._engine_cmds = None
         self._plan = None
         self._start_writes = None
+        self._acc_reads = None
         self._param_setters: dict[str, tuple] = {}
 
     # -- nodes ---------------------------------------------------------------------------
@@ -209,6 +210,10 @@ class Frozen:
 
     def get(self, prop) -> float:
         return self.node(prop).get_double_value() * prop.to_si
+
+    def reader(self, prop):
+        """(the node's getter, the registry's factor): ``getter() * factor`` is `get`."""
+        return self.node(prop).get_double_value, prop.to_si
 
     def _write_parameters(self, params) -> None:
         """`parameters.write_parameters` through nodes looked up once per parameter (the same
@@ -452,9 +457,20 @@ class Frozen:
         """One frozen pass (integration suspended, trim status on) at the state `start` or
         `start_values` imposed, and the six accelerations after it (`one_pass`'s)."""
         fdm = self.fdm
-        with suspended(fdm):
+        reads = self._acc_reads or self._reads()
+        fdm.suspend_integration()       # (`suspended`, inline: it runs at every evaluation)
+        fdm.set_trim_status(True)
+        try:
             fdm.run()
-            return [g() * f for g, f in self._writes()["accelerations"]]
+            return [g() * f for g, f in reads]
+        finally:
+            fdm.set_trim_status(False)
+            fdm.resume_integration()
+
+    def _reads(self):
+        """The accelerations' (getter, factor) pairs (`read_accelerations`), kept."""
+        self._acc_reads = self._writes()["accelerations"]
+        return self._acc_reads
 
     def thrust(self) -> float:
         """Body-x force of the thrusters [N] (external reactions plus propulsion) as the
@@ -476,10 +492,11 @@ class Frozen:
         exactly; returns the passes made."""
         fdm = self.fdm
         adot, bdot = self._writes()["lags"]
+        reads = self._acc_reads or self._reads()
         prev = None
         for k in range(1, max_passes + 1):
             fdm.run()
-            cur = (self.read_accelerations(), adot(), bdot())
+            cur = ([g() * f for g, f in reads], adot(), bdot())
             if cur == prev:
                 return k
             prev = cur

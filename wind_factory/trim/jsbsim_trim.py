@@ -96,6 +96,7 @@ class JSBSimSolver:
             self._counts, rotating_earth=level.planet is None) if self._fast else None
         self._polar: LevelPolar | None = None
         self._nominal_params: dict[str, float] = {}
+        self._verify_reads: list | None = None
 
     # ---------------------------------------------------------------------------------
     def solve(self, spec: TrimSpec) -> TrimResult:
@@ -361,49 +362,66 @@ class JSBSimSolver:
     def _verify(self, spec: TrimSpec, method: str, t0: float, reason: str | None, *, iterations: int,
                 acc_tol: np.ndarray = JSBSIM_ACC_TOL) -> TrimResult:
         fdm = self.fdm
-        g = self._frozen.get   # (the property nodes, looked up once: the values of `properties.get`)
         # accelerations at the trimmed state, integration suspended
         with fdmexec.suspended(fdm):
             self._frozen.settle()
             acc = self._frozen.read_accelerations()
-        V, gamma = g(P.vt), g(P.gamma)
-        vn, ve = g(P.vn), g(P.ve)
+        # every property the checks and the result read, through their nodes in one list
+        # (`state.Frozen.get`'s values)
+        reads = self._verify_reads
+        if reads is None:
+            reads = self._verify_reads = [self._frozen.reader(p) for p in _VERIFY_READS]
+        (V, gamma, vn, ve, vd, psi, wn, we, wd, a_min, alpha, a_max, u, v, w, throttle, beta, theta, phi,
+         epos, apos, rpos, ec, et, ac, at, rc, rt) = [g() * f for g, f in reads]
         track = math.atan2(ve, vn)
-        psi = g(P.psi)
-        wind = (g(P.wind_n_total), g(P.wind_e_total), g(P.wind_d_total))
         if reason is None:
-            checks = [
-                (abs(V - spec.airspeed_mps) <= KINEMATIC_TOL * spec.airspeed_mps,
-                 lambda: f"airspeed off ({V:.9g} m/s)"),
-                (abs(gamma - spec.gamma_rad) <= KINEMATIC_TOL,
-                 lambda: f"flight-path angle off ({gamma:.9g} rad)"),
-                (abs(wrap_angle(track - spec.track_rad)) <= KINEMATIC_TOL,
-                 lambda: f"ground track off ({track:.9g} rad)"),
-                (spec.lateral == "crab" or abs(wrap_angle(psi - spec.track_rad)) <= KINEMATIC_TOL,
-                 lambda: f"heading off the track ({psi:.9g} rad)"),
-                (all(abs(w - s) <= WIND_TOL_MPS for w, s in zip(wind, spec.wind_ned_mps, strict=True)),
-                 lambda: f"wind not held ({np.array(wind)})"),
-                (all(abs(a) <= t for a, t in zip(acc, acc_tol, strict=True)),
-                 lambda: f"residual accelerations left (max {np.max(np.abs(acc)):.2e})"),
-                # JSBSim's own trim can end on the post-stall branch (Maraal full level:
-                # alpha 15-18 deg, past the 12 deg of <alphalimits> it was told to search)
-                (not _has_alpha_limits(g) or g(P.alpha_min) <= g(P.alpha) <= g(P.alpha_max),
-                 lambda: f"alpha {math.degrees(g(P.alpha)):.2f} deg outside the airframe's alpha limits "
-                 f"({math.degrees(g(P.alpha_min)):.1f}..{math.degrees(g(P.alpha_max)):.1f} deg)"),
-            ]
-            # (messages formatted only for the check that fails)
-            reason = next((msg() for ok, msg in checks if not ok), None)
-        (de, da, dr), (ce, ca, cr) = self.flown_controls()
-        v_b = np.array([g(P.u), g(P.v), g(P.w)])
+            reason = _failed_check(spec, V, gamma, track, psi, (wn, we, wd), acc, acc_tol,
+                                   (a_min, alpha, a_max))
+        de, da, dr = (x if ok else math.nan for x, ok in
+                      zip((epos, apos, rpos), self.surfaces_respond, strict=True))
         return TrimResult(
             spec=spec, method=method, converged=reason is None, fail_reason=reason,
-            elevator_rad=de, aileron_rad=da, rudder_rad=dr, throttle=g(P.throttle_pos),
-            elevator_cmd=ce, aileron_cmd=ca, rudder_cmd=cr,
-            alpha_rad=g(P.alpha), beta_rad=g(P.beta), theta_rad=g(P.theta),
-            phi_rad=g(P.phi), psi_rad=float(wrap_angle(psi)), u_b_mps=float(v_b[0]), v_b_mps=float(v_b[1]),
-            w_b_mps=float(v_b[2]), ground_speed_mps=float(math.sqrt(vn * vn + ve * ve + g(P.vd) ** 2)),
+            elevator_rad=de, aileron_rad=da, rudder_rad=dr, throttle=throttle,
+            elevator_cmd=ec + et, aileron_cmd=ac + at, rudder_cmd=rc + rt,
+            alpha_rad=alpha, beta_rad=beta, theta_rad=theta,
+            phi_rad=phi, psi_rad=float(wrap_angle(psi)), u_b_mps=float(u), v_b_mps=float(v),
+            w_b_mps=float(w), ground_speed_mps=float(math.sqrt(vn * vn + ve * ve + vd ** 2)),
             residuals=tuple(float(a) for a in acc), iterations=iterations,
             engines=self._engine_states(), solve_time_s=time.perf_counter() - t0)
+
+
+#: what `JSBSimSolver._verify` reads, in its unpacking order (`flown_controls`' included)
+_VERIFY_READS = (P.vt, P.gamma, P.vn, P.ve, P.vd, P.psi, P.wind_n_total, P.wind_e_total, P.wind_d_total,
+                 P.alpha_min, P.alpha, P.alpha_max, P.u, P.v, P.w, P.throttle_pos, P.beta, P.theta, P.phi,
+                 P.elevator_pos, P.aileron_pos, P.rudder_pos, P.elevator_cmd, P.pitch_trim_cmd,
+                 P.aileron_cmd, P.roll_trim_cmd, P.rudder_cmd, P.yaw_trim_cmd)
+
+
+def _failed_check(spec: TrimSpec, V: float, gamma: float, track: float, psi: float, wind, acc, acc_tol,
+                  alphas) -> str | None:
+    """The message of `JSBSimSolver._verify`'s first failing check (None: all pass), in
+    their order, each message formatted only when its check fails. ``alphas``: (alpha_min,
+    alpha, alpha_max) [rad] as JSBSim holds them."""
+    if not abs(V - spec.airspeed_mps) <= KINEMATIC_TOL * spec.airspeed_mps:
+        return f"airspeed off ({V:.9g} m/s)"
+    if not abs(gamma - spec.gamma_rad) <= KINEMATIC_TOL:
+        return f"flight-path angle off ({gamma:.9g} rad)"
+    if not abs(wrap_angle(track - spec.track_rad)) <= KINEMATIC_TOL:
+        return f"ground track off ({track:.9g} rad)"
+    if not (spec.lateral == "crab" or abs(wrap_angle(psi - spec.track_rad)) <= KINEMATIC_TOL):
+        return f"heading off the track ({psi:.9g} rad)"
+    if not all(abs(w - s) <= WIND_TOL_MPS for w, s in zip(wind, spec.wind_ned_mps, strict=True)):
+        return f"wind not held ({np.array(wind)})"
+    if not all(abs(a) <= t for a, t in zip(acc, acc_tol, strict=True)):
+        return f"residual accelerations left (max {np.max(np.abs(acc)):.2e})"
+    # JSBSim's own trim can end on the post-stall branch (Maraal full level: alpha 15-18 deg,
+    # past the 12 deg of <alphalimits> it was told to search); JSBSim leaves both limits at 0
+    # where the airframe declares none
+    a_min, alpha, a_max = alphas
+    if a_max > a_min and not a_min <= alpha <= a_max:
+        return (f"alpha {math.degrees(alpha):.2f} deg outside the airframe's alpha limits "
+                f"({math.degrees(a_min):.1f}..{math.degrees(a_max):.1f} deg)")
+    return None
 
 
 def _control_limits(fdm) -> tuple[float, float, float]:
@@ -427,12 +445,6 @@ def _control_limits(fdm) -> tuple[float, float, float]:
 def _split_limits(raw) -> tuple[tuple[float, float, float], tuple[bool, bool, bool]]:
     """(limits, whether each axis's position property responds) of `_control_limits`."""
     return tuple(x if x > 0 else 1.0 for x in raw), tuple(x > 0 for x in raw)
-
-
-def _has_alpha_limits(g) -> bool:
-    """Whether the airframe declares <alphalimits> (JSBSim leaves both at 0 otherwise); ``g``:
-    a property getter in SI (`state.Frozen.get`)."""
-    return g(P.alpha_max) > g(P.alpha_min)
 
 
 def _fail(spec: TrimSpec, method: str, reason: str, t0: float,
