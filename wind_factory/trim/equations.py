@@ -348,7 +348,7 @@ def _damped_one(fun, z, step, r0, lo, hi):
     znew = [min(max(a + s, zl), zh) for a, s, zl, zh in zip(z, step, lo, hi, strict=True)]
     fnew = fun(znew)
     evals = 1
-    r1 = math.sqrt(sum(v * v for v in fnew))
+    r1 = math.sqrt(sum([v * v for v in fnew]))
     for _ in range(6):
         if r1 < r0:
             break
@@ -356,7 +356,7 @@ def _damped_one(fun, z, step, r0, lo, hi):
         znew = [min(max(a + lam * s, zl), zh) for a, s, zl, zh in zip(z, step, lo, hi, strict=True)]
         fnew = fun(znew)
         evals += 1
-        r1 = math.sqrt(sum(v * v for v in fnew))
+        r1 = math.sqrt(sum([v * v for v in fnew]))
     return znew, fnew, r1, lam, evals
 
 
@@ -386,7 +386,7 @@ def newton_one(fun: Callable[[list], list], jac: Callable[[list], object], z0, l
     stall = iters = 0
     conv = False
     for _ in range(max_iter):
-        rmax = max(abs(v) for v in f)
+        rmax = max(map(abs, f))
         if rmax < tol:
             conv = True
             break
@@ -398,7 +398,7 @@ def newton_one(fun: Callable[[list], list], jac: Callable[[list], object], z0, l
         elif J is None or rmax >= reuse_below or lam < 1.0:
             J = jac(z)
         step = _newton_step_one(J, f)
-        r0 = math.sqrt(sum(v * v for v in f))
+        r0 = math.sqrt(sum([v * v for v in f]))
         znew, fnew, r1, lam, n_evals = _damped_one(fun, z, step, r0, lo, hi)
         evals += n_evals
         at_bound = any(v <= zl or v >= zh for v, zl, zh in zip(znew, lo, hi, strict=True))
@@ -409,7 +409,7 @@ def newton_one(fun: Callable[[list], list], jac: Callable[[list], object], z0, l
         if stall >= 3:
             break
     if not conv:
-        conv = max(abs(v) for v in f) < tol
+        conv = max(map(abs, f)) < tol
     return NewtonResult(z=np.array([z]), residual=np.array([f]), converged=np.array([conv]),
                         iterations=np.array([iters]), n_evaluations=evals)
 

@@ -157,19 +157,23 @@ def prepare(fp: FastPath, specs: Sequence[TrimSpec]) -> Batch:
         warm[i] = _warm_start(a, sa, lo[i], hi[i], i, guess[i])   # (the nominal guess: a start)
         if a is not af:
             jacobians[i] = _row_jacobian(a, sa, i, warm[i].tolist())
+    J_all = np.empty((len(specs), 6, 6))   # (the rows' Jacobians as an array, for `earth_step`)
     if idx.size:
-        J = jac.jacobian_batch(af, sa, warm[idx], idx, lagged=True).tolist()
-        for k, i in enumerate(idx.tolist()):
-            jacobians[i] = J[k]
+        J = jac.jacobian_batch(af, sa, warm[idx], idx, lagged=True)
+        J_all[idx] = J
+        for i, Ji in zip(idx.tolist(), J.tolist(), strict=True):
+            jacobians[i] = Ji
     start = warm.copy()
     rows = [i for i in np.nonzero(finite)[0].tolist() if jacobians[i] is not None]
     if fp.rotating_earth and rows:
         r = np.array(rows)
+        for i in rows:
+            if airframes[i] is not af:      # (their own, `_row_jacobian`)
+                J_all[i] = jacobians[i]
         lat = np.array([specs[i].latitude_deg for i in rows])
         lon = np.array([specs[i].longitude_deg for i in rows])
         g = np.array([float(gravity_mps2(airframes[i], specs[i].altitude_m)) for i in rows])
-        start[r] = np.clip(warm[r] + earth_step(sa.take(r), warm[r], np.array([jacobians[i] for i in rows]),
-                                                lat, lon, g), lo[r], hi[r])
+        start[r] = np.clip(warm[r] + earth_step(sa.take(r), warm[r], J_all[r], lat, lon, g), lo[r], hi[r])
     return Batch(sa, lo, hi, guess, sa.v_ground_ned_mps.tolist(), airframes, warm.tolist(), jacobians,
                  start.tolist())
 
