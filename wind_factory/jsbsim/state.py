@@ -489,17 +489,27 @@ class Frozen:
 
     def settle(self, *, max_passes: int = 40) -> int:
         """run() (integration suspended) until accelerations, alpha-dot and beta-dot repeat
-        exactly; returns the passes made."""
+        exactly; returns the passes made.
+
+        Where they enter a two-pass cycle instead, bit for bit (the lags' round-off: 8 of
+        250 Maraal full-level build trims, measured), the FDM is left as ``max_passes``
+        passes would leave it: the cycle's state of that parity (one pass more where the
+        parity differs), without the passes between."""
         fdm = self.fdm
         adot, bdot = self._writes()["lags"]
         reads = self._acc_reads or self._reads()
-        prev = None
+        prev = prev2 = None
         for k in range(1, max_passes + 1):
             fdm.run()
             cur = ([g() * f for g, f in reads], adot(), bdot())
             if cur == prev:
                 return k
-            prev = cur
+            if cur == prev2:
+                if (max_passes - k) % 2:
+                    fdm.run()
+                    return k + 1
+                return k
+            prev2, prev = prev, cur
         return max_passes
 
 
