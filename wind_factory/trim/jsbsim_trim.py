@@ -34,7 +34,7 @@ from ..jsbsim.location import locate_aircraft
 from ..jsbsim.properties import P, get, put
 from ..jsbsim.units import FT_TO_M
 from ..model.airframe import ControlLimits, load_airframe, paper_model_name
-from ..model.frames import ground_velocity_ned, ned_to_body_components, wrap_angle
+from ..model.frames import dcm_apply, dcm_elements_trig, ground_velocity_ned, wrap_angle
 from . import envelope, jsbsim_engines, turning_jsbsim
 from . import equations as eq
 from . import jsbsim_fast as fast
@@ -347,9 +347,12 @@ class JSBSimSolver:
         the spec's ground velocity, plain Python floats (`state.Frozen.start_values`'s; one
         spec, called per evaluation)."""
         theta, second = float(z[0]), float(z[1])
-        phi, psi = (0.0, second) if spec.lateral == "crab" else (second, spec.track_rad)
+        phi, psi = (0.0, second) if spec.lateral == "crab" else (second, float(spec.track_rad))
         gn, ge, gd = v_ground_ned
-        uvw = tuple(float(c) for c in ned_to_body_components(gn, ge, gd, phi, theta, psi))
+        # (`frames.ned_to_body_components` on floats, its math functions called directly)
+        c = dcm_elements_trig(math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi),
+                              math.sin(psi))
+        uvw = tuple(float(v) for v in dcm_apply(c, float(gn), float(ge), float(gd)))
         lim = self.limits
         return ((spec.latitude_deg, spec.longitude_deg, spec.altitude_m, phi, theta, psi), uvw,
                 (float(z[2]) / lim[0], float(z[3]) / lim[1], float(z[4]) / lim[2]), float(z[5]))
