@@ -391,8 +391,8 @@ class Frozen:
         value) of the trim commands; per engine (throttle setter, factor, (setter, value) of
         its mixture and propeller lever); the magneto's (setter, value), if any; the gusts'
         (setter, factor); the (setter, value) writes after run_ic() (the IC wind zeroed,
-        `_start_engines`'s). Each value is the one `set_controls` and `_start_engines`
-        compute (the same division)."""
+        `engines.start_engines`'s, its plan `_engine_start_plan`). Each value is the one
+        `set_controls` and `engines.start_engines` compute (the same division)."""
         if self._start_writes is None:
             plan = self._writes()
             consts = [(set_, 0.0 / f) for set_, f in plan["trims"]]
@@ -411,18 +411,6 @@ class Frozen:
             self._start_writes = (plan["ic_zero"], plan["ic_head"] + plan["ic_body"] + plan["ic_tail"]
                                   + plan["surfaces"], consts, engines, magneto, plan["gusts"], after)
         return self._start_writes
-
-    def _start_engines(self, plan) -> None:
-        """`engines.start_engines` through the nodes (the same writes in the same order)."""
-        starts = plan["start_engines"]
-        if starts is None:
-            return
-        before, running, after = starts
-        for set_, v in before:
-            set_(v)
-        running(-1.0 / P.set_running.to_si)
-        for set_, v in after:
-            set_(v)
 
     def evaluate(self, state: FrozenState, *, max_passes: int = 40, steady_engines: bool = False,
                  canonical: bool = True) -> np.ndarray:
