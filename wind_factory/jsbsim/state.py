@@ -160,6 +160,8 @@ class Frozen:
         self._nodes: dict[str, object] = {}
         self._engine_cmds = None
         self._plan = None
+        self._start_writes = None
+        self._acc_reads = None
         self._param_setters: dict[str, tuple] = {}
 
     # -- nodes ---------------------------------------------------------------------------
@@ -208,6 +210,10 @@ class Frozen:
 
     def get(self, prop) -> float:
         return self.node(prop).get_double_value() * prop.to_si
+
+    def reader(self, prop):
+        """(the node's getter, the registry's factor): ``getter() * factor`` is `get`."""
+        return self.node(prop).get_double_value, prop.to_si
 
     def _write_parameters(self, params) -> None:
         """`parameters.write_parameters` through nodes looked up once per parameter (the same
@@ -349,29 +355,62 @@ class Frozen:
         commands ``surfaces`` (elevator, aileron, rudder), ``throttle``, the wind (NED,
         blowing toward) [m/s], the airframe parameters. The same JSBSim calls with the same
         values in the same order as `set_ic`, `set_controls`, `set_wind`, run_ic(),
-        `set_wind` and `engines.start_engines`, through the nodes looked up once."""
-        self._write_ic(head, "ic_body", uvw, pqr, canonical, params)
-        self.set_controls(elevator_cmd=surfaces[0], aileron_cmd=surfaces[1], rudder_cmd=surfaces[2],
-                          throttle=throttle)
-        self.set_wind(wind_ned)
-        self.fdm.run_ic()
-        plan = self._writes()
-        self.set_wind(wind_ned)
-        for set_ in plan["wind_ic"]:
+        `set_wind` and `engines.start_engines`, through the nodes looked up once, in one
+        flat sequence (`_start_plan`: the constant writes' values computed once)."""
+        zero, varied, consts, engines, magneto, gusts, after = self._start_plan()
+        fdm = self.fdm
+        fdm.reset_to_initial_conditions(DONT_EXECUTE_RUN_IC)   # (as `_write_ic`)
+        if params:
+            self._write_parameters(params)
+        if canonical:
+            load_canonical_ic(fdm)
+        for set_ in zero:
             set_(0.0)
-        self._start_engines(plan)
-
-    def _start_engines(self, plan) -> None:
-        """`engines.start_engines` through the nodes (the same writes in the same order)."""
-        starts = plan["start_engines"]
-        if starts is None:
-            return
-        before, running, after = starts
-        for set_, v in before:
+        for (set_, f), x in zip(varied, (*head, *uvw, *pqr, *surfaces), strict=True):
+            set_(x / f)
+        for set_, v in consts:
             set_(v)
-        running(-1.0 / P.set_running.to_si)
+        for set_, f, others in engines:
+            set_(throttle / f)
+            for set2, v in others:
+                set2(v)
+        for set_, v in magneto:   # (after every engine's, as `set_controls`)
+            set_(v)
+        gust = [(set_, float(x) / f) for (set_, f), x in zip(gusts, wind_ned, strict=True)]
+        for set_, v in gust:
+            set_(v)
+        fdm.run_ic()
+        for set_, v in gust:
+            set_(v)
         for set_, v in after:
             set_(v)
+
+    def _start_plan(self):
+        """`start_values`' writes in its order, looked up once: the zero baseline's setters;
+        (setter, factor) of the head, body velocity, rates and surface commands; (setter,
+        value) of the trim commands; per engine (throttle setter, factor, (setter, value) of
+        its mixture and propeller lever); the magneto's (setter, value), if any; the gusts'
+        (setter, factor); the (setter, value) writes after run_ic() (the IC wind zeroed,
+        `engines.start_engines`'s, its plan `_engine_start_plan`). Each value is the one
+        `set_controls` and `engines.start_engines` compute (the same division)."""
+        if self._start_writes is None:
+            plan = self._writes()
+            consts = [(set_, 0.0 / f) for set_, f in plan["trims"]]
+            engines = [(set_, f, [(set2, (eng.MIXTURE if which == "mixture" else eng.PROPELLER_ADVANCE) / f2)
+                                  for (set2, f2), which in others])
+                       for (set_, f), others in plan["engines"]]
+            magneto = []
+            if plan["magneto"] is not None:
+                set_, f = plan["magneto"]
+                magneto = [(set_, eng.MAGNETOS / f)]
+            after = [(set_, 0.0) for set_ in plan["wind_ic"]]
+            starts = plan["start_engines"]
+            if starts is not None:
+                before, running, post = starts
+                after += [*before, (running, -1.0 / P.set_running.to_si), *post]
+            self._start_writes = (plan["ic_zero"], plan["ic_head"] + plan["ic_body"] + plan["ic_tail"]
+                                  + plan["surfaces"], consts, engines, magneto, plan["gusts"], after)
+        return self._start_writes
 
     def evaluate(self, state: FrozenState, *, max_passes: int = 40, steady_engines: bool = False,
                  canonical: bool = True) -> np.ndarray:
@@ -406,9 +445,20 @@ class Frozen:
         """One frozen pass (integration suspended, trim status on) at the state `start` or
         `start_values` imposed, and the six accelerations after it (`one_pass`'s)."""
         fdm = self.fdm
-        with suspended(fdm):
+        reads = self._acc_reads or self._reads()
+        fdm.suspend_integration()       # (`suspended`, inline: it runs at every evaluation)
+        fdm.set_trim_status(True)
+        try:
             fdm.run()
-            return [g() * f for g, f in self._writes()["accelerations"]]
+            return [g() * f for g, f in reads]
+        finally:
+            fdm.set_trim_status(False)
+            fdm.resume_integration()
+
+    def _reads(self):
+        """The accelerations' (getter, factor) pairs (`read_accelerations`), kept."""
+        self._acc_reads = self._writes()["accelerations"]
+        return self._acc_reads
 
     def thrust(self) -> float:
         """Body-x force of the thrusters [N] (external reactions plus propulsion) as the
@@ -427,16 +477,27 @@ class Frozen:
 
     def settle(self, *, max_passes: int = 40) -> int:
         """run() (integration suspended) until accelerations, alpha-dot and beta-dot repeat
-        exactly; returns the passes made."""
+        exactly; returns the passes made.
+
+        Where they enter a two-pass cycle instead, bit for bit (the lags' round-off: 8 of
+        250 Maraal full-level build trims, measured), the FDM is left as ``max_passes``
+        passes would leave it: the cycle's state of that parity (one pass more where the
+        parity differs), without the passes between."""
         fdm = self.fdm
         adot, bdot = self._writes()["lags"]
-        prev = None
+        reads = self._acc_reads or self._reads()
+        prev = prev2 = None
         for k in range(1, max_passes + 1):
             fdm.run()
-            cur = (self.read_accelerations(), adot(), bdot())
+            cur = ([g() * f for g, f in reads], adot(), bdot())
             if cur == prev:
                 return k
-            prev = cur
+            if cur == prev2:
+                if (max_passes - k) % 2:
+                    fdm.run()
+                    return k + 1
+                return k
+            prev2, prev = prev, cur
         return max_passes
 
 
