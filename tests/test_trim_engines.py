@@ -13,6 +13,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from wind_factory.jsbsim import carried
 from wind_factory.jsbsim import engines as jeng
 from wind_factory.jsbsim import state as jst
 from wind_factory.jsbsim.fdmexec import open_fdm, suspended
@@ -81,7 +82,7 @@ def test_a_trim_depends_on_its_spec_alone(solved):
 
 
 def test_carried_accelerations_are_the_fresh_steady_ones(solved):
-    """`state.carried_accelerations` at a trimmed state, carried from a state with another
+    """`carried.carried_accelerations` at a trimmed state, carried from a state with another
     throttle and attitude (the engines start from that state's steady state), agrees with a
     fresh FDM's old-style evaluation to SAME_TOL; carried without bringing the engines to
     steady state (``engines=False``) it does not (the throttle moved by 0.05)."""
@@ -95,7 +96,7 @@ def test_carried_accelerations_are_the_fresh_steady_ones(solved):
         fz.start(before, canonical=False)
         with suspended(fz.fdm):
             jeng.steady_state(fz.fdm, fz.engines)
-        acc = np.array(jst.carried_accelerations(fz, st, engines=engines))
+        acc = np.array(carried.carried_accelerations(fz, st, engines=engines))
         assert (np.max(np.abs(acc - ref)) < SAME_TOL) == ok, (name, engines, acc - ref)
 
 
@@ -119,7 +120,7 @@ def test_a_newton_steps_loosely_settled_residual_is_the_settled_one_to_its_digit
         fz.start(_state(solver, r), canonical=False)
         with suspended(fz.fdm):
             jeng.steady_state(fz.fdm, fz.engines)
-        acc = np.array(jst.carried_accelerations(fz, st, rtol=je.STEP_RTOL, max_passes=max_passes))
+        acc = np.array(carried.carried_accelerations(fz, st, rtol=je.STEP_RTOL, max_passes=max_passes))
         assert (np.max(np.abs(acc - ref)) < tol) == ok, (name, max_passes, np.max(np.abs(acc - ref)), tol)
 
 
@@ -236,7 +237,7 @@ def test_a_constant_speed_propeller_near_steady_state(throttle, governs):
     fz.start(dataclasses.replace(st, throttle=0.7), canonical=False)
     with suspended(fz.fdm):
         jeng.steady_state(fz.fdm, fz.engines)
-    jst.restart(fz, dataclasses.replace(st, throttle=throttle))
+    carried.restart(fz, dataclasses.replace(st, throttle=throttle))
     with suspended(fz.fdm):
         jeng.near_steady_state(fz.fdm, fz.engines, load=False)
     rpm, blade = get(fz.fdm, P.engine(0, "propeller-rpm")), get(fz.fdm, P.engine(0, "blade-angle"))

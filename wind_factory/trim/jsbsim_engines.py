@@ -4,13 +4,13 @@ RPM, manifold pressure: JSBSim's pa28, c172x, c310), issue 23.
 The root is the one the solver had: JSBSim's settled accelerations at a frozen state with
 the engines in true steady state vanish (to ROOT_TOL, scaled). What makes a trim cheaper:
 
-- within one trim each evaluation is carried from the one before (`state.restart`: no
+- within one trim each evaluation is carried from the one before (`carried.restart`: no
   reset), so the engines start from a nearby steady state, and JSBSim's own
   ``GetSteadyState`` (C++, the engines alone) brings them to this one
   (`engines.near_steady_state`; a constant-speed propeller: secant steps on its blade angle
   from the one it holds, `engines._governed_near`): ~20-100 us instead of ~1-3 ms of Newton
   steps in time from an engine start (the manifold-pressure lag halves at each of them);
-- passes until no acceleration moves by 1e-11 (`state.carried_accelerations`) instead of a
+- passes until no acceleration moves by 1e-11 (`carried.carried_accelerations`) instead of a
   bit-for-bit repeat; the Jacobian's differences at most 3 passes (`FD_PASSES`), the
   surfaces' without run_ic or engine solve;
 - the first step from the level polar's Jacobian (`polar_jacobians`, once per solver, from
@@ -43,6 +43,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..jsbsim import carried
 from ..jsbsim import engines as jeng
 from ..jsbsim import state as jst
 from ..jsbsim.fdmexec import suspended
@@ -71,7 +72,7 @@ _ATTITUDE_COLS = (0, 1)
 _THROTTLE_COL = 5
 
 
-#: `state.carried_accelerations`' relative settling tolerance of a Newton step's residual:
+#: `carried.carried_accelerations`' relative settling tolerance of a Newton step's residual:
 #: its lags' share left ~1e-6 of itself (the step and the residual-norm test need a few
 #: digits; near the root CARRIED_SETTLE_ATOL rules, so the converged point is unchanged).
 #: A residual that a forward difference is taken from is settled to CARRIED_SETTLE_ATOL
@@ -83,7 +84,7 @@ _INV_SCALE = [1.0 / float(k) for k in eq.RESIDUAL_SCALE]
 
 class Evaluations:
     """The scaled residual of one trim and its forward-difference Jacobian, each
-    evaluation carried from the one before (`state.carried_accelerations`: the engines in
+    evaluation carried from the one before (`carried.carried_accelerations`: the engines in
     steady state from the one they hold, settled). Python floats (numpy's per-call overhead
     on 6-vectors costs more than the arithmetic). ``counts``: the solver's counters."""
 
@@ -97,14 +98,14 @@ class Evaluations:
 
     def _pass(self, z: list[float], *, ic: bool, engines: bool, max_passes: int = 40,
               rtol: float = 0.0) -> list[float]:
-        acc = jst.carried_accelerations(self.fz, self.make_state(z), ic=ic, engines=engines,
+        acc = carried.carried_accelerations(self.fz, self.make_state(z), ic=ic, engines=engines,
                                         max_passes=max_passes, memo=self._memo, rtol=rtol)
         self.counts["evaluations"] += 1
         return [a * k for a, k in zip(acc, _INV_SCALE, strict=True)]
 
     def residual(self, z: list[float], *, rtol: float = 0.0) -> list[float]:
         """The settled accelerations at z with the engines in steady state, scaled (``rtol``:
-        `state.carried_accelerations`'; a Jacobian at z continues its passes to 1e-11)."""
+        `carried.carried_accelerations`'; a Jacobian at z continues its passes to 1e-11)."""
         f = self._pass(z, ic=True, engines=True, rtol=rtol)
         self._at = list(z)
         self._loose = rtol != 0.0
