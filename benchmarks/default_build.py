@@ -29,32 +29,56 @@ sys.path.insert(0, str(ROOT))
 from wind_factory import dataset as ds  # noqa: E402
 from wind_factory.fileio import atomic_write_text  # noqa: E402
 
+#: below this magnitude a value is compared absolutely: near-zero angles (an alpha of 4e-6
+#: rad) move by ~1e-13 rad when the root-finder's path changes, which is 1e-8 of themselves
+SMALL = 1e-3
+
 
 def compare(new: Path, old: Path) -> dict:
     """Equal rows and values in every column of the old file but solve_time_s (the old one
     read raw, so a column a newer schema adds is listed, not filled in): the count of values
-    that differ at all and the largest relative difference over the float columns."""
+    that differ at all, and, over the float columns, on the rows converged in both: the
+    largest relative difference of the state and control columns where the old value is at
+    least SMALL in magnitude, the largest absolute difference where it is smaller, the
+    largest absolute difference of the residual columns; the rows whose converged flag or
+    failure reason differ. The values of a failed trim are where its Newton stopped, so they
+    are not compared."""
     import polars as pl
     a, b = ds.read_dataset(new), pl.read_parquet(old)
     cols = [c for c in b.columns if c != "solve_time_s"]
     added = [c for c in a.columns if c not in b.columns]
     if a.height != b.height or any(c not in a.columns for c in cols):
         return {"same_shape": False, "rows": [a.height, b.height]}
-    differ, worst = 0, 0.0
+    both = a["converged"].to_numpy() & b["converged"].to_numpy()
+    differ, rel, small, resid = 0, 0.0, 0.0, 0.0
     for c in cols:
         x, y = a[c], b[c]
         if x.dtype.is_float():
             xv, yv = x.to_numpy(), y.to_numpy()
-            both_nan = np.isnan(xv) & np.isnan(yv)
-            d = (xv != yv) & ~both_nan
+            d = (xv != yv) & ~(np.isnan(xv) & np.isnan(yv))
             differ += int(d.sum())
-            if d.any():
-                rel = np.abs(xv[d] - yv[d]) / np.maximum(np.abs(yv[d]), 1e-300)
-                worst = max(worst, float(np.nanmax(rel)))
+            d &= both
+            if not d.any():
+                continue
+            err, ref = np.abs(xv[d] - yv[d]), np.abs(yv[d])
+            if c.startswith("residual"):
+                resid = max(resid, float(np.nanmax(err)))
+                continue
+            big = ref >= SMALL
+            if big.any():
+                rel = max(rel, float(np.nanmax(err[big] / ref[big])))
+            if (~big).any():
+                small = max(small, float(np.nanmax(err[~big])))
         else:
             differ += int((x != y).sum())
+    flags = int((a["converged"] != b["converged"]).sum())
+    reasons = int((a["fail_reason"].fill_null("") != b["fail_reason"].fill_null("")).sum())
     return {"same_shape": True, "columns_compared": len(cols), "columns_added": added,
-            "values_differing": differ, "max_relative_difference": worst}
+            "values_differing": differ, "rows_converged_in_both": int(both.sum()),
+            "converged_rows_max_relative_difference": rel,
+            f"converged_rows_max_absolute_difference_below_{SMALL:g}": small,
+            "converged_rows_residuals_max_absolute_difference": resid,
+            "rows_converged_flag_differs": flags, "rows_fail_reason_differs": reasons}
 
 
 def main(argv=None) -> int:
