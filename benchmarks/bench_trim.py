@@ -48,6 +48,7 @@ specs, and its ratio to each reference is printed beside it.
 """
 
 import argparse
+import math
 import os
 import time
 
@@ -211,9 +212,12 @@ def main():
     batched.solve_table(bspecs[:200])   # warm: both rates below without first-call costs
     r_batched = rate(batched, bspecs)
     print(f"{'inhouse-batched':24s} {r_batched[0]:10.0f} {r_batched[1]:10.3f}   (a TrimResult per trim)")
-    t0 = time.perf_counter()
-    table = batched.solve_table(bspecs)
-    r_table = len(bspecs) / (time.perf_counter() - t0), float(table.converged.mean())
+    dt = math.inf
+    for _ in range(REPEAT):   # the fastest of REPEAT runs, as `rate`
+        t0 = CLOCK()
+        table = batched.solve_table(bspecs)
+        dt = min(dt, CLOCK() - t0)
+    r_table = len(bspecs) / dt, float(table.converged.mean())
     print(f"{'inhouse-batched (table)':24s} {r_table[0]:10.0f} {r_table[1]:10.3f}"
           f"   target >= 100000 (columns, `solve_table`)")
     r_root = rate(make_solver(backend="inhouse", method="root"), specs)
