@@ -56,15 +56,23 @@ _INV_SCALE = [1.0 / float(k) for k in eq.RESIDUAL_SCALE]
 
 def frozen_state(solver, spec: TrimSpec, z) -> tuple[jst.FrozenState, turning.TurnState]:
     """The JSBSim frozen state of unknowns z (rates included) and its `turning.TurnState`."""
-    st = turning.turn_state(spec, float(z[0]), float(z[1]))
-    lim = solver.limits
-    fs = jst.FrozenState(phi_rad=st.phi, theta_rad=st.theta, psi_rad=st.psi, u_b_mps=st.u, v_b_mps=st.v,
-                         w_b_mps=st.w, p_radps=st.p, q_radps=st.q, r_radps=st.r, altitude_m=spec.altitude_m,
-                         latitude_deg=spec.latitude_deg, longitude_deg=spec.longitude_deg,
-                         wind_ned_mps=spec.wind_ned_mps, elevator_cmd=float(z[2]) / lim[0],
-                         aileron_cmd=float(z[3]) / lim[1], rudder_cmd=float(z[4]) / lim[2],
-                         throttle=float(z[5]), params=spec.params)
+    (lat, lon, h, phi, theta, psi), (u, v, w), (p, q, r), (ce, ca, cr), thr, st = \
+        start_values(spec, z, solver.limits)
+    fs = jst.FrozenState(phi_rad=phi, theta_rad=theta, psi_rad=psi, u_b_mps=u, v_b_mps=v, w_b_mps=w,
+                         p_radps=p, q_radps=q, r_radps=r, altitude_m=h, latitude_deg=lat, longitude_deg=lon,
+                         wind_ned_mps=spec.wind_ned_mps, elevator_cmd=ce, aileron_cmd=ca, rudder_cmd=cr,
+                         throttle=thr, params=spec.params)
     return fs, st
+
+
+def start_values(spec: TrimSpec, z, limits) -> tuple:
+    """`frozen_state` on plain floats, as `state.Frozen.start_values` takes them (what the
+    inner loop can afford): (head, body velocity, body rates, surface commands, throttle)
+    and the `turning.TurnState`; ``limits``: the surfaces' deflection at full command."""
+    st = turning.turn_state(spec, float(z[0]), float(z[1]))
+    return ((spec.latitude_deg, spec.longitude_deg, spec.altitude_m, st.phi, st.theta, st.psi),
+            (st.u, st.v, st.w), (st.p, st.q, st.r),
+            (float(z[2]) / limits[0], float(z[3]) / limits[1], float(z[4]) / limits[2]), float(z[5]), st)
 
 
 def solve(solver, spec: TrimSpec, tolerances) -> TrimResult:
@@ -86,17 +94,25 @@ def solve(solver, spec: TrimSpec, tolerances) -> TrimResult:
     ctx: dict = {"last": None}
     fp.counts["trims"] += 1
 
+    fdm, lim = frozen.fdm, solver.limits
+    wind, params = spec.wind_ned_mps, spec.params
+
     def fun(z):
         check_time(t0, limit)
         fp.counts["evaluations"] += 1
-        fs, st = frozen_state(solver, spec, z)
+        head, uvw, pqr, surfaces, throttle, st = start_values(spec, z, lim)
         # the first evaluation from the canonical IC, then this trim's own: the result
         # depends on the spec alone
-        frozen.start(fs, canonical=ctx["last"] is None)
-        with fdmexec.suspended(frozen.fdm):
+        frozen.start_values(head, uvw, pqr, surfaces, throttle, wind, params, canonical=ctx["last"] is None)
+        fdm.suspend_integration()     # (`fdmexec.suspended`, inline: it runs at every evaluation)
+        fdm.set_trim_status(True)
+        try:
             for _ in range(PASSES):
-                frozen.fdm.run()
+                fdm.run()
             acc = frozen.read_accelerations()
+        finally:
+            fdm.set_trim_status(False)
+            fdm.resume_integration()
         ctx["last"] = list(z)
         ctx["f"] = [(a - t) * k for a, t, k in zip(acc, st.target, scale, strict=True)]
         return ctx["f"]
