@@ -189,16 +189,25 @@ def earth_step(sa: eq.SpecArrays, z: np.ndarray, J: np.ndarray, latitude_deg, lo
     of that at the in-house trim (tests/test_trim_fast_warm.py), one Newton step on JSBSim
     fewer (2 instead of 3). Elementwise, and one LAPACK solve per row: a row's step is the
     same in any batch."""
-    gn, ge, gd = earth.gravity_ned_mps2(latitude_deg, longitude_deg, sa.altitude_m)
     vg = sa.v_ground_ned_mps
-    cn, ce, cd = earth.coriolis_ned_mps2(latitude_deg, vg[:, 0], vg[:, 1], vg[:, 2])
-    phi, theta, psi = eq.attitude(z, sa)
-    body = ned_to_body_components(gn + cn, ge + ce, gd - g_mps2 + cd, phi, theta, psi)
-    r = np.zeros(z.shape)
-    for k in range(3):
-        r[:, k] = body[k] / eq.RESIDUAL_SCALE[k]
+    r = earth_residual(latitude_deg, longitude_deg, sa.altitude_m, (vg[:, 0], vg[:, 1], vg[:, 2]),
+                       eq.attitude(z, sa), g_mps2)
     # (one row at a time, a singular Jacobian by least squares: `equations.newton_one`'s step)
     return np.array([eq._newton_step_one(Ji, ri) for Ji, ri in zip(J, r.tolist(), strict=True)])
+
+
+def earth_residual(latitude_deg, longitude_deg, altitude_m, v_ground_ned, attitude, g_mps2) -> np.ndarray:
+    """What JSBSim's rotating WGS84 Earth adds to the in-house residual (`earth_step`), scaled,
+    (n, 6) for arrays of n states (6 for floats): J2 gravity with the centrifugal term less
+    the in-house ``g_mps2`` straight down, and Coriolis at the ground velocity ``v_ground_ned``
+    (north, east, down), in the body axes of ``attitude`` (phi, theta, psi); the moments' 0."""
+    gn, ge, gd = earth.gravity_ned_mps2(latitude_deg, longitude_deg, altitude_m)
+    cn, ce, cd = earth.coriolis_ned_mps2(latitude_deg, *v_ground_ned)
+    body = ned_to_body_components(gn + cn, ge + ce, gd - g_mps2 + cd, *attitude)
+    r = np.zeros(np.shape(attitude[0]) + (6,))
+    for k in range(3):
+        r[..., k] = body[k] / eq.RESIDUAL_SCALE[k]
+    return r
 
 
 def _chord(jacobian, n: int, fresh: int = FRESH_JACOBIANS):

@@ -10,13 +10,21 @@
   sampled turns: settled residual at the result <= 9.3e-11 m/s^2 with 4 passes, as with
   `Frozen.evaluate`'s run-until-bit-repeat, which takes 7-9 passes and on a few per cent of
   evaluations never repeats and runs to its 40; 1.9e-9 with 3, 1.4e-7 with 2).
-- Warm start: the in-house turn trim (`turning.solve_row`), its throttle moved to where
-  JSBSim's thrust equals the in-house trim's (`jsbsim_fast.throttle_for`). Newton Jacobian:
+- Warm start: the in-house turn trim (`turning.solve_row`) on the level's thrust law
+  (`jsbsim_fast.warm_airframe`), on JSBSim's rotating Earth plus the Newton step its
+  gravity and Coriolis ask for there (`earth_start`, the straight trims' `jsbsim_fast.
+  earth_step`: 200 bench_turning turns, full level, scaled residual at the start median
+  4.0e-4 without it); where the thrust laws still differ its throttle moved to where
+  JSBSim's thrust equals the in-house model's (`jsbsim_fast.throttle_for`), else the first
+  evaluation is Newton's first (4.65 evaluations a trim on those 200 turns, 6.09 with
+  neither). Newton Jacobian:
   the in-house model's forward-difference Jacobian of the warm start's last step, its throttle
   column rescaled by JSBSim's thrust slope over the in-house one (one `Frozen.thrust_at`
   probe; the full level's thrust law is not the in-house one), then Broyden's update at
-  every step (100 sampled turns, full level: 6.2 evaluations per trim, 7.4 without); a
-  forward-difference JSBSim Jacobian after a step that fell short (`equations.newton_one`).
+  every step (100 sampled turns, full level, before the start above: 6.2 evaluations per
+  trim, 7.4 without; 200 bench_turning turns now: 3.65 Newton steps a trim, 4.09 without
+  the earth step); a forward-difference JSBSim Jacobian after a step that fell short
+  (`equations.newton_one`).
 - Verification, as straight trims: at the result the settled accelerations must equal the
   turn's to JSBSim's trim tolerances, and airspeed, air-relative flight-path angle, heading,
   sideslip 0, body rates and wind are re-read from JSBSim.
@@ -39,12 +47,13 @@ from ..jsbsim import state as jst
 from ..jsbsim.properties import P, get
 from ..model import atmosphere
 from ..model.airframe import ControlLimits
-from ..model.frames import wrap_angle
+from ..model.dynamics import gravity_mps2
+from ..model.frames import body_to_ned_components, wrap_angle
 from ..model.propulsion import thrust_N
 from . import equations as eq
 from . import turning
 from .jacobian import thrust_slope_N
-from .jsbsim_fast import ROOT_TOL, THRUST_RTOL, WARM_TOL, TimeLimit, check_time, throttle_for
+from .jsbsim_fast import ROOT_TOL, THRUST_RTOL, WARM_TOL, TimeLimit, check_time, earth_residual, throttle_for
 from .spec import TrimResult, TrimSpec
 
 FD_STEP = 1e-7
@@ -144,18 +153,27 @@ def solve(solver, spec: TrimSpec, tolerances) -> TrimResult:
         fp.counts["fd_jacobians"] += 1
         return turning.fd_jacobian(fun, z, f, hi, FD_STEP)
 
+    if fp.rotating_earth and jacobians and np.all(np.isfinite(warm.z[0])):
+        z0 = earth_start(af, spec, z0, jacobians[-1], lo, hi)
     try:
-        # the full level's thrust law is not the in-house one: from the first evaluation (at
-        # the warm start), the throttle at which JSBSim's thrust is the in-house trim's
-        fun(list(z0))
+        # where the thrust laws differ: from the first evaluation (at the start), the
+        # throttle at which JSBSim's thrust is the in-house model's there
+        z0 = [min(max(float(v), a), b) for v, a, b in zip(z0, lo, hi, strict=True)]   # (as newton_one)
+        f0 = fun(z0)
         V = spec.airspeed_mps
         target = float(thrust_N(af, z0[5], V, rho_ih))
         T = frozen.thrust()
+        first = fun
         if abs(T - target) > THRUST_RTOL * max(abs(target), 1.0):
-            z0 = np.array(z0, dtype=float)
-            z0[5] = throttle_for(frozen, target, float(z0[5]), lo[5], hi[5], T,
+            z0[5] = throttle_for(frozen, target, z0[5], lo[5], hi[5], T,
                                  float(thrust_slope_N(af, z0[5], V, rho_ih)))[0]
-        nr = eq.newton_one(fun, model_jac, z0, lo, hi, tol=ROOT_TOL, max_iter=30, fd_jac=fd_jac)
+        else:   # Newton's first evaluation is this one (the FDM holds it, as model_jac needs)
+            def first(z):
+                nonlocal first
+                first = fun
+                return f0 if z == z0 else fun(z)
+        nr = eq.newton_one(lambda z: first(z), model_jac, z0, lo, hi, tol=ROOT_TOL, max_iter=30,
+                           fd_jac=fd_jac)
         z = nr.z[0]
         if ctx["last"] != z.tolist():
             fun(z)
@@ -166,6 +184,21 @@ def solve(solver, spec: TrimSpec, tolerances) -> TrimResult:
         reason = eq.saturation_reason(z, np.array(lo), np.array(hi), turning.UNKNOWNS) or \
             f"no trim found (scaled residual {np.max(np.abs(nr.residual[0])):.2e})"
     return verify(solver, spec, z, t0, reason, tolerances, iterations=int(nr.iterations[0]))
+
+
+def earth_start(af, spec: TrimSpec, z, J, lo, hi) -> list:
+    """Where JSBSim's Newton starts on a rotating Earth: the in-house turn trim z plus the
+    Newton step (through the in-house Jacobian J) that the residual JSBSim's WGS84 Earth adds
+    there asks for (`jsbsim_fast.earth_residual`: J2 gravity, centrifugal term, Coriolis at
+    the turn's ground velocity), clipped to the box: the straight trims' `jsbsim_fast.
+    earth_step` for a turn."""
+    st = turning.turn_state(spec, float(z[0]), float(z[1]))
+    att = (st.phi, st.theta, st.psi)
+    v_ned = body_to_ned_components(st.u, st.v, st.w, *att)
+    r = earth_residual(spec.latitude_deg, spec.longitude_deg, spec.altitude_m, v_ned, att,
+                       float(gravity_mps2(af, spec.altitude_m)))
+    step = eq._newton_step_one(np.asarray(J, dtype=float), r.tolist())
+    return [min(max(float(a) + s, zl), zh) for a, s, zl, zh in zip(z, step, lo, hi, strict=True)]
 
 
 def verify(solver, spec: TrimSpec, z, t0: float, reason: str | None, tolerances, *,
