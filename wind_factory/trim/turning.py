@@ -119,9 +119,12 @@ def turn_state(spec: TrimSpec, alpha: float, phi: float) -> TurnState:
                      adot, bdot)
 
 
-def residual_row(airframe: Airframe, spec: TrimSpec, z, rho_kgpm3: float) -> list:
-    """Scaled body accelerations less the turn's (6) of the in-house model at unknowns z."""
-    st = turn_state(spec, z[0], z[1])
+def residual_row(airframe: Airframe, spec: TrimSpec, z, rho_kgpm3: float,
+                 st: TurnState | None = None) -> list:
+    """Scaled body accelerations less the turn's (6) of the in-house model at unknowns z
+    (``st``: their `turn_state`, where the caller has it)."""
+    if st is None:
+        st = turn_state(spec, z[0], z[1])
     acc = body_accelerations_components(
         airframe, BodyState(st.u, st.v, st.w, st.p, st.q, st.r, st.phi, st.theta, st.psi, spec.altitude_m),
         Controls(z[2], z[3], z[4], z[5]), tuple(spec.wind_ned_mps),
@@ -175,11 +178,21 @@ def solve_row(airframe: Airframe, spec: TrimSpec, rho_kgpm3: float, z0=None, *,
     if z0 is None:
         z0 = initial_guess(airframe, spec, rho_kgpm3)
 
+    # what the Jacobian's forward differences need again (pure functions, so the same values):
+    # the residual at the point Newton is at (its last evaluation), the turn state of the
+    # control columns (those move the controls only)
+    last: dict = {"z": None, "ap": None}
+
     def fun(z):
-        return residual_row(airframe, spec, z, rho_kgpm3)
+        ap = (z[0], z[1])
+        if ap != last["ap"]:
+            last["ap"], last["st"] = ap, turn_state(spec, z[0], z[1])
+        f = residual_row(airframe, spec, z, rho_kgpm3, last["st"])
+        last["z"], last["f"] = list(z), f
+        return f
 
     def jac(z):
-        J = fd_jacobian(fun, z, fun(z), hi)
+        J = fd_jacobian(fun, z, last["f"] if last["z"] == list(z) else fun(z), hi)
         if jacobians is not None:
             jacobians.append(J)
         return J
