@@ -306,6 +306,15 @@ def saturation_reason(z: np.ndarray, lo: np.ndarray, hi: np.ndarray, names, *, r
     return None
 
 
+def unconverged_reason(nr: NewtonResult, lo, hi, names) -> str | None:
+    """Why one spec's Newton (row 0 of ``nr``) did not converge: the bound its solution is
+    held against (`saturation_reason`), else its scaled residual; None when it converged."""
+    if nr.converged[0]:
+        return None
+    return saturation_reason(nr.z[0], np.asarray(lo), np.asarray(hi), names) or \
+        f"no trim found (scaled residual {np.max(np.abs(nr.residual[0])):.2e})"
+
+
 def saturation_reasons(z: np.ndarray, lo: np.ndarray, hi: np.ndarray, names, *,
                        rtol=1e-9) -> list[str | None]:
     """`saturation_reason` of every row of z (n, 6), ``names[i]`` row i's unknowns: the

@@ -338,10 +338,7 @@ def solve(solver: "JSBSimSolver", spec: TrimSpec, sa: eq.SpecArrays, z0: np.ndar
     except TimeLimit:
         return solver._fail(spec, "jsbsim-root", f"time limit {limit:g} s reached", t0)
     z = nr.z[0]
-    reason = None
-    if not nr.converged[0]:
-        reason = eq.saturation_reason(z, lo[0], hi[0], eq.UNKNOWNS[spec.lateral]) or \
-            f"no trim found (scaled residual {np.max(np.abs(nr.residual[0])):.2e})"
+    reason = eq.unconverged_reason(nr, lo[0], hi[0], eq.UNKNOWNS[spec.lateral])
     # the end point from a reset (nothing of the path), the engines in steady state from
     # there; `_verify` settles and checks it
     fz.start(solver._state(spec, vg, z), canonical=False)

@@ -276,10 +276,7 @@ class JSBSimSolver:
         except TimeLimit:
             return self._fail(spec, "jsbsim-root", f"time limit {limit:g} s reached", t0)
         z = nr.z[0]
-        reason = None
-        if not nr.converged[0]:
-            reason = eq.saturation_reason(z, lo[0], hi[0], eq.UNKNOWNS[spec.lateral]) or \
-                f"no trim found (scaled residual {np.max(np.abs(nr.residual[0])):.2e})"
+        reason = eq.unconverged_reason(nr, lo[0], hi[0], eq.UNKNOWNS[spec.lateral])
         # leave the FDM at the solution, then verify like JSBSim's own trim
         self._accelerations(spec, sa, z)
         return self._verify(spec, "jsbsim-root", t0, reason, iterations=int(nr.iterations[0]))
@@ -298,11 +295,7 @@ class JSBSimSolver:
             nr = fast.newton(self.fast_path, spec, batch, i, z0, t0=t0, limit=limit)
         except TimeLimit:
             return self._fail(spec, "jsbsim-root", f"time limit {limit:g} s reached", t0)
-        z = nr.z[0]
-        reason = None
-        if not nr.converged[0]:
-            reason = eq.saturation_reason(z, lo, hi, eq.UNKNOWNS[spec.lateral]) or \
-                f"no trim found (scaled residual {np.max(np.abs(nr.residual[0])):.2e})"
+        reason = eq.unconverged_reason(nr, lo, hi, eq.UNKNOWNS[spec.lateral])
         # the FDM is at the solution: run_ic and one pass there (the last evaluation), from
         # which `_verify` settles to the same fixed point as `evaluate` would
         return self._verify(spec, "jsbsim-root", t0, reason, iterations=int(nr.iterations[0]))

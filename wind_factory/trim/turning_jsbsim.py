@@ -179,10 +179,7 @@ def solve(solver, spec: TrimSpec, tolerances) -> TrimResult:
             fun(z)
     except TimeLimit:
         return solver.failed(spec, "jsbsim-root", f"time limit {limit:g} s reached", t0)
-    reason = None
-    if not nr.converged[0]:
-        reason = eq.saturation_reason(z, np.array(lo), np.array(hi), turning.UNKNOWNS) or \
-            f"no trim found (scaled residual {np.max(np.abs(nr.residual[0])):.2e})"
+    reason = eq.unconverged_reason(nr, lo, hi, turning.UNKNOWNS)
     return verify(solver, spec, z, t0, reason, tolerances, iterations=int(nr.iterations[0]))
 
 
