@@ -7,8 +7,11 @@ other jobs.
 
     python benchmarks/bench_turning.py [--n 500] [--seed 0]
 
-Prints, per solver (in-house root, JSBSim root at the full and the paper level): converged
-fractions, median and mean CPU time per trim, and the ratio turn / straight of the means.
+Prints, per solver (in-house root, JSBSim root at the full and the paper level), timed one
+spec at a time (``solve``) and a block at a time (``solve_many``, as the factory solves a
+batch: the straight JSBSim fast path's warm starts are batched, turns are solved one by one
+inside it): converged fractions, median and mean CPU time per trim, and the ratio turn /
+straight of the means.
 """
 
 import argparse
@@ -35,6 +38,14 @@ def _time(solver, specs):
     return out, times
 
 
+def _time_block(solver, specs):
+    """The block in one ``solve_many`` (as the factory solves a batch): each trim timed as
+    the block's mean."""
+    t0 = time.process_time()
+    out = solver.solve_many(specs)
+    return out, [(time.process_time() - t0) / len(specs)] * len(specs)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=500)
@@ -48,23 +59,22 @@ def main(argv=None):
         solver = make_solver(backend=backend, fidelity=fidelity)
         solver.solve(straight[0])
         solver.solve(turns[0])                      # warm-up (imports, caches)
-        res = {"straight": ([], []), "turn": ([], [])}
-        for b0 in range(0, a.n, BLOCK):
-            for name, specs in (("straight", straight), ("turn", turns)):
-                r, t = _time(solver, specs[b0:b0 + BLOCK])
-                res[name][0].extend(r)
-                res[name][1].extend(t)
-        line = []
-        for name, (r, t) in res.items():
-            t = np.array(t) * 1e3
-            conv = sum(x.converged for x in r) / len(r)
-            line.append(f"{name}: converged {conv:.1%}, median {np.median(t):.3f} ms, "
-                        f"mean {t.mean():.3f} ms")
-        ratio = np.mean(res["turn"][1]) / np.mean(res["straight"][1])
-        if hasattr(solver, "_counts"):
-            line.append(f"counts (both) {solver._counts}")
-        print(f"{backend}/{fidelity} root, n={a.n} each: " + "; ".join(line)
-              + f"; turn/straight (means) {ratio:.2f}")
+        for how, timer in (("one by one (solve)", _time), (f"in solve_many blocks of {BLOCK}", _time_block)):
+            res = {"straight": ([], []), "turn": ([], [])}
+            for b0 in range(0, a.n, BLOCK):
+                for name, specs in (("straight", straight), ("turn", turns)):
+                    r, t = timer(solver, specs[b0:b0 + BLOCK])
+                    res[name][0].extend(r)
+                    res[name][1].extend(t)
+            line = []
+            for name, (r, t) in res.items():
+                t = np.array(t) * 1e3
+                conv = sum(x.converged for x in r) / len(r)
+                line.append(f"{name}: converged {conv:.1%}, median {np.median(t):.3f} ms, "
+                            f"mean {t.mean():.3f} ms")
+            ratio = np.mean(res["turn"][1]) / np.mean(res["straight"][1])
+            print(f"{backend}/{fidelity} root, n={a.n} each, {how}: " + "; ".join(line)
+                  + f"; turn/straight (means) {ratio:.2f}")
 
 
 if __name__ == "__main__":
