@@ -118,22 +118,11 @@ def set_ic(fdm, ic: InitialState, *, canonical: bool = True,
     Frozen(fdm).set_ic(ic, canonical=canonical, params=params)
 
 
-def read_accelerations(fdm) -> np.ndarray:
-    """(udot, vdot, wdot [m/s^2], pdot, qdot, rdot [rad/s^2]), earth-relative, body axes."""
-    return np.array([get(fdm, a) for a in ACCELERATIONS])
-
-
 def evaluate(fdm, state: FrozenState, *, max_passes: int = 40, steady_engines: bool = False,
              engines: list[eng.EngineInfo] | None = None, canonical: bool = True) -> np.ndarray:
     """The six body accelerations at a frozen state (`Frozen.evaluate`)."""
     return Frozen(fdm, engines).evaluate(state, max_passes=max_passes, steady_engines=steady_engines,
                                          canonical=canonical)
-
-
-def settle(fdm, *, max_passes: int = 40) -> int:
-    """run() (integration suspended) until accelerations, alpha-dot and beta-dot repeat
-    exactly; returns the passes made."""
-    return Frozen(fdm).settle(max_passes=max_passes)
 
 
 #: the IC items `Frozen.set_ic` writes, in its order (a zero baseline first, then the case)
