@@ -21,17 +21,23 @@ from wind_factory.trim import make_solver
 REPO = Path(__file__).resolve().parents[1]
 
 
-@pytest.fixture(scope="module")
-def run(tmp_path_factory):
-    root = tmp_path_factory.mktemp("evaluate")
-    specs = sample_specs(SamplingConfig(track_mode="uniform", lateral="crab"), 2, range(1500))
+def crab_trims(*, seed: int, n: int):
+    """In-house (paper level, batched) crab trims of the factory's sampling, samples 0..n-1 of
+    ``seed``, as dataset rows."""
+    specs = sample_specs(SamplingConfig(track_mode="uniform", lateral="crab"), seed, range(n))
     rows = []
     for i, r in enumerate(make_solver(backend="inhouse", method="batched").solve_many(specs)):
         row = r.as_row()
         row.update(sample_id=i, aircraft="maraal", backend="inhouse", fidelity="paper")
         rows.append(row)
+    return ds.frame_from_rows(rows)
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    root = tmp_path_factory.mktemp("evaluate")
     data = root / "trims.parquet"
-    ds.frame_from_rows(rows).write_parquet(data)
+    crab_trims(seed=2, n=1500).write_parquet(data)
     out = root / "run"
     assert train_main(["--data", str(data), "--out", str(out), "--epochs", "2", "--no-progress",
                        "--no-figures", "--inputs", "autopilot", "--noise", "typical",
@@ -173,14 +179,8 @@ def test_held_out_data_scores_every_row(run, tmp_path):
     from cnn.export import load_exported
 
     _, out, _ = run
-    specs = sample_specs(SamplingConfig(track_mode="uniform", lateral="crab"), 3, range(300))
-    rows = []
-    for i, r in enumerate(make_solver(backend="inhouse", method="batched").solve_many(specs)):
-        row = r.as_row()
-        row.update(sample_id=i, aircraft="maraal", backend="inhouse", fidelity="paper")
-        rows.append(row)
     other = tmp_path / "other.parquet"
-    frame = ds.frame_from_rows(rows)
+    frame = crab_trims(seed=3, n=300)
     frame.write_parquet(other)
     rep = tmp_path / "rep"
     assert main(["--data", str(other), "--model", str(out / "model.onnx"), "--noise", "typical",
