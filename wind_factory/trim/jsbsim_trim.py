@@ -46,6 +46,8 @@ from .spec import EngineState, TrimResult, TrimSpec
 JSBSIM_ACC_TOL = np.array([1e-3 * FT_TO_M] * 3 + [1e-4] * 3)
 KINEMATIC_TOL = 1e-7      # V [relative], gamma, track, heading [rad]
 WIND_TOL_MPS = 1e-9
+#: what `turning_jsbsim` verifies a turn with: accelerations, kinematic, wind (a straight trim's)
+_TOLERANCES = (JSBSIM_ACC_TOL, KINEMATIC_TOL, WIND_TOL_MPS)
 
 
 class JSBSimSolver:
@@ -103,10 +105,12 @@ class JSBSimSolver:
         return self.solve_many([spec])[0]
 
     def solve_many(self, specs: Sequence[TrimSpec]) -> list[TrimResult]:
-        if any(s.turning for s in specs):   # turns: `turning_jsbsim`, whatever the method
+        if any(s.turning for s in specs):   # turns: `turning_jsbsim` (a batch), whatever the method
             rest = [s for s in specs if not s.turning]
             straight = iter(self.solve_many(rest) if rest else [])
-            return [self._solve_turn(s) if s.turning else next(straight) for s in specs]
+            turns = iter(turning_jsbsim.solve_many(self, [s for s in specs if s.turning], _TOLERANCES,
+                                                   self._airframe_parameters))
+            return [next(turns) if s.turning else next(straight) for s in specs]
         out = []
         if self.method == "root" and self._fast:
             batch = fast.prepare(self.fast_path, specs)
@@ -123,10 +127,6 @@ class JSBSimSolver:
     def supports_turns(self) -> bool:
         """Whether coordinated turns trim here (`turning_jsbsim`: an in-house model, no engine states)."""
         return self._fast
-
-    def _solve_turn(self, spec: TrimSpec) -> TrimResult:
-        with self._airframe_parameters(spec.params):
-            return turning_jsbsim.solve(self, spec, (JSBSIM_ACC_TOL, KINEMATIC_TOL, WIND_TOL_MPS))
 
     def _airframe_parameters(self, params):
         """A spec's airframe parameters (`TrimSpec.params`) set on the FDM for its trim (every

@@ -30,8 +30,11 @@ Every trim is solved at its own heading; `heading_sensitivity` measures the spre
 docs/turning-trims.md records it.
 
 Solvers. In-house: `equations.newton_one` on Python floats with a forward-difference
-Jacobian (`fd_jacobian`); straight specs keep their analytic-Jacobian path untouched. JSBSim:
-`turning_jsbsim`.
+Jacobian (`fd_jacobian`); straight specs keep their analytic-Jacobian path untouched. The
+same equations for a batch (`TurnArrays`, `turn_states`, `residual_batch`, `solve_rows`:
+numpy, elementwise, so a row's values do not depend on its batch; numpy's transcendental
+functions may differ from ``math``'s in the last bit): the warm starts of the JSBSim turn
+trims (`turning_jsbsim`).
 """
 
 from __future__ import annotations
@@ -44,8 +47,8 @@ import numpy as np
 from ..model import atmosphere
 from ..model.airframe import Airframe, ControlLimits
 from ..model.atmosphere import G0_MPS2
-from ..model.dynamics import BodyState, Controls, body_accelerations_components
-from ..model.frames import ned_to_body_components, wrap_angle
+from ..model.dynamics import AttitudeTrig, BodyState, Controls, body_accelerations_components
+from ..model.frames import dcm_apply, dcm_elements_trig, ned_to_body_components, wrap_angle
 from ..model.propulsion import throttle_for_thrust
 from . import equations as eq
 from .spec import TrimResult, TrimSpec
@@ -198,6 +201,190 @@ def solve_row(airframe: Airframe, spec: TrimSpec, rho_kgpm3: float, z0=None, *,
         return J
 
     return eq.newton_one(fun, jac, z0, lo, hi, tol=tol, reuse_below=1e-4)
+
+
+# -- the same equations for a batch of turn specs (numpy, elementwise) ------------------------
+
+@dataclass(frozen=True)
+class TurnArrays:
+    """A batch of n turn specs as arrays (SI, radians; as `TrimSpec`), the in-house density
+    at their altitudes and the cosine and sine of their headings (computed once)."""
+    airspeed_mps: np.ndarray       # (n,)
+    altitude_m: np.ndarray         # (n,)
+    gamma_air_rad: np.ndarray      # (n,)
+    heading_rad: np.ndarray        # (n,)
+    turn_rate_radps: np.ndarray    # (n,)
+    wind_ned_mps: np.ndarray       # (n, 3)
+    rho_kgpm3: np.ndarray          # (n,)
+    cos_psi: np.ndarray            # (n,)
+    sin_psi: np.ndarray            # (n,)
+
+    @classmethod
+    def from_specs(cls, specs) -> "TurnArrays":
+        def col(name):
+            return np.array([float(getattr(s, name)) for s in specs], dtype=float)
+
+        h, psi = col("altitude_m"), col("heading_rad")
+        wind = np.array([s.wind_ned_mps for s in specs], dtype=float).reshape(len(specs), 3)
+        return cls(col("airspeed_mps"), h, col("gamma_air_rad"), psi, col("turn_rate_radps"), wind,
+                   np.asarray(atmosphere.density_kgpm3(h), dtype=float), np.cos(psi), np.sin(psi))
+
+
+@dataclass(frozen=True)
+class TurnStates:
+    """`TurnState` of n rows as arrays, with the cosines and sines of phi and theta and the
+    elements of C_bn (`frames.dcm_elements_trig`) they were computed with."""
+    phi: np.ndarray
+    theta: np.ndarray
+    psi: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    w: np.ndarray
+    p: np.ndarray
+    q: np.ndarray
+    r: np.ndarray
+    target: tuple           # (udot, vdot, wdot) of the turn; the moments' are 0
+    alphadot: np.ndarray
+    betadot: np.ndarray
+    trig: AttitudeTrig
+
+
+def turn_states(ta: TurnArrays, alpha: np.ndarray, phi: np.ndarray, idx: np.ndarray) -> TurnStates:
+    """`turn_state` of specs ``idx`` of ``ta`` at unknowns (alpha, phi) (arrays), elementwise:
+    a row's values are the same in any batch (numpy's transcendental functions, which may
+    differ from ``math``'s in the last bit)."""
+    V, gam = ta.airspeed_mps[idx], ta.gamma_air_rad[idx]
+    ca, sa, cf, sf = np.cos(alpha), np.sin(alpha), np.cos(phi), np.sin(phi)
+    b = cf * sa       # (`theta_for`)
+    theta = np.arctan2(b, ca) + np.arcsin(np.clip(np.sin(gam) / np.hypot(ca, b), -1.0, 1.0))
+    ct, st = np.cos(theta), np.sin(theta)
+    c = dcm_elements_trig(cf, sf, ct, st, ta.cos_psi[idx], ta.sin_psi[idx])
+    ua, wa = V * ca, V * sa
+    wind = ta.wind_ned_mps[idx]
+    wx, wy, wz = dcm_apply(c, wind[:, 0], wind[:, 1], wind[:, 2])
+    omega = ta.turn_rate_radps[idx]
+    p, q, r = -omega * st, omega * sf * ct, omega * cf * ct     # (`body_rates`)
+    ud, vd, wdd = turn_accelerations(p, q, r, wx, wy, wz)
+    muw = ua * ua + wa * wa      # (`lag_rates` at va = 0: the same numbers)
+    adot = (ua * wdd - wa * ud) / muw
+    bdot = muw * vd / (muw * np.sqrt(muw))
+    return TurnStates(phi, theta, ta.heading_rad[idx], ua + wx, 0.0 + wy, wa + wz, p, q, r, (ud, vd, wdd),
+                      adot, bdot, AttitudeTrig(cf, sf, ct, st, c))
+
+
+def residual_batch(airframe: Airframe, ta: TurnArrays, z: np.ndarray, idx: np.ndarray,
+                   lag_offsets_radps: tuple | None = None) -> np.ndarray:
+    """`residual_row` of rows z (n, 6) of specs ``idx`` of ``ta``, (n, 6), elementwise;
+    ``lag_offsets_radps``: (alpha-dot, beta-dot) added to the turn's in the forces (for
+    `lag_jacobians`)."""
+    s = turn_states(ta, z[:, 0], z[:, 1], idx)
+    wind = ta.wind_ned_mps[idx]
+    adot, bdot = s.alphadot, s.betadot
+    if lag_offsets_radps is not None:
+        adot, bdot = adot + lag_offsets_radps[0], bdot + lag_offsets_radps[1]
+    acc = body_accelerations_components(
+        airframe, BodyState(s.u, s.v, s.w, s.p, s.q, s.r, s.phi, s.theta, s.psi, ta.altitude_m[idx]),
+        Controls(z[:, 2], z[:, 3], z[:, 4], z[:, 5]), (wind[:, 0], wind[:, 1], wind[:, 2]),
+        alphadot_radps=adot, betadot_radps=bdot, rho_kgpm3=ta.rho_kgpm3[idx], trig=s.trig)
+    out = np.empty((len(idx), 6))
+    for k in range(6):
+        out[:, k] = ((acc[k] - s.target[k]) if k < 3 else acc[k]) / _SCALE[k]
+    return out
+
+
+def initial_guesses(airframe: Airframe, ta: TurnArrays) -> np.ndarray:
+    """`initial_guess` of every spec of ``ta`` (n, 6), elementwise."""
+    a, g, m = airframe.aero, airframe.geometry, airframe.mass.m_kg
+    V, gam, rho = ta.airspeed_mps, ta.gamma_air_rad, ta.rho_kgpm3
+    phi = np.arctan(ta.turn_rate_radps * V * np.cos(gam) / G0_MPS2)
+    qS = 0.5 * rho * V * V * g.S_m2
+    W = m * G0_MPS2
+    CLreq = W * np.cos(gam) / (qS * np.cos(phi))
+    det = a.CLalpha * a.Cmde - a.CLde * a.Cmalpha
+    al = ((CLreq - a.CL0) * a.Cmde + a.CLde * a.Cm0) / det
+    de = (-a.Cm0 - a.Cmalpha * al) / a.Cmde
+    D = qS * (a.CD0 + airframe.k_induced * CLreq ** 2)
+    thr = np.clip(throttle_for_thrust(airframe, D + W * np.sin(gam), V, rho), 0.02, 0.98)
+    z = np.stack([al, phi, de, np.zeros_like(al), np.zeros_like(al), thr], -1)
+    return np.where(np.isfinite(z), z, 0.0)
+
+
+def fd_jacobians(airframe: Airframe, ta: TurnArrays, z: np.ndarray, idx: np.ndarray, f: np.ndarray,
+                 step: float = FD_STEP) -> np.ndarray:
+    """`fd_jacobian` of rows z (n, 6) of specs ``idx`` (``f``: their `residual_batch`), every
+    perturbation in one `residual_batch` call: (n, 6, 6)."""
+    _, hi = bounds(airframe.limits)
+    h = np.where(z + step <= np.asarray(hi), step, -step)
+    zp = z[:, None, :] + np.eye(6)[None] * h[:, None, :]
+    fp = residual_batch(airframe, ta, zp.reshape(-1, 6), np.repeat(idx, 6)).reshape(-1, 6, 6)
+    return np.swapaxes((fp - f[:, None, :]) / h[:, :, None], 1, 2)
+
+
+def solve_rows(airframe: Airframe, ta: TurnArrays, z0: np.ndarray | None = None, *, tol: float = TOL,
+               reuse_below: float = 1e-4) -> eq.NewtonResult:
+    """`solve_row` of every spec of ``ta`` at once: `equations.bounded_newton` on
+    `residual_batch` with a forward-difference Jacobian of all the rows' perturbations in one
+    call, computed at every step and kept once the residual is below ``reuse_below`` after a
+    full step (`equations.newton_one`'s rule, row by row). Every value is elementwise and
+    each step one LAPACK solve per row, so a row's result is the same in any batch."""
+    n = ta.airspeed_mps.shape[0]
+    lo_, hi_ = bounds(airframe.limits)
+    lo, hi = np.tile(lo_, (n, 1)), np.tile(hi_, (n, 1))
+    if z0 is None:
+        z0 = initial_guesses(airframe, ta)
+    last_f = np.full((n, 6), np.nan)     # each row's last residual (at the point it is at)
+    evals = np.zeros(n, dtype=int)      # its evaluations since its last Jacobian
+    J = np.zeros((n, 6, 6))
+    has_J = np.zeros(n, dtype=bool)
+
+    def fun(z, idx):
+        f = residual_batch(airframe, ta, z, idx)
+        last_f[idx] = f
+        evals[idx] += 1
+        return f
+
+    def jac(z, idx):
+        f = last_f[idx]
+        rmax = eq._row_max_abs(f)
+        # a Jacobian anew unless there is one, the residual is small and the last step full
+        new = ~(has_J[idx] & (rmax < reuse_below) & (evals[idx] == 1))
+        if new.any():
+            rows = idx[new]
+            J[rows] = fd_jacobians(airframe, ta, z[new], rows, f[new])
+            has_J[rows] = True
+        evals[idx] = 0
+        return J[idx]
+
+    return eq.bounded_newton(fun, z0, lo, hi, tol=tol, jac=jac)
+
+
+def lag_jacobians(airframe: Airframe, ta: TurnArrays, z: np.ndarray, J: np.ndarray, idx: np.ndarray,
+                  f: np.ndarray | None = None, step: float = FD_STEP) -> np.ndarray:
+    """The Jacobians (n, 6, 6) of the residual with alpha-dot and beta-dot taken from the
+    accelerations themselves (JSBSim's, settled: `turning_jsbsim`) from those J of
+    `residual_batch` (alpha-dot and beta-dot of the turn's target), at rows z of specs ``idx``
+    (``f``: their residual, if known). Near a root the settled residual R satisfies
+    R = R_turn + A R, A = (d R / d lag rates) (d lag rates / d R) (6 x 6, rank 2; the lag rates
+    are linear in the accelerations, `lag_rates` at v_air = 0), so its Jacobian is
+    (I - A)^-1 J: A's eigenvalues are the ~1e-2 a frozen pass contracts the lags by, the error
+    of J as a Newton Jacobian of JSBSim's residual (measured 1.2e-2 and 5.5e-3, Maraal, paper
+    level). d R / d lag rates by forward differences; one LAPACK solve per row."""
+    n = len(idx)
+    if f is None:
+        f = residual_batch(airframe, ta, z, idx)
+    zero, h = np.zeros(n), np.full(n, step)
+    fa = residual_batch(airframe, ta, z, idx, (h, zero))
+    fb = residual_batch(airframe, ta, z, idx, (zero, h))
+    F_lag = np.stack([(fa - f) / step, (fb - f) / step], -1)           # (n, 6, 2)
+    V, ca, sa = ta.airspeed_mps[idx], np.cos(z[:, 0]), np.sin(z[:, 0])
+    ua, wa = V * ca, V * sa
+    muw = ua * ua + wa * wa
+    g = _SCALE[0]     # (scaled translational residuals: m/s^2 over g0)
+    L = np.zeros((n, 2, 6))
+    L[:, 0, 0], L[:, 0, 2] = -wa * g / muw, ua * g / muw     # d alpha-dot / d (udot, wdot)
+    L[:, 1, 1] = g / np.sqrt(muw)                            # d beta-dot / d vdot
+    A = F_lag[:, :, 0:1] * L[:, 0:1, :] + F_lag[:, :, 1:2] * L[:, 1:2, :]   # (elementwise, no BLAS)
+    return np.linalg.solve(np.eye(6)[None] - A, J)
 
 
 def solve_inhouse(airframe: Airframe, spec: TrimSpec, method: str, t0: float, now) -> TrimResult:

@@ -10,21 +10,25 @@
   sampled turns: settled residual at the result <= 9.3e-11 m/s^2 with 4 passes, as with
   `Frozen.evaluate`'s run-until-bit-repeat, which takes 7-9 passes and on a few per cent of
   evaluations never repeats and runs to its 40; 1.9e-9 with 3, 1.4e-7 with 2).
-- Warm start: the in-house turn trim (`turning.solve_row`) on the level's thrust law
-  (`jsbsim_fast.warm_airframe`), on JSBSim's rotating Earth plus the Newton step its
-  gravity and Coriolis ask for there (`earth_start`, the straight trims' `jsbsim_fast.
+- Warm start, for a batch of specs at once (`prepare`, as `jsbsim_fast.prepare` for straight
+  trims; `solve` of one spec is a batch of one, so a row is the same bit for bit alone or in
+  any batch): the in-house turn trims (`turning.solve_rows`, vectorised) on the level's
+  thrust law (`jsbsim_fast.warm_airframe`), on JSBSim's rotating Earth plus the Newton step
+  its gravity and Coriolis ask for there (`earth_starts`, the straight trims' `jsbsim_fast.
   earth_step`: 200 bench_turning turns, full level, scaled residual at the start median
   4.0e-4 without it); where the thrust laws still differ its throttle moved to where
   JSBSim's thrust equals the in-house model's (`jsbsim_fast.throttle_for`), else the first
-  evaluation is Newton's first (4.65 evaluations a trim on those 200 turns, 6.09 with
-  neither). Newton Jacobian:
-  the in-house model's forward-difference Jacobian of the warm start's last step, its throttle
-  column rescaled by JSBSim's thrust slope over the in-house one (one `Frozen.thrust_at`
-  probe; the full level's thrust law is not the in-house one), then Broyden's update at
-  every step (100 sampled turns, full level, before the start above: 6.2 evaluations per
-  trim, 7.4 without; 200 bench_turning turns now: 3.65 Newton steps a trim, 4.09 without
-  the earth step); a forward-difference JSBSim Jacobian after a step that fell short
-  (`equations.newton_one`).
+  evaluation is Newton's first.
+- Newton Jacobian: the in-house forward-difference Jacobian at the warm start, made that of
+  the settled residual, whose alpha-dot and beta-dot come from its own accelerations, not
+  the target's (`turning.lag_jacobians`: (I - A)^-1 J, A the lags' feedback, eigenvalues
+  ~1e-2), its throttle column rescaled by JSBSim's thrust slope over the in-house one (one
+  `Frozen.thrust_at` probe; the full level's thrust law is not the in-house one), then
+  Broyden's update at every step; a forward-difference JSBSim Jacobian after a step that
+  fell short (`equations.newton_one`). 200 bench_turning turns, full level: 3.00
+  evaluations a trim (every one 2 Newton steps; scaled residual median 1.8e-5 at the
+  start, 7.4e-10 after one step); 4.08 without the lag correction; 4.65 with the warm-start
+  Newton's last Jacobian (from where its residual was still >= 1e-4) and no correction.
 - Verification, as straight trims: at the result the settled accelerations must equal the
   turn's to JSBSim's trim tolerances, and airspeed, air-relative flight-path angle, heading,
   sideslip 0, body rates and wind are re-read from JSBSim.
@@ -39,13 +43,13 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..jsbsim import fdmexec
 from ..jsbsim import state as jst
 from ..jsbsim.properties import P, get
-from ..model import atmosphere
 from ..model.airframe import ControlLimits
 from ..model.dynamics import gravity_mps2
 from ..model.frames import body_to_ned_components, wrap_angle
@@ -84,32 +88,98 @@ def start_values(spec: TrimSpec, z, limits) -> tuple:
             (float(z[2]) / limits[0], float(z[3]) / limits[1], float(z[4]) / limits[2]), float(z[5]), st)
 
 
+@dataclass
+class TurnBatch:
+    """What the JSBSim Newton of each turn of a batch starts from (`prepare`), per spec: the
+    in-house density, the warm start (the in-house turn trim, converged or not), where the
+    Newton starts (the warm start, or the turn's guess where that is not finite, plus
+    `earth_starts`' step), the warm start's last Jacobian (None: it computed none); and the
+    CPU-side seconds of the batch per spec (a result's solve time includes its share)."""
+    rho_kgpm3: list
+    warm: list
+    start: list
+    jacobians: list
+    seconds_each: float
+
+
+def prepare(fp, specs) -> TurnBatch:
+    """The warm starts of turn specs, all at once (as `jsbsim_fast.prepare` does for straight
+    ones): `turning.solve_rows` (the batched in-house turn trim, to WARM_TOL) on the level's
+    thrust law (``fp.airframe``, `jsbsim_fast.warm_airframe`), then where JSBSim flies its
+    rotating Earth `earth_starts`. Every value is elementwise (one LAPACK solve per row), so
+    a spec's row is the same in any batch (tests/test_trim_turning_batch.py)."""
+    t0 = time.perf_counter()
+    af = fp.airframe
+    ta = turning.TurnArrays.from_specs(specs)
+    guess = turning.initial_guesses(af, ta)
+    warm = turning.solve_rows(af, ta, guess, tol=WARM_TOL).z
+    finite = np.all(np.isfinite(warm), axis=1)
+    start = np.where(finite[:, None], warm, guess)
+    rows = np.nonzero(finite)[0]
+    jacobians: list = [None] * len(specs)
+    if rows.size:
+        # the in-house Jacobian at the warm start (the Newton's last one is from where the
+        # residual was still >= 1e-4: ~1e-3 off)
+        J = turning.fd_jacobians(af, ta, warm[rows], rows, turning.residual_batch(af, ta, warm[rows], rows))
+        if fp.rotating_earth:
+            lo, hi = turning.bounds(ControlLimits(*fp.limits))
+            start[rows] = earth_starts(af, ta, specs, warm[rows], J, rows, lo, hi)
+        # the Newton Jacobians of JSBSim's residual, its lags from its accelerations
+        for i, Ji in zip(rows.tolist(), turning.lag_jacobians(af, ta, warm[rows], J, rows), strict=True):
+            jacobians[i] = Ji
+    return TurnBatch(ta.rho_kgpm3.tolist(), warm.tolist(), start.tolist(), jacobians,
+                     (time.perf_counter() - t0) / max(len(specs), 1))
+
+
 def solve(solver, spec: TrimSpec, tolerances) -> TrimResult:
     """One turn trim on ``solver`` (a `jsbsim_trim.JSBSimSolver`), verified with
-    ``tolerances`` (accelerations (6), kinematic, wind: those of straight trims)."""
-    t0 = time.perf_counter()
-    limit = solver.time_limit_s
+    ``tolerances`` (accelerations (6), kinematic, wind: those of straight trims): `solve_many`
+    of the one spec (the same code as in any batch)."""
+    return solve_many(solver, [spec], tolerances)[0]
+
+
+def solve_many(solver, specs, tolerances, parameters=None) -> list[TrimResult]:
+    """The turn trims of ``specs`` (`prepare` for all, then each on JSBSim in turn);
+    ``parameters(params)``: the context that sets a spec's airframe parameters on the FDM
+    for its trim (`JSBSimSolver._airframe_parameters`), if any."""
     fp = solver.fast_path   # the solver's public interface to its root-finders
+    if fp is None or fp.airframe is None or solver.steady_engines:
+        t0 = time.perf_counter()
+        return [solver.failed(s, "jsbsim-root", "coordinated turns need an airframe with an in-house model "
+                              "and no engine states (the warm start and Newton Jacobian)", t0) for s in specs]
+    batch = prepare(fp, specs)
+    out = []
+    for i, s in enumerate(specs):
+        if parameters is None:
+            out.append(solve_prepared(solver, s, batch, i, tolerances))
+        else:
+            with parameters(s.params):
+                out.append(solve_prepared(solver, s, batch, i, tolerances))
+    return out
+
+
+def solve_prepared(solver, spec: TrimSpec, batch: TurnBatch, i: int, tolerances) -> TrimResult:
+    """Turn ``i`` of ``batch`` (`prepare`) on JSBSim: Newton from its start, then `verify`."""
+    t0 = time.perf_counter() - batch.seconds_each
+    limit = solver.time_limit_s
+    fp = solver.fast_path
     af = fp.airframe
-    if af is None or solver.steady_engines:
-        return solver.failed(spec, "jsbsim-root", "coordinated turns need an airframe with an in-house "
-                            "model and no engine states (the warm start and Newton Jacobian)", t0)
     lo, hi = turning.bounds(ControlLimits(*solver.limits))
-    rho_ih = float(atmosphere.density_kgpm3(spec.altitude_m))
-    jacobians: list = []
-    warm = turning.solve_row(af, spec, rho_ih, tol=WARM_TOL, jacobians=jacobians)
-    z0 = warm.z[0] if np.all(np.isfinite(warm.z[0])) else np.array(turning.initial_guess(af, spec, rho_ih))
+    rho_ih = batch.rho_kgpm3[i]
+    J_warm, thr_warm = batch.jacobians[i], batch.warm[i][5]
+    z0 = batch.start[i]
     frozen, scale = fp.frozen, _INV_SCALE
     ctx: dict = {"last": None}
     fp.counts["trims"] += 1
 
     fdm, lim = frozen.fdm, solver.limits
     wind, params = spec.wind_ned_mps, spec.params
+    values = _values(spec, lim)
 
     def fun(z):
         check_time(t0, limit)
         fp.counts["evaluations"] += 1
-        head, uvw, pqr, surfaces, throttle, st = start_values(spec, z, lim)
+        head, uvw, pqr, surfaces, throttle, target = values(z)
         # the first evaluation from the canonical IC, then this trim's own: the result
         # depends on the spec alone
         frozen.start_values(head, uvw, pqr, surfaces, throttle, wind, params, canonical=ctx["last"] is None)
@@ -123,7 +193,7 @@ def solve(solver, spec: TrimSpec, tolerances) -> TrimResult:
             fdm.set_trim_status(False)
             fdm.resume_integration()
         ctx["last"] = list(z)
-        ctx["f"] = [(a - t) * k for a, t, k in zip(acc, st.target, scale, strict=True)]
+        ctx["f"] = [(a - t) * k for a, t, k in zip(acc, target, scale, strict=True)]
         return ctx["f"]
 
     def model_jac(z):
@@ -131,8 +201,8 @@ def solve(solver, spec: TrimSpec, tolerances) -> TrimResult:
             rho = frozen.get(P.rho)
             T0 = frozen.thrust()
             k_jsb = (frozen.thrust_at(z[5] + THROTTLE_PROBE) - T0) / THROTTLE_PROBE
-            if jacobians:   # the warm start's last (the in-house density is 1e-8 off JSBSim's)
-                J, thr = np.array(jacobians[-1]), float(warm.z[0][5])
+            if J_warm is not None:   # the warm start's last (the in-house density is 1e-8 off JSBSim's)
+                J, thr = np.array(J_warm), float(thr_warm)
             else:
                 f_ih = lambda zz: turning.residual_row(af, spec, zz, rho)  # noqa: E731
                 J, thr = turning.fd_jacobian(f_ih, list(z), f_ih(list(z)), hi), z[5]
@@ -153,8 +223,6 @@ def solve(solver, spec: TrimSpec, tolerances) -> TrimResult:
         fp.counts["fd_jacobians"] += 1
         return turning.fd_jacobian(fun, z, f, hi, FD_STEP)
 
-    if fp.rotating_earth and jacobians and np.all(np.isfinite(warm.z[0])):
-        z0 = earth_start(af, spec, z0, jacobians[-1], lo, hi)
     try:
         # where the thrust laws differ: from the first evaluation (at the start), the
         # throttle at which JSBSim's thrust is the in-house model's there
@@ -183,19 +251,54 @@ def solve(solver, spec: TrimSpec, tolerances) -> TrimResult:
     return verify(solver, spec, z, t0, reason, tolerances, iterations=int(nr.iterations[0]))
 
 
-def earth_start(af, spec: TrimSpec, z, J, lo, hi) -> list:
-    """Where JSBSim's Newton starts on a rotating Earth: the in-house turn trim z plus the
-    Newton step (through the in-house Jacobian J) that the residual JSBSim's WGS84 Earth adds
-    there asks for (`jsbsim_fast.earth_residual`: J2 gravity, centrifugal term, Coriolis at
-    the turn's ground velocity), clipped to the box: the straight trims' `jsbsim_fast.
-    earth_step` for a turn."""
-    st = turning.turn_state(spec, float(z[0]), float(z[1]))
+def _values(spec: TrimSpec, limits):
+    """`start_values` of ``spec`` as a function of z, with the target accelerations (6) in
+    place of the `turning.TurnState`: the same operations on the same values (`turning.
+    turn_state`'s), what depends on the spec alone computed once."""
+    V, psi, omega, lim0, lim1, lim2 = spec.airspeed_mps, spec.heading_rad, spec.turn_rate_radps, *limits
+    cs, ss, sg = math.cos(psi), math.sin(psi), math.sin(spec.gamma_air_rad)
+    wn, we, wd = spec.wind_ned_mps
+    lat, lon, h = spec.latitude_deg, spec.longitude_deg, spec.altitude_m
+    cos, sin, atan2, asin, hypot = math.cos, math.sin, math.atan2, math.asin, math.hypot
+
+    def values(z):
+        alpha, phi = float(z[0]), float(z[1])
+        ca, sa = cos(alpha), sin(alpha)
+        cf, sf = cos(phi), sin(phi)
+        b = cf * sa
+        theta = atan2(b, ca) + asin(max(-1.0, min(1.0, sg / hypot(ca, b))))     # (`turning.theta_for`)
+        ct, st = cos(theta), sin(theta)
+        # (`frames.dcm_elements_trig` and `dcm_apply`: the wind in body axes)
+        sfst = sf * st
+        cfst = cf * st
+        wx = ct * cs * wn + ct * ss * we + -st * wd
+        wy = (sfst * cs - cf * ss) * wn + (sfst * ss + cf * cs) * we + sf * ct * wd
+        wz = (cfst * cs + sf * ss) * wn + (cfst * ss - sf * cs) * we + cf * ct * wd
+        p, q, r = -omega * st, omega * sf * ct, omega * cf * ct     # (`turning.body_rates`)
+        target = (-(q * wz - r * wy), -(r * wx - p * wz), -(p * wy - q * wx), 0.0, 0.0, 0.0)
+        return ((lat, lon, h, phi, theta, psi), (V * ca + wx, 0.0 + wy, V * sa + wz), (p, q, r),
+                (float(z[2]) / lim0, float(z[3]) / lim1, float(z[4]) / lim2), float(z[5]), target)
+
+    return values
+
+
+def earth_starts(af, ta: turning.TurnArrays, specs, z: np.ndarray, J: np.ndarray, rows: np.ndarray, lo,
+                 hi) -> np.ndarray:
+    """Where JSBSim's Newton starts on a rotating Earth, for specs ``rows`` of ``ta``: their
+    in-house turn trims z (len(rows), 6) plus the Newton step (through their in-house
+    Jacobians J) that the residual JSBSim's WGS84 Earth adds there asks for (`jsbsim_fast.
+    earth_residual`: J2 gravity, centrifugal term, Coriolis at the turn's ground velocity),
+    clipped to the box [lo, hi]: the straight trims' `jsbsim_fast.earth_step` for a turn.
+    Elementwise, one LAPACK solve per row (`equations._newton_step_one`)."""
+    st = turning.turn_states(ta, z[:, 0], z[:, 1], rows)
     att = (st.phi, st.theta, st.psi)
-    v_ned = body_to_ned_components(st.u, st.v, st.w, *att)
-    r = earth_residual(spec.latitude_deg, spec.longitude_deg, spec.altitude_m, v_ned, att,
-                       float(gravity_mps2(af, spec.altitude_m)))
-    step = eq._newton_step_one(np.asarray(J, dtype=float), r.tolist())
-    return [min(max(float(a) + s, zl), zh) for a, s, zl, zh in zip(z, step, lo, hi, strict=True)]
+    lat = np.array([specs[i].latitude_deg for i in rows.tolist()], dtype=float)
+    lon = np.array([specs[i].longitude_deg for i in rows.tolist()], dtype=float)
+    alt = ta.altitude_m[rows]
+    r = earth_residual(lat, lon, alt, body_to_ned_components(st.u, st.v, st.w, *att), att,
+                       np.asarray(gravity_mps2(af, alt), dtype=float))
+    step = np.array([eq._newton_step_one(Ji, ri) for Ji, ri in zip(J, r.tolist(), strict=True)])
+    return np.clip(z + step, lo, hi)
 
 
 def verify(solver, spec: TrimSpec, z, t0: float, reason: str | None, tolerances, *,
