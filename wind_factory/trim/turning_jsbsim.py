@@ -25,8 +25,9 @@
   ~1e-2), its throttle column rescaled by JSBSim's thrust slope over the in-house one (one
   `Frozen.thrust_at` probe; the full level's thrust law is not the in-house one), then
   Broyden's update at every step; a forward-difference JSBSim Jacobian after a step that
-  fell short (`equations.newton_one`). 200 bench_turning turns, full level: 3.00
-  evaluations a trim (every one 2 Newton steps; scaled residual median 1.8e-5 at the
+  fell short (`equations.newton_one`); one step more where a converged residual is still
+  above POLISH_ABOVE. 200 bench_turning turns, full level: 3.02
+  evaluations a trim (2 Newton steps, 1 turn 3; scaled residual median 1.8e-5 at the
   start, 7.4e-10 after one step); 4.08 without the lag correction; 4.65 with the warm-start
   Newton's last Jacobian (from where its residual was still >= 1e-4) and no correction.
 - Verification, as straight trims: at the result the settled accelerations must equal the
@@ -64,6 +65,12 @@ FD_STEP = 1e-7
 #: frozen passes per residual evaluation after run_ic (see the module docstring)
 PASSES = 4
 THROTTLE_PROBE = 1e-4      # throttle step of the thrust-slope probe
+#: a converged turn whose scaled residual is still above this takes one Newton step more:
+#: ROOT_TOL (1e-11) leaves ~1e-11 rad in the bank, 2e-8 of a bank of 3.5e-4 rad (a turn rate
+#: near 0), between two Newton paths to the same root; one step more puts it at the round-off
+#: floor (~1e-14). Measured: 13 of 1,000 bench_turning turns take it, 1 of the 1,000 of
+#: ``build_dataset.py --samples 1000 --lateral coordinated`` (whose bank moved by 1.9e-8 without)
+POLISH_ABOVE = 1e-12
 _INV_SCALE = [1.0 / float(k) for k in eq.RESIDUAL_SCALE]
 
 
@@ -242,13 +249,22 @@ def solve_prepared(solver, spec: TrimSpec, batch: TurnBatch, i: int, tolerances)
                 return f0 if z == z0 else fun(z)
         nr = eq.newton_one(lambda z: first(z), model_jac, z0, lo, hi, tol=ROOT_TOL, max_iter=30,
                            fd_jac=fd_jac)
-        z = nr.z[0]
-        if ctx["last"] != z.tolist():
+        z, iterations = nr.z[0].tolist(), int(nr.iterations[0])
+        if ctx["last"] != z:
             fun(z)
+        if nr.converged[0] and max(map(abs, ctx["f"])) > POLISH_ABOVE:
+            # one Newton step more (kept where it lowers the residual)
+            f = ctx["f"]
+            step = eq._newton_step_one(model_jac(z), f)
+            z2 = [min(max(a + d, zl), zh) for a, d, zl, zh in zip(z, step, lo, hi, strict=True)]
+            if max(map(abs, fun(z2))) < max(map(abs, f)):
+                z, iterations = z2, iterations + 1
+            else:
+                fun(z)
     except TimeLimit:
         return solver.failed(spec, "jsbsim-root", f"time limit {limit:g} s reached", t0)
     reason = eq.unconverged_reason(nr, lo, hi, turning.UNKNOWNS)
-    return verify(solver, spec, z, t0, reason, tolerances, iterations=int(nr.iterations[0]))
+    return verify(solver, spec, z, t0, reason, tolerances, iterations=iterations)
 
 
 def _values(spec: TrimSpec, limits):
