@@ -9,12 +9,14 @@ independent references.
   (`turning.solve_row`, Python floats, `equations.newton_one`, written separately): the same
   unknowns to 1e-12 relative (the two libraries' transcendental functions may differ in the
   last bit, which Newton passes on: measured 7e-15) and the same iterations.
-- The Newton Jacobian of JSBSim's residual (`turning.lag_jacobians`: the in-house Jacobian
+- The Newton Jacobian of JSBSim's residual (`turning.newton_jacobians`: the in-house Jacobian
   with alpha-dot and beta-dot fed back from the accelerations) is JSBSim's own, forward
   differences of the 4-pass residual at the paper level (the in-house model's physics), at
   a converged turn: every column to 1e-6 relative (measured 1.6e-7 on the bank column,
   <= 3e-9 on the others; forward differences of 1e-7 carry ~1e-7 of truncation). Without
   the feedback the alpha column is off by > 1e-2 (measured 0.16): the check can fail.
+- The inner loop's turn state and target (`turning_jsbsim._values`, floats) are
+  `turning.turn_state`'s bit for bit (30 sampled specs at random unknowns).
 - With that Jacobian a turn takes <= 3.5 JSBSim evaluations on average (20 sampled turns,
   full level; measured 3.00 on 200, 4.65 before issue 23's batching).
 
@@ -130,8 +132,8 @@ def test_lag_fed_back_jacobian_is_jsbsims(paper):
     rho = paper.fast_path.frozen.get(P.rho)
     ta = dataclasses.replace(ta, rho_kgpm3=np.array([rho]))    # JSBSim's density (1e-8 off US76)
     idx = np.array([0])
-    J = turning.fd_jacobians(af, ta, z[None], idx, turning.residual_batch(af, ta, z[None], idx))
-    J_lag = turning.lag_jacobians(af, ta, z[None], J, idx)[0]
+    J, J_lag = turning.newton_jacobians(af, ta, z[None], idx, turning.residual_batch(af, ta, z[None], idx))
+    J_lag = J_lag[0]
 
     def column_error(Jm):
         return np.linalg.norm(Jm - J_jsb, axis=0) / np.linalg.norm(J_jsb, axis=0)
@@ -148,3 +150,19 @@ def test_turns_take_about_as_many_jsbsim_evaluations_as_straight_trims(full):
     evaluations = full.fast_path.counts["evaluations"] - before["evaluations"]
     assert trims == 20 and all(r.converged for r in res)
     assert evaluations / trims <= 3.5
+
+
+def test_the_jsbsim_loops_turn_values_are_turn_states():
+    """`turning_jsbsim._values` (the inner loop's state and target, written out on floats with
+    what depends on the spec alone computed once) is `turning.turn_state` bit for bit."""
+    specs = sample_specs(TURNS, 7, range(30))
+    rng = np.random.default_rng(7)
+    limits = (0.4, 0.35, 0.3)
+    for s in specs:
+        z = [float(rng.uniform(-0.2, 0.3)), float(rng.uniform(-1.0, 1.0)),
+             *rng.uniform(-0.3, 0.3, 3).tolist(), float(rng.uniform(0, 1))]
+        head, uvw, pqr, surfaces, throttle, target = turning_jsbsim._values(s, limits)(z)
+        st = turning.turn_state(s, z[0], z[1])
+        assert head == (s.latitude_deg, s.longitude_deg, s.altitude_m, st.phi, st.theta, st.psi)
+        assert uvw == (st.u, st.v, st.w) and pqr == (st.p, st.q, st.r) and target == st.target
+        assert surfaces == tuple(a / b for a, b in zip(z[2:5], limits, strict=True)) and throttle == z[5]

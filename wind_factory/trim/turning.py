@@ -276,7 +276,7 @@ def residual_batch(airframe: Airframe, ta: TurnArrays, z: np.ndarray, idx: np.nd
                    lag_offsets_radps: tuple | None = None) -> np.ndarray:
     """`residual_row` of rows z (n, 6) of specs ``idx`` of ``ta``, (n, 6), elementwise;
     ``lag_offsets_radps``: (alpha-dot, beta-dot) added to the turn's in the forces (for
-    `lag_jacobians`)."""
+    `newton_jacobians`)."""
     s = turn_states(ta, z[:, 0], z[:, 1], idx)
     wind = ta.wind_ned_mps[idx]
     adot, bdot = s.alphadot, s.betadot
@@ -358,24 +358,28 @@ def solve_rows(airframe: Airframe, ta: TurnArrays, z0: np.ndarray | None = None,
     return eq.bounded_newton(fun, z0, lo, hi, tol=tol, jac=jac)
 
 
-def lag_jacobians(airframe: Airframe, ta: TurnArrays, z: np.ndarray, J: np.ndarray, idx: np.ndarray,
-                  f: np.ndarray | None = None, step: float = FD_STEP) -> np.ndarray:
-    """The Jacobians (n, 6, 6) of the residual with alpha-dot and beta-dot taken from the
-    accelerations themselves (JSBSim's, settled: `turning_jsbsim`) from those J of
-    `residual_batch` (alpha-dot and beta-dot of the turn's target), at rows z of specs ``idx``
-    (``f``: their residual, if known). Near a root the settled residual R satisfies
-    R = R_turn + A R, A = (d R / d lag rates) (d lag rates / d R) (6 x 6, rank 2; the lag rates
-    are linear in the accelerations, `lag_rates` at v_air = 0), so its Jacobian is
-    (I - A)^-1 J: A's eigenvalues are the ~1e-2 a frozen pass contracts the lags by, the error
-    of J as a Newton Jacobian of JSBSim's residual (measured 1.2e-2 and 5.5e-3, Maraal, paper
-    level). d R / d lag rates by forward differences; one LAPACK solve per row."""
+def newton_jacobians(airframe: Airframe, ta: TurnArrays, z: np.ndarray, idx: np.ndarray, f: np.ndarray,
+                     step: float = FD_STEP) -> tuple[np.ndarray, np.ndarray]:
+    """(J, J_settled) (n, 6, 6) at rows z of specs ``idx`` (``f``: their `residual_batch`): J
+    `fd_jacobians`' (bit for bit), and the Jacobian of the residual whose alpha-dot and beta-dot
+    come from its own accelerations (JSBSim's, settled: `turning_jsbsim`) rather than the
+    turn's target. Near a root that residual R satisfies R = R_turn + A R, A = (d R / d lag
+    rates) (d lag rates / d R) (6 x 6, rank 2; the lag rates are linear in the accelerations,
+    `lag_rates` at v_air = 0), so its Jacobian is (I - A)^-1 J: A's eigenvalues are the ~1e-2
+    a frozen pass contracts the lags by, the error of J as a Newton Jacobian of JSBSim's
+    residual (measured 1.2e-2 and 5.5e-3, Maraal, paper level). The six perturbations of z
+    and the two of the lag rates (d R / d lag rates, forward differences) in one
+    `residual_batch` call; one LAPACK solve per row."""
     n = len(idx)
-    if f is None:
-        f = residual_batch(airframe, ta, z, idx)
-    zero, h = np.zeros(n), np.full(n, step)
-    fa = residual_batch(airframe, ta, z, idx, (h, zero))
-    fb = residual_batch(airframe, ta, z, idx, (zero, h))
-    F_lag = np.stack([(fa - f) / step, (fb - f) / step], -1)           # (n, 6, 2)
+    _, hi = bounds(airframe.limits)
+    h = np.where(z + step <= np.asarray(hi), step, -step)
+    zp = np.concatenate([z[:, None, :] + np.eye(6)[None] * h[:, None, :], np.repeat(z[:, None, :], 2, 1)], 1)
+    lag = np.zeros((n, 8, 2))
+    lag[:, 6, 0] = lag[:, 7, 1] = step
+    fp = residual_batch(airframe, ta, zp.reshape(-1, 6), np.repeat(idx, 8),
+                        (lag[:, :, 0].ravel(), lag[:, :, 1].ravel())).reshape(n, 8, 6)
+    J = np.swapaxes((fp[:, :6] - f[:, None, :]) / h[:, :, None], 1, 2)
+    F_lag = np.stack([(fp[:, 6] - f) / step, (fp[:, 7] - f) / step], -1)        # (n, 6, 2)
     V, ca, sa = ta.airspeed_mps[idx], np.cos(z[:, 0]), np.sin(z[:, 0])
     ua, wa = V * ca, V * sa
     muw = ua * ua + wa * wa
@@ -384,7 +388,7 @@ def lag_jacobians(airframe: Airframe, ta: TurnArrays, z: np.ndarray, J: np.ndarr
     L[:, 0, 0], L[:, 0, 2] = -wa * g / muw, ua * g / muw     # d alpha-dot / d (udot, wdot)
     L[:, 1, 1] = g / np.sqrt(muw)                            # d beta-dot / d vdot
     A = F_lag[:, :, 0:1] * L[:, 0:1, :] + F_lag[:, :, 1:2] * L[:, 1:2, :]   # (elementwise, no BLAS)
-    return np.linalg.solve(np.eye(6)[None] - A, J)
+    return J, np.linalg.solve(np.eye(6)[None] - A, J)
 
 
 def solve_inhouse(airframe: Airframe, spec: TrimSpec, method: str, t0: float, now) -> TrimResult:

@@ -21,13 +21,13 @@
   evaluation is Newton's first.
 - Newton Jacobian: the in-house forward-difference Jacobian at the warm start, made that of
   the settled residual, whose alpha-dot and beta-dot come from its own accelerations, not
-  the target's (`turning.lag_jacobians`: (I - A)^-1 J, A the lags' feedback, eigenvalues
+  the target's (`turning.newton_jacobians`: (I - A)^-1 J, A the lags' feedback, eigenvalues
   ~1e-2), its throttle column rescaled by JSBSim's thrust slope over the in-house one (one
   `Frozen.thrust_at` probe; the full level's thrust law is not the in-house one), then
   Broyden's update at every step; a forward-difference JSBSim Jacobian after a step that
   fell short (`equations.newton_one`); one step more where a converged residual is still
   above POLISH_ABOVE. 200 bench_turning turns, full level: 3.02
-  evaluations a trim (2 Newton steps, 1 turn 3; scaled residual median 1.8e-5 at the
+  evaluations a trim (2 Newton steps, a few turns 3; scaled residual median 1.8e-5 at the
   start, 7.4e-10 after one step); 4.08 without the lag correction; 4.65 with the warm-start
   Newton's last Jacobian (from where its residual was still >= 1e-4) and no correction.
 - Verification, as straight trims: at the result the settled accelerations must equal the
@@ -44,13 +44,14 @@ from __future__ import annotations
 
 import math
 import time
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..jsbsim import fdmexec
 from ..jsbsim import state as jst
-from ..jsbsim.properties import P, get
+from ..jsbsim.properties import P
 from ..model.airframe import ControlLimits
 from ..model.dynamics import gravity_mps2
 from ..model.frames import body_to_ned_components, wrap_angle
@@ -119,20 +120,20 @@ def prepare(fp, specs) -> TurnBatch:
     af = fp.airframe
     ta = turning.TurnArrays.from_specs(specs)
     guess = turning.initial_guesses(af, ta)
-    warm = turning.solve_rows(af, ta, guess, tol=WARM_TOL).z
+    nr = turning.solve_rows(af, ta, guess, tol=WARM_TOL)
+    warm = nr.z       # (and nr.residual its residual: the last evaluated)
     finite = np.all(np.isfinite(warm), axis=1)
     start = np.where(finite[:, None], warm, guess)
     rows = np.nonzero(finite)[0]
     jacobians: list = [None] * len(specs)
     if rows.size:
         # the in-house Jacobian at the warm start (the Newton's last one is from where the
-        # residual was still >= 1e-4: ~1e-3 off)
-        J = turning.fd_jacobians(af, ta, warm[rows], rows, turning.residual_batch(af, ta, warm[rows], rows))
+        # residual was still >= 1e-4: ~1e-3 off), and that of JSBSim's settled residual
+        J, J_settled = turning.newton_jacobians(af, ta, warm[rows], rows, nr.residual[rows])
         if fp.rotating_earth:
             lo, hi = turning.bounds(ControlLimits(*fp.limits))
             start[rows] = earth_starts(af, ta, specs, warm[rows], J, rows, lo, hi)
-        # the Newton Jacobians of JSBSim's residual, its lags from its accelerations
-        for i, Ji in zip(rows.tolist(), turning.lag_jacobians(af, ta, warm[rows], J, rows), strict=True):
+        for i, Ji in zip(rows.tolist(), J_settled, strict=True):
             jacobians[i] = Ji
     return TurnBatch(ta.rho_kgpm3.tolist(), warm.tolist(), start.tolist(), jacobians,
                      (time.perf_counter() - t0) / max(len(specs), 1))
@@ -305,7 +306,7 @@ def earth_starts(af, ta: turning.TurnArrays, specs, z: np.ndarray, J: np.ndarray
     Jacobians J) that the residual JSBSim's WGS84 Earth adds there asks for (`jsbsim_fast.
     earth_residual`: J2 gravity, centrifugal term, Coriolis at the turn's ground velocity),
     clipped to the box [lo, hi]: the straight trims' `jsbsim_fast.earth_step` for a turn.
-    Elementwise, one LAPACK solve per row (`equations._newton_step_one`)."""
+    Elementwise, one LAPACK solve per row (`equations._newton_steps`)."""
     st = turning.turn_states(ta, z[:, 0], z[:, 1], rows)
     att = (st.phi, st.theta, st.psi)
     lat = np.array([specs[i].latitude_deg for i in rows.tolist()], dtype=float)
@@ -313,8 +314,22 @@ def earth_starts(af, ta: turning.TurnArrays, specs, z: np.ndarray, J: np.ndarray
     alt = ta.altitude_m[rows]
     r = earth_residual(lat, lon, alt, body_to_ned_components(st.u, st.v, st.w, *att), att,
                        np.asarray(gravity_mps2(af, alt), dtype=float))
-    step = np.array([eq._newton_step_one(Ji, ri) for Ji, ri in zip(J, r.tolist(), strict=True)])
-    return np.clip(z + step, lo, hi)
+    return np.clip(z + eq._newton_steps(J, r), lo, hi)
+
+
+#: what `verify` reads, in its unpacking order
+_VERIFY_READS = (P.vt, P.psi, P.beta, P.vn, P.ve, P.vd, P.wind_n_total, P.wind_e_total, P.wind_d_total, P.p,
+                 P.q, P.r, P.alpha_min, P.alpha, P.alpha_max, P.throttle_pos, P.theta, P.phi, P.u, P.v, P.w)
+_READERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _reads(frozen) -> list[float]:
+    """`_VERIFY_READS` in SI through the FDM's property nodes, looked up once per `Frozen`
+    (`Frozen.reader`: the values `properties.get` reads by name)."""
+    readers = _READERS.get(frozen)
+    if readers is None:
+        readers = _READERS[frozen] = [frozen.reader(p) for p in _VERIFY_READS]
+    return [g() * f for g, f in readers]
 
 
 def verify(solver, spec: TrimSpec, z, t0: float, reason: str | None, tolerances, *,
@@ -323,19 +338,18 @@ def verify(solver, spec: TrimSpec, z, t0: float, reason: str | None, tolerances,
     settled accelerations less the turn's within JSBSim's trim tolerances, and airspeed,
     air-relative flight-path angle, heading, sideslip, body rates and wind as asked."""
     acc_tol, KINEMATIC_TOL, WIND_TOL_MPS = tolerances
-    fdm = solver.fdm
-    g = lambda p: get(fdm, p)  # noqa: E731
+    fdm, frozen = solver.fdm, solver.fast_path.frozen
     with fdmexec.suspended(fdm):
-        solver.fast_path.frozen.settle()
-        acc = solver.fast_path.frozen.read_accelerations()
-    st = turning.turn_state(spec, float(z[0]), float(z[1]))
-    res = [a - t for a, t in zip(acc, st.target, strict=True)]
-    V, psi, beta = g(P.vt), g(P.psi), g(P.beta)
-    vn, ve, vd = g(P.vn), g(P.ve), g(P.vd)
-    wind = (g(P.wind_n_total), g(P.wind_e_total), g(P.wind_d_total))
+        frozen.settle()
+        acc = frozen.read_accelerations()
+    _, _, pqr, _, _, target = _values(spec, solver.limits)(z)   # (`turning.turn_state`'s)
+    res = [a - t for a, t in zip(acc, target, strict=True)]
+    (V, psi, beta, vn, ve, vd, w_n, w_e, w_d, p, q, r, alpha_min, alpha, alpha_max, throttle, theta, phi,
+     u_b, v_b, w_b) = _reads(frozen)
+    wind = (w_n, w_e, w_d)
     an, ae, ad = vn - wind[0], ve - wind[1], vd - wind[2]
     gamma_air = math.atan2(-ad, math.hypot(an, ae))
-    rates = (g(P.p), g(P.q), g(P.r))
+    rates = (p, q, r)
     if reason is None:
         checks = [
             (abs(V - spec.airspeed_mps) <= KINEMATIC_TOL * spec.airspeed_mps,
@@ -346,21 +360,21 @@ def verify(solver, spec: TrimSpec, z, t0: float, reason: str | None, tolerances,
              lambda: f"heading off ({psi:.9g} rad)"),
             (abs(beta) <= KINEMATIC_TOL, lambda: f"sideslip not zero ({beta:.3g} rad)"),
             (all(abs(a - b) <= KINEMATIC_TOL * max(1.0, abs(spec.turn_rate_radps)) for a, b in
-                 zip(rates, (st.p, st.q, st.r), strict=True)), lambda: f"body rates off ({rates})"),
+                 zip(rates, pqr, strict=True)), lambda: f"body rates off ({rates})"),
             (all(abs(w - s) <= WIND_TOL_MPS for w, s in zip(wind, spec.wind_ned_mps, strict=True)),
              lambda: f"wind not held ({np.array(wind)})"),
             (all(abs(a) <= t for a, t in zip(res, acc_tol, strict=True)),
              lambda: f"residual accelerations left (max {np.max(np.abs(res)):.2e})"),
-            (not g(P.alpha_max) > g(P.alpha_min) or g(P.alpha_min) <= g(P.alpha) <= g(P.alpha_max),
-             lambda: f"alpha {math.degrees(g(P.alpha)):.2f} deg outside the airframe's alpha limits"),
+            (not alpha_max > alpha_min or alpha_min <= alpha <= alpha_max,
+             lambda: f"alpha {math.degrees(alpha):.2f} deg outside the airframe's alpha limits"),
         ]
         reason = next((msg() for ok, msg in checks if not ok), None)
     (de, da, dr), (ce, ca, cr) = solver.flown_controls()
     return TrimResult(
         spec=spec, method="jsbsim-root", converged=reason is None, fail_reason=reason,
-        elevator_rad=de, aileron_rad=da, rudder_rad=dr, throttle=g(P.throttle_pos),
-        elevator_cmd=ce, aileron_cmd=ca, rudder_cmd=cr, alpha_rad=g(P.alpha), beta_rad=beta,
-        theta_rad=g(P.theta), phi_rad=g(P.phi), psi_rad=float(wrap_angle(psi)), u_b_mps=g(P.u),
-        v_b_mps=g(P.v), w_b_mps=g(P.w), ground_speed_mps=math.sqrt(vn * vn + ve * ve + vd * vd),
+        elevator_rad=de, aileron_rad=da, rudder_rad=dr, throttle=throttle,
+        elevator_cmd=ce, aileron_cmd=ca, rudder_cmd=cr, alpha_rad=alpha, beta_rad=beta,
+        theta_rad=theta, phi_rad=phi, psi_rad=float(wrap_angle(psi)), u_b_mps=u_b,
+        v_b_mps=v_b, w_b_mps=w_b, ground_speed_mps=math.sqrt(vn * vn + ve * ve + vd * vd),
         p_radps=rates[0], q_radps=rates[1], r_radps=rates[2], residuals=tuple(float(a) for a in res),
         iterations=iterations, engines=solver.engine_states(), solve_time_s=time.perf_counter() - t0)
