@@ -3,8 +3,9 @@ independent references.
 
 - A turn row is the same bit for bit whether its spec is solved alone (`solve`), in a block
   (`solve_many`, mixed with straight specs) or in the block reversed: every field of the
-  result but the solve time. The check can fail: the same spec from a start 1e-9 rad off
-  in alpha (still converged) gives a row that differs.
+  result but the solve time; on JSBSim and in-house (`turning.solve_inhouse_many`). The
+  check can fail: the same spec from a start 1e-9 rad off in alpha (still converged) gives
+  a row that differs.
 - The batched in-house turn trim (`turning.solve_rows`, numpy on arrays) is the row one
   (`turning.solve_row`, Python floats, `equations.newton_one`, written separately): the same
   unknowns to 1e-12 relative (the two libraries' transcendental functions may differ in the
@@ -73,6 +74,18 @@ def test_a_turn_row_is_the_same_alone_and_in_any_block(full):
         alone = full.solve(spec)
         assert _fields(r) == _fields(alone), spec
         assert _fields(b) == _fields(alone), spec
+
+
+@pytest.mark.parametrize("method", ["root", "batched"])
+def test_an_inhouse_turn_row_is_the_same_alone_and_in_any_block(method):
+    solver = make_solver(backend="inhouse", method=method)
+    block = [*sample_specs(TURNS, 8, range(6)), *sample_specs(STRAIGHT, 8, range(2))]
+    rows = solver.solve_many(block)
+    back = solver.solve_many(block[::-1])[::-1]
+    assert sum(r.converged for r in rows) >= 6
+    for spec, r, b in zip(block, rows, back, strict=True):
+        alone = solver.solve(spec)
+        assert _fields(r) == _fields(alone) == _fields(b), spec
 
 
 def test_a_perturbed_start_gives_a_different_row(full):

@@ -15,7 +15,7 @@
   (bounded Newton, `equations.bounded_newton`).
 - ``"batched"``: the same Newton on thousands of specs at once, vectorised Jacobians.
 
-Turn specs (lateral 'coordinated') are solved one by one by `turning.solve_row` whatever
+Turn specs (lateral 'coordinated') are solved as one batch by `turning.solve_rows` whatever
 the method (a forward-difference Jacobian); the straight specs of a batch as above.
 """
 
@@ -97,11 +97,12 @@ class InhouseSolver:
         return self._solve_same_airframe(specs)
 
     def _solve_same_airframe(self, specs: list[TrimSpec]) -> list[TrimResult]:
-        if any(s.turning for s in specs):   # turns (`turning`): one by one, whatever the method
+        if any(s.turning for s in specs):   # turns (`turning`): one batch, whatever the method
             rest = [s for s in specs if not s.turning]
             straight = iter(self._solve_same_airframe(rest) if rest else [])
-            return [turning.solve_inhouse(self.airframe, s, f"inhouse-{self.method}", time.perf_counter(),
-                                          time.perf_counter) if s.turning else next(straight) for s in specs]
+            turns = iter(turning.solve_inhouse_many(self.airframe, [s for s in specs if s.turning],
+                                                    f"inhouse-{self.method}", time.perf_counter))
+            return [next(turns) if s.turning else next(straight) for s in specs]
         if self.method == "batched":
             return self._solve_batch(specs)
         out = []

@@ -391,26 +391,36 @@ def newton_jacobians(airframe: Airframe, ta: TurnArrays, z: np.ndarray, idx: np.
     return J, np.linalg.solve(np.eye(6)[None] - A, J)
 
 
-def solve_inhouse(airframe: Airframe, spec: TrimSpec, method: str, t0: float, now) -> TrimResult:
-    """One in-house turn trim as a `TrimResult` (``now``: the clock, for the solve time)."""
-    rho = float(atmosphere.density_kgpm3(spec.altitude_m))
-    nr = solve_row(airframe, spec, rho)
-    z = nr.z[0].tolist()
+def solve_inhouse_many(airframe: Airframe, specs, method: str, now) -> list[TrimResult]:
+    """The in-house turn trims of ``specs`` as `TrimResult`s: `solve_rows` on them all (a row
+    is the same in any batch, alone included), each timed as the batch's mean (``now``: the
+    clock). The state of a result is `turn_state`'s at its unknowns."""
+    if not specs:
+        return []
+    t0 = now()
+    nr = solve_rows(airframe, TurnArrays.from_specs(specs))
+    dt = (now() - t0) / len(specs)
+    return [_inhouse_result(airframe, s, nr.z[i], nr.residual[i], bool(nr.converged[i]),
+                            int(nr.iterations[i]), method, dt) for i, s in enumerate(specs)]
+
+
+def _inhouse_result(airframe: Airframe, spec: TrimSpec, z_row: np.ndarray, residual: np.ndarray, ok: bool,
+                    iterations: int, method: str, dt: float) -> TrimResult:
+    z = z_row.tolist()
     st = turn_state(spec, z[0], z[1])
     lim = airframe.limits
     lo, hi = bounds(lim)
-    ok, reason = bool(nr.converged[0]), None
+    reason = None
     if not ok:
-        reason = eq.saturation_reason(nr.z[0], np.array(lo), np.array(hi), UNKNOWNS) or \
-            f"no trim found (scaled residual {np.max(np.abs(nr.residual[0])):.2e})"
+        reason = eq.saturation_reason(z_row, np.array(lo), np.array(hi), UNKNOWNS) or \
+            f"no trim found (scaled residual {np.max(np.abs(residual)):.2e})"
     elif st.u <= 0.0:
         ok, reason = False, "u_b <= 0 (Eq. 27)"
-    resid = tuple(float(r) * s for r, s in zip(nr.residual[0], _SCALE, strict=True))
+    resid = tuple(float(r) * s for r, s in zip(residual, _SCALE, strict=True))
     return TrimResult(
         spec=spec, method=method, converged=ok, fail_reason=reason, elevator_rad=z[2], aileron_rad=z[3],
         rudder_rad=z[4], throttle=z[5], elevator_cmd=z[2] / lim.elevator_max_rad,
         aileron_cmd=z[3] / lim.aileron_max_rad, rudder_cmd=z[4] / lim.rudder_max_rad, alpha_rad=z[0],
         beta_rad=0.0, theta_rad=st.theta, phi_rad=st.phi, psi_rad=float(wrap_angle(st.psi)), u_b_mps=st.u,
         v_b_mps=st.v, w_b_mps=st.w, ground_speed_mps=math.sqrt(st.u ** 2 + st.v ** 2 + st.w ** 2),
-        p_radps=st.p, q_radps=st.q, r_radps=st.r, residuals=resid, iterations=int(nr.iterations[0]),
-        solve_time_s=now() - t0)
+        p_radps=st.p, q_radps=st.q, r_radps=st.r, residuals=resid, iterations=iterations, solve_time_s=dt)
