@@ -9,9 +9,11 @@ other jobs.
 
 Prints, per solver (in-house root, JSBSim root at the full and the paper level), timed one
 spec at a time (``solve``) and a block at a time (``solve_many``, as the factory solves a
-batch: the straight JSBSim fast path's warm starts are batched, turns are solved one by one
-inside it): converged fractions, median and mean CPU time per trim, and the ratio turn /
-straight of the means.
+batch: the JSBSim fast path's warm starts, straight and turning, and the in-house turn
+trims are batched; ``solve`` of one spec is a batch of one, whose fixed numpy cost a call
+is most of its time): converged fractions, median and mean CPU time per trim, the ratio turn /
+straight of the means, and for JSBSim the evaluations a trim (run_ic and frozen passes:
+one for a straight trim, `turning_jsbsim.PASSES` for a turn).
 """
 
 import argparse
@@ -59,19 +61,26 @@ def main(argv=None):
         solver = make_solver(backend=backend, fidelity=fidelity)
         solver.solve(straight[0])
         solver.solve(turns[0])                      # warm-up (imports, caches)
+        counts = getattr(getattr(solver, "fast_path", None), "counts", None)
         for how, timer in (("one by one (solve)", _time), (f"in solve_many blocks of {BLOCK}", _time_block)):
             res = {"straight": ([], []), "turn": ([], [])}
+            evals = {"straight": [0, 0], "turn": [0, 0]}
             for b0 in range(0, a.n, BLOCK):
                 for name, specs in (("straight", straight), ("turn", turns)):
+                    before = dict(counts) if counts else None
                     r, t = timer(solver, specs[b0:b0 + BLOCK])
                     res[name][0].extend(r)
                     res[name][1].extend(t)
+                    if counts:
+                        evals[name][0] += counts["evaluations"] - before["evaluations"]
+                        evals[name][1] += counts["trims"] - before["trims"]
             line = []
             for name, (r, t) in res.items():
                 t = np.array(t) * 1e3
                 conv = sum(x.converged for x in r) / len(r)
+                ev = f", {evals[name][0] / evals[name][1]:.2f} evaluations a trim" if evals[name][1] else ""
                 line.append(f"{name}: converged {conv:.1%}, median {np.median(t):.3f} ms, "
-                            f"mean {t.mean():.3f} ms")
+                            f"mean {t.mean():.3f} ms{ev}")
             ratio = np.mean(res["turn"][1]) / np.mean(res["straight"][1])
             print(f"{backend}/{fidelity} root, n={a.n} each, {how}: " + "; ".join(line)
                   + f"; turn/straight (means) {ratio:.2f}")
