@@ -19,7 +19,7 @@ independent references.
 - The inner loop's turn state and target (`turning_jsbsim._values`, floats) are
   `turning.turn_state`'s bit for bit (30 sampled specs at random unknowns).
 - With that Jacobian a turn takes <= 3.5 JSBSim evaluations on average (20 sampled turns,
-  full level; measured 3.00 on 200, 4.65 before issue 23's batching).
+  full level; measured 3.02 on 200 bench_turning turns, 4.65 before issue 23's batching).
 
 Run: .venv/bin/python -m pytest tests/test_trim_turning_batch.py -q   (~2 s)
 """

@@ -176,7 +176,9 @@ def solve_row(airframe: Airframe, spec: TrimSpec, rho_kgpm3: float, z0=None, *,
               tol: float = TOL, jacobians: list | None = None) -> eq.NewtonResult:
     """The in-house trim of a turn spec: `equations.newton_one` with a forward-difference
     Jacobian, refreshed at every step (reused once the residual is below 1e-4, as the
-    straight root-finder). ``jacobians``: a list the Jacobians used are appended to."""
+    straight root-finder). ``jacobians``: a list the Jacobians used are appended to. The
+    reference the batched `solve_rows` is checked against (tests/test_trim_turning_batch.py);
+    the solvers use `solve_rows`."""
     lo, hi = bounds(airframe.limits)
     if z0 is None:
         z0 = initial_guess(airframe, spec, rho_kgpm3)
