@@ -97,7 +97,7 @@ def _air_relative(s: BodyState, wind_ned_mps, literal_paper_wind: bool, trig: At
 
 
 def _body_forces_moments(airframe: Airframe, s: BodyState, c: Controls, air, rho_kgpm3, lags_radps,
-                         trig: AttitudeTrig | None = None):
+                         trig: AttitudeTrig | None = None, g_mps2=None):
     """The total force (Fx, Fy, Fz) [N] and moment (L_roll, M, n) [N m] in body axes about the
     CG: aerodynamics (with the arms of a CG off the reference point), thrust, gravity.
     ``air``: (airspeed [m/s], alpha, beta [rad]); ``lags_radps``: (alpha-dot, beta-dot) in the forces."""
@@ -109,7 +109,7 @@ def _body_forces_moments(airframe: Airframe, s: BodyState, c: Controls, air, rho
         betadot_radps=betadot_radps, elevator_rad=c.elevator_rad, aileron_rad=c.aileron_rad,
         rudder_rad=c.rudder_rad)
     m = airframe.mass.m_kg
-    g = gravity_mps2(airframe, s.altitude_m)
+    g = gravity_mps2(airframe, s.altitude_m) if g_mps2 is None else g_mps2
     # Eq. 13: gravity in body axes, R_phi R_theta (0, 0, m g); Eq. 16: thrust along x
     if trig is None:
         theta, phi = s.theta_rad, s.phi_rad
@@ -151,7 +151,7 @@ def _rigid_body(airframe: Airframe, s: BodyState, Fx, Fy, Fz, L_roll, M, n):
 def body_accelerations_components(airframe: Airframe, state: BodyState, controls: Controls, wind_ned_mps,
                                   *, alphadot_radps=0.0, betadot_radps=0.0,
                                   literal_paper_wind: bool = False, rho_kgpm3=None,
-                                  trig: AttitudeTrig | None = None):
+                                  trig: AttitudeTrig | None = None, fns=None, g_mps2=None):
     """Eqs. 1-6 component by component (arrays or floats): returns
     (udot, vdot, wdot [m/s^2], pdot, qdot, rdot [rad/s^2], alphadot, betadot [rad/s]),
     where the last two are the rates implied by these accelerations (given the alpha-dot
@@ -159,9 +159,11 @@ def body_accelerations_components(airframe: Airframe, state: BodyState, controls
     body axes; ``wind_ned_mps``: its components (W_n, W_e, W_d), each a float or an array,
     the direction the air moves. ``rho_kgpm3``: the US76 density at ``state.altitude_m``,
     when the caller has it already; ``trig``: the state's attitude's cos, sin and C_bn
-    (`AttitudeTrig`), when the caller has them."""
+    (`AttitudeTrig`), when the caller has them. ``fns``: the elementary functions to use
+    (`scalar.TWIN` for a one-row twin of a batch; default: `scalar.ops`'s choice); ``g_mps2``:
+    g at ``state.altitude_m`` when the caller has it (`gravity_mps2`)."""
     ua, va, wa = _air_relative(state, wind_ned_mps, literal_paper_wind, trig)
-    x = ops(ua, va, wa)
+    x = ops(ua, va, wa) if fns is None else fns
     mUW = ua * ua + wa * wa
     Vt = x.sqrt(mUW + va * va)
     alpha = x.atan2(wa, ua)
@@ -169,7 +171,7 @@ def body_accelerations_components(airframe: Airframe, state: BodyState, controls
     if rho_kgpm3 is None:
         rho_kgpm3 = atmosphere.density_kgpm3(state.altitude_m)
     loads = _body_forces_moments(airframe, state, controls, (Vt, alpha, beta), rho_kgpm3,
-                                 (alphadot_radps, betadot_radps), trig)
+                                 (alphadot_radps, betadot_radps), trig, g_mps2)
     udot, vdot, wdot, pdot, qdot, rdot = _rigid_body(airframe, state, *loads)
     # the alpha-dot and beta-dot these accelerations imply
     new_adot = (ua * wdot - wa * udot) / mUW

@@ -22,8 +22,9 @@ the method (a forward-difference Jacobian); the straight specs of a batch as abo
 from __future__ import annotations
 
 import itertools
+import math
 import time
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
@@ -38,11 +39,15 @@ from ..model.frames import (
     ned_to_body_components,
     wrap_angle,
 )
+from ..model.scalar import TWIN
 from ..randomise.parameters import airframe_with
 from . import equations as eq
 from . import jacobian as jac
 from . import turning
 from .spec import STATE_FIELDS, TrimResult, TrimSpec, TrimTable
+
+if TYPE_CHECKING:
+    from .one_spec import SpecRow
 
 _SCALE = eq.RESIDUAL_SCALE.tolist()
 TOL = 1e-11           # scaled residual: 1e-10 m/s^2, 1e-11 rad/s^2
@@ -276,6 +281,29 @@ def residual_batch(airframe: Airframe, sa: eq.SpecArrays, z: np.ndarray, idx: np
     for k in range(6):
         out[:, k] = acc[k] / eq.RESIDUAL_SCALE[k]
     return out
+
+
+def residual_one(airframe: Airframe, row: SpecRow, z: list) -> list:
+    """`residual_batch` of one spec on Python floats, the same bits (its twin, for
+    `one_spec`): the same operations in the same order on the same values (the track's cos
+    and sin, g as the batch computes them, `one_spec.SpecRow`), with `scalar.TWIN`'s
+    functions, numpy's on arrays to the bit (`residual_row` uses ``math.atan2``: not the
+    batch's bits). Raises on what numpy would let become inf or NaN (a division by 0, math's
+    domain errors): the caller then takes the batched path."""
+    crab = row.crab
+    theta, second = z[0], z[1]
+    phi, psi = (0.0, second) if crab else (second, row.track_rad)
+    c2, s2 = math.cos(second), math.sin(second)
+    cf, sf = (1.0, 0.0) if crab else (c2, s2)
+    ct, st = math.cos(theta), math.sin(theta)
+    c = dcm_elements_trig(cf, sf, ct, st, c2 if crab else row.cos_track, s2 if crab else row.sin_track)
+    gn, ge, gd = row.v_ground_ned
+    u, v, w = dcm_apply(c, gn, ge, gd)
+    acc = body_accelerations_components(
+        airframe, BodyState(u, v, w, 0.0, 0.0, 0.0, phi, theta, psi, row.altitude_m),
+        Controls(z[2], z[3], z[4], z[5]), row.wind_ned, rho_kgpm3=row.rho_kgpm3,
+        trig=AttitudeTrig(cf, sf, ct, st, c), fns=TWIN, g_mps2=row.g_mps2)
+    return [acc[k] / _SCALE[k] for k in range(6)]
 
 
 def residual_row(airframe: Airframe, sa: eq.SpecArrays, z: list, i: int) -> list:

@@ -18,14 +18,18 @@ Checked against central differences of the residual in tests/test_trim_jacobian.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..model.airframe import Airframe
 from ..model.dynamics import gravity_mps2
 from ..model.propulsion import thrust_N
-from ..model.scalar import ARRAY, SCALAR
+from ..model.scalar import ARRAY, SCALAR, TWIN
 from . import equations as eq
+
+if TYPE_CHECKING:
+    from .one_spec import SpecRow
 
 _SCALE = [float(s) for s in eq.RESIDUAL_SCALE]
 _INV_SCALE = [1.0 / s for s in _SCALE]
@@ -112,7 +116,7 @@ def _air(x, t: AngleTerms) -> _Air:
                 e[6] * An + e[7] * Ae + e[8] * Ad)
 
     ua, va, wa = rot(c)
-    if x is SCALAR:
+    if x is not ARRAY:   # (one spec: the rotation of its own lateral mode; a batch: both, selected)
         d2 = rot(d_psi() if t.crab else d_phi())
     else:
         d2 = tuple(x.where(t.crab, p, q) for p, q in zip(rot(d_psi()), rot(d_phi()), strict=True))
@@ -316,3 +320,16 @@ def jacobian_batch(af: Airframe, sa: eq.SpecArrays, z: np.ndarray, idx: np.ndarr
         for j in range(6):
             out[:, i, j] = e[i][j]
     return out
+
+
+def jacobian_one(af: Airframe, row: SpecRow, z, *, lagged: bool = False) -> list:
+    """`jacobian_batch` of one spec on Python floats (nested lists 6 x 6), the same bits: the
+    same expressions (`_entries_angles`) on the same values (the air-relative velocity
+    subtracted, g computed as the batch does, `one_spec.SpecRow`), with `scalar.TWIN`'s
+    functions, numpy's on arrays to the bit (``math.atan2``, `jacobian_row`'s, is not)."""
+    theta, second, de, da, dr, thr = z
+    crab = row.crab
+    phi, psi = (0.0, second) if crab else (second, row.track_rad)
+    an, ae, ad = row.air_ned
+    terms = AngleTerms(crab, phi, theta, psi, de, da, dr, thr, an, ae, ad, row.rho_kgpm3, row.g_mps2)
+    return _entries_angles(TWIN, af, terms, lagged)

@@ -23,6 +23,7 @@ residual.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from typing import TYPE_CHECKING, Callable, Sequence
 
@@ -36,7 +37,7 @@ from ..model.frames import ned_to_body_components
 from ..model.propulsion import thrust_N
 from ..randomise.parameters import airframe_with, inhouse_field
 from . import equations as eq
-from . import inhouse
+from . import inhouse, one_spec
 from . import jacobian as jac
 from .jacobian import thrust_slope_N
 from .spec import TrimSpec
@@ -54,6 +55,9 @@ THRUST_RTOL = 1e-7
 #: below this scaled residual the Newton Jacobian of the step before is kept (`equations.newton_one`;
 #: not above: the first step's thrust slope is a secant over the whole throttle change)
 REUSE_BELOW = 1e-7
+#: batches of at most this many nominal specs are warm-started one by one on Python floats
+#: (`one_spec`: the same bits; numpy's per-call cost is most of a small batch's)
+ONE_BY_ONE = 2
 ROOT_TOL = 1e-11          # scaled residual, as the in-house root-finder
 FD_STEP = 1e-7            # forward-difference step of the fallback JSBSim Jacobian (as bounded_newton)
 _INV_SCALE = [1.0 / float(k) for k in eq.RESIDUAL_SCALE]
@@ -134,9 +138,8 @@ def prepare(fp: FastPath, specs: Sequence[TrimSpec]) -> Batch:
     is the same in any batch (tests/test_trim_jacobian.py checks solve() against solve_many()
     bit for bit, tests/test_trim_fast_warm.py the batch's rows against each spec alone)."""
     af = fp.airframe
-    sa = eq.SpecArrays.from_specs(specs, atmosphere.density_kgpm3)
+    sa, guess = _arrays_and_guess(af, specs)
     lo, hi = eq.bounds(ControlLimits(*fp.limits), sa)
-    guess = eq.initial_guess(af, sa, sa.rho_kgpm3)
     airframes = [own_airframe(af, s.params) for s in specs]
     finite = np.isfinite(sa.ground_speed_mps)
     nominal = np.array([a is af for a in airframes], dtype=bool) & finite
@@ -144,24 +147,47 @@ def prepare(fp: FastPath, specs: Sequence[TrimSpec]) -> Batch:
     done = np.zeros(len(specs), dtype=bool)
     idx = np.nonzero(nominal)[0]
     jacobians: list = [None] * len(specs)
-    if idx.size:
-        sub = sa.take(idx)
-        chord = _chord(lambda zz, ii: jac.jacobian_batch(af, sub, zz, ii), len(idx))
-        nr = eq.bounded_newton(lambda zz, ii: inhouse.residual_batch(af, sub, zz, ii), guess[idx], lo[idx],
-                               hi[idx], tol=WARM_TOL, jac=chord)
+    # a few specs one by one on Python floats (`one_spec`, the same bits), the rest batched
+    rows = {i: one_spec.spec_row(af, sa, i) for i in idx.tolist()} if idx.size <= ONE_BY_ONE else {}
+    for i in list(rows):
+        try:
+            z, _, conv, _ = one_spec.bounded_newton_row(
+                lambda zz, r=rows[i]: inhouse.residual_one(af, r, zz),
+                lambda zz, r=rows[i]: jac.jacobian_one(af, r, zz), guess[i], lo[i], hi[i], tol=WARM_TOL,
+                fresh=FRESH_JACOBIANS)
+        except (ArithmeticError, ValueError):     # (what numpy lets become inf or NaN: batched)
+            del rows[i]
+            continue
+        if conv and all(map(math.isfinite, z)):
+            warm[i] = z
+            done[i] = True
+    many = idx[[i not in rows for i in idx.tolist()]] if rows else idx
+    if many.size:
+        sub = sa.take(many)
+        chord = _chord(lambda zz, ii: jac.jacobian_batch(af, sub, zz, ii), len(many))
+        nr = eq.bounded_newton(lambda zz, ii: inhouse.residual_batch(af, sub, zz, ii), guess[many], lo[many],
+                               hi[many], tol=WARM_TOL, jac=chord)
         ok = nr.converged & np.all(np.isfinite(nr.z), axis=1)
-        warm[idx[ok]] = nr.z[ok]
-        done[idx[ok]] = True
+        warm[many[ok]] = nr.z[ok]
+        done[many[ok]] = True
     for i in np.nonzero(finite & ~done)[0].tolist():
         a = airframes[i]
         warm[i] = _warm_start(a, sa, lo[i], hi[i], i, guess[i])   # (the nominal guess: a start)
         if a is not af:
             jacobians[i] = _row_jacobian(a, sa, i, warm[i].tolist())
     J_all = np.empty((len(specs), 6, 6))   # (the rows' Jacobians as an array, for `earth_step`)
-    if idx.size:
-        J = jac.jacobian_batch(af, sa, warm[idx], idx, lagged=True)
-        J_all[idx] = J
-        for i, Ji in zip(idx.tolist(), J.tolist(), strict=True):
+    for i in list(rows):
+        try:
+            jacobians[i] = jac.jacobian_one(af, rows[i], warm[i].tolist(), lagged=True)
+        except (ArithmeticError, ValueError):
+            del rows[i]
+            continue
+        J_all[i] = jacobians[i]
+    many = idx[[i not in rows for i in idx.tolist()]] if rows else idx
+    if many.size:
+        J = jac.jacobian_batch(af, sa, warm[many], many, lagged=True)
+        J_all[many] = J
+        for i, Ji in zip(many.tolist(), J.tolist(), strict=True):
             jacobians[i] = Ji
     start = warm.copy()
     rows = [i for i in np.nonzero(finite)[0].tolist() if jacobians[i] is not None]
@@ -178,6 +204,21 @@ def prepare(fp: FastPath, specs: Sequence[TrimSpec]) -> Batch:
                  start.tolist())
 
 
+def _arrays_and_guess(af: Airframe, specs: Sequence[TrimSpec]) -> tuple[eq.SpecArrays, np.ndarray]:
+    """The specs' `SpecArrays` (the in-house density) and `equations.initial_guess` there; for
+    a few specs on Python floats (`one_spec`, the same bits), unless a value there raises
+    where numpy would give inf or NaN."""
+    if len(specs) <= ONE_BY_ONE:
+        try:
+            sa = (one_spec.spec_arrays(specs[0], atmosphere.density_kgpm3) if len(specs) == 1
+                  else eq.SpecArrays.from_specs(specs, atmosphere.density_kgpm3))
+            return sa, np.array([one_spec.initial_guess(af, sa, i) for i in range(len(specs))])
+        except (ArithmeticError, ValueError):
+            pass
+    sa = eq.SpecArrays.from_specs(specs, atmosphere.density_kgpm3)
+    return sa, eq.initial_guess(af, sa, sa.rho_kgpm3)
+
+
 def earth_step(sa: eq.SpecArrays, z: np.ndarray, J: np.ndarray, latitude_deg, longitude_deg,
                g_mps2) -> np.ndarray:
     """The Newton step (n, 6) from the in-house trims z (n, 6) of specs ``sa`` that JSBSim's
@@ -190,8 +231,14 @@ def earth_step(sa: eq.SpecArrays, z: np.ndarray, J: np.ndarray, latitude_deg, lo
     fewer (2 instead of 3). Elementwise, and one LAPACK solve per row: a row's step is the
     same in any batch."""
     vg = sa.v_ground_ned_mps
-    r = earth_residual(latitude_deg, longitude_deg, sa.altitude_m, (vg[:, 0], vg[:, 1], vg[:, 2]),
-                       eq.attitude(z, sa), g_mps2)
+    if len(z) <= ONE_BY_ONE:    # (on floats: numpy's functions on a scalar are its loops on arrays)
+        r = np.array([earth_residual(a, b, h, tuple(v), att, g) for a, b, h, v, att, g in zip(
+            np.asarray(latitude_deg).tolist(), np.asarray(longitude_deg).tolist(), sa.altitude_m.tolist(),
+            vg.tolist(), zip(*(np.asarray(x).tolist() for x in eq.attitude(z, sa)), strict=True),
+            np.asarray(g_mps2).tolist(), strict=True)])
+    else:
+        r = earth_residual(latitude_deg, longitude_deg, sa.altitude_m, (vg[:, 0], vg[:, 1], vg[:, 2]),
+                           eq.attitude(z, sa), g_mps2)
     # (one row at a time, a singular Jacobian by least squares: `equations.newton_one`'s step)
     return np.array([eq._newton_step_one(Ji, ri) for Ji, ri in zip(J, r.tolist(), strict=True)])
 
