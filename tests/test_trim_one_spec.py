@@ -153,7 +153,7 @@ def test_the_solve_check_fails_with_math_atan2(full, monkeypatch):
 
 def test_one_spec_takes_the_twin_and_falls_back_to_the_batch(full, monkeypatch):
     fp = full.fast_path
-    specs = _specs(12, 7)[1:9]
+    specs = _specs(12, 7)[1:11]
     batch = fast.prepare(fp, specs)
 
     def raises(*args, **kwargs):
@@ -164,6 +164,7 @@ def test_one_spec_takes_the_twin_and_falls_back_to_the_batch(full, monkeypatch):
         m.setattr(jac, "jacobian_batch", raises)
         m.setattr(eq, "initial_guess", raises)
         alone = [fast.prepare(fp, [s]) for s in specs]
+        five = fast.prepare(fp, specs[:5])      # (a small batch: one by one too, `ONE_BY_ONE`)
     with monkeypatch.context() as m:    # a twin that raises: the batched path, the same bits
 
         def divide(*args):
@@ -172,7 +173,8 @@ def test_one_spec_takes_the_twin_and_falls_back_to_the_batch(full, monkeypatch):
         m.setattr(inhouse, "residual_one", divide)
         m.setattr(one_spec, "initial_guess", divide)
         fallback = [fast.prepare(fp, [s]) for s in specs]
-    for i in range(len(specs)):
-        for b in (alone[i], fallback[i]):
-            assert [_bits(v) for v in (b.warm[0], b.jacobians[0], b.start[0], b.guess[0])] == \
-                [_bits(v) for v in (batch.warm[i], batch.jacobians[i], batch.start[i], batch.guess[i])]
+    assert fast.ONE_BY_ONE < len(specs) <= 2 * fast.ONE_BY_ONE    # (``batch`` is batched)
+    pairs = [(alone[i], 0, i) for i in range(len(specs))] + [(fallback[i], 0, i) for i in range(len(specs))]
+    for b, j, i in pairs + [(five, i, i) for i in range(5)]:
+        assert [_bits(v) for v in (b.warm[j], b.jacobians[j], b.start[j], b.guess[j])] == \
+            [_bits(v) for v in (batch.warm[i], batch.jacobians[i], batch.start[i], batch.guess[i])]

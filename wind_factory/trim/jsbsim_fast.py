@@ -55,9 +55,10 @@ THRUST_RTOL = 1e-7
 #: below this scaled residual the Newton Jacobian of the step before is kept (`equations.newton_one`;
 #: not above: the first step's thrust slope is a secant over the whole throttle change)
 REUSE_BELOW = 1e-7
-#: batches of at most this many nominal specs are warm-started one by one on Python floats
-#: (`one_spec`: the same bits; numpy's per-call cost is most of a small batch's)
-ONE_BY_ONE = 2
+#: batches of at most this many specs are warm-started one by one on Python floats (`one_spec`:
+#: the same bits; numpy's per-call cost is most of a small batch's: measured, 2 shared cores,
+#: ms a spec batched / one by one: 4.4 / 0.85 alone, 0.96 / 0.43 in 4s, 0.42 / 0.42 in 12s)
+ONE_BY_ONE = 8
 ROOT_TOL = 1e-11          # scaled residual, as the in-house root-finder
 FD_STEP = 1e-7            # forward-difference step of the fallback JSBSim Jacobian (as bounded_newton)
 _INV_SCALE = [1.0 / float(k) for k in eq.RESIDUAL_SCALE]
@@ -136,7 +137,9 @@ def prepare(fp: FastPath, specs: Sequence[TrimSpec]) -> Batch:
     where JSBSim flies its rotating Earth the Newton step it asks for (`earth_step`): JSBSim's
     Newton starts there. Every value is elementwise (one LAPACK solve per row), so a spec's row
     is the same in any batch (tests/test_trim_jacobian.py checks solve() against solve_many()
-    bit for bit, tests/test_trim_fast_warm.py the batch's rows against each spec alone)."""
+    bit for bit, tests/test_trim_fast_warm.py the batch's rows against each spec alone). A
+    batch of at most ONE_BY_ONE specs (`JSBSimSolver.solve`'s one) is computed on Python floats
+    instead (`one_spec`: the same bits, at a fifth of the cost; tests/test_trim_one_spec.py)."""
     af = fp.airframe
     sa, guess = _arrays_and_guess(af, specs)
     lo, hi = eq.bounds(ControlLimits(*fp.limits), sa)
@@ -147,21 +150,9 @@ def prepare(fp: FastPath, specs: Sequence[TrimSpec]) -> Batch:
     done = np.zeros(len(specs), dtype=bool)
     idx = np.nonzero(nominal)[0]
     jacobians: list = [None] * len(specs)
-    # a few specs one by one on Python floats (`one_spec`, the same bits), the rest batched
-    rows = {i: one_spec.spec_row(af, sa, i) for i in idx.tolist()} if idx.size <= ONE_BY_ONE else {}
-    for i in list(rows):
-        try:
-            z, _, conv, _ = one_spec.bounded_newton_row(
-                lambda zz, r=rows[i]: inhouse.residual_one(af, r, zz),
-                lambda zz, r=rows[i]: jac.jacobian_one(af, r, zz), guess[i], lo[i], hi[i], tol=WARM_TOL,
-                fresh=FRESH_JACOBIANS)
-        except (ArithmeticError, ValueError):     # (what numpy lets become inf or NaN: batched)
-            del rows[i]
-            continue
-        if conv and all(map(math.isfinite, z)):
-            warm[i] = z
-            done[i] = True
-    many = idx[[i not in rows for i in idx.tolist()]] if rows else idx
+    # a few specs one by one on Python floats (`one_spec`: the same bits), the rest batched
+    twin = _twin_warm_starts(af, sa, idx, guess, lo, hi, warm, done) if idx.size <= ONE_BY_ONE else {}
+    many = idx[[i not in twin for i in idx.tolist()]] if twin else idx
     if many.size:
         sub = sa.take(many)
         chord = _chord(lambda zz, ii: jac.jacobian_batch(af, sub, zz, ii), len(many))
@@ -176,14 +167,14 @@ def prepare(fp: FastPath, specs: Sequence[TrimSpec]) -> Batch:
         if a is not af:
             jacobians[i] = _row_jacobian(a, sa, i, warm[i].tolist())
     J_all = np.empty((len(specs), 6, 6))   # (the rows' Jacobians as an array, for `earth_step`)
-    for i in list(rows):
+    for i, row in list(twin.items()):
         try:
-            jacobians[i] = jac.jacobian_one(af, rows[i], warm[i].tolist(), lagged=True)
-        except (ArithmeticError, ValueError):
-            del rows[i]
+            jacobians[i] = jac.jacobian_one(af, row, warm[i].tolist(), lagged=True)
+        except (ArithmeticError, ValueError):     # (batched, below)
+            del twin[i]
             continue
         J_all[i] = jacobians[i]
-    many = idx[[i not in rows for i in idx.tolist()]] if rows else idx
+    many = idx[[i not in twin for i in idx.tolist()]] if twin else idx
     if many.size:
         J = jac.jacobian_batch(af, sa, warm[many], many, lagged=True)
         J_all[many] = J
@@ -202,6 +193,29 @@ def prepare(fp: FastPath, specs: Sequence[TrimSpec]) -> Batch:
         start[r] = np.clip(warm[r] + earth_step(sa.take(r), warm[r], J_all[r], lat, lon, g), lo[r], hi[r])
     return Batch(sa, lo, hi, guess, sa.v_ground_ned_mps.tolist(), airframes, warm.tolist(), jacobians,
                  start.tolist())
+
+
+def _twin_warm_starts(af: Airframe, sa: eq.SpecArrays, idx, guess, lo, hi, warm, done) -> dict:
+    """The batched warm start (`prepare`) of the specs ``idx`` one by one on Python floats
+    (`one_spec.bounded_newton_row` on the twins `inhouse.residual_one`, `jacobian.jacobian_one`:
+    the same bits), written into ``warm`` and ``done`` where converged; returns {spec: its
+    `one_spec.SpecRow`} of the specs it solved, without those where a twin raised (what numpy
+    lets become inf or NaN, Python may raise on: those are left to the batched path)."""
+    twin = {}
+    for i in idx.tolist():
+        row = one_spec.spec_row(af, sa, i)
+        try:
+            z, _, conv, _ = one_spec.bounded_newton_row(
+                lambda zz, r=row: inhouse.residual_one(af, r, zz),
+                lambda zz, r=row: jac.jacobian_one(af, r, zz), guess[i], lo[i], hi[i], tol=WARM_TOL,
+                fresh=FRESH_JACOBIANS)
+        except (ArithmeticError, ValueError):
+            continue
+        twin[i] = row
+        if conv and all(map(math.isfinite, z)):    # (bounded_newton's converged, finite rows)
+            warm[i] = z
+            done[i] = True
+    return twin
 
 
 def _arrays_and_guess(af: Airframe, specs: Sequence[TrimSpec]) -> tuple[eq.SpecArrays, np.ndarray]:
@@ -231,12 +245,16 @@ def earth_step(sa: eq.SpecArrays, z: np.ndarray, J: np.ndarray, latitude_deg, lo
     fewer (2 instead of 3). Elementwise, and one LAPACK solve per row: a row's step is the
     same in any batch."""
     vg = sa.v_ground_ned_mps
+    r = None
     if len(z) <= ONE_BY_ONE:    # (on floats: numpy's functions on a scalar are its loops on arrays)
-        r = np.array([earth_residual(a, b, h, tuple(v), att, g) for a, b, h, v, att, g in zip(
-            np.asarray(latitude_deg).tolist(), np.asarray(longitude_deg).tolist(), sa.altitude_m.tolist(),
-            vg.tolist(), zip(*(np.asarray(x).tolist() for x in eq.attitude(z, sa)), strict=True),
-            np.asarray(g_mps2).tolist(), strict=True)])
-    else:
+        try:
+            r = np.array([earth_residual(a, b, h, tuple(v), att, g) for a, b, h, v, att, g in zip(
+                np.asarray(latitude_deg).tolist(), np.asarray(longitude_deg).tolist(), sa.altitude_m.tolist(),
+                vg.tolist(), zip(*(np.asarray(x).tolist() for x in eq.attitude(z, sa)), strict=True),
+                np.asarray(g_mps2).tolist(), strict=True)])
+        except (ArithmeticError, ValueError):     # (math's domain errors: on arrays)
+            r = None
+    if r is None:
         r = earth_residual(latitude_deg, longitude_deg, sa.altitude_m, (vg[:, 0], vg[:, 1], vg[:, 2]),
                            eq.attitude(z, sa), g_mps2)
     # (one row at a time, a singular Jacobian by least squares: `equations.newton_one`'s step)
