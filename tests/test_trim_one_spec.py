@@ -7,12 +7,13 @@ from_specs`, `equations.initial_guess`), the code the datasets are built by; the
 written against it, and every comparison is exact (the bytes of the float64 values):
 
 - each twin on thousands of rows (random unknowns about the initial guess, both lateral
-  modes, the nominal airframe and a randomised one with moment arms and a half-propeller
-  thrust law, some specs with wind stronger than the airspeed);
+  modes, the fast path's airframe, a randomised one with moment arms and a half-propeller
+  thrust law and the paper level's, some specs with wind stronger than the airspeed);
 - `JSBSimSolver.solve()` one spec at a time against one `solve_many()` of the same specs,
   every field of every result, on 150 specs of each lateral mode and 100 randomised ones
   (`aircraft/maraal/randomise.toml`) at the full level (the one-spec path then runs every
-  twin: the spec arrays, the guess, the Newton, the lagged Jacobian, the earth step), and
+  twin: the spec arrays, the guess, the Newton, the lagged Jacobian, the earth step), 60 at
+  the paper level (the linear thrust law, no earth step), and
   that solve() really takes the twin (the batched functions made to raise);
 - the checks can fail: with ``math.atan2`` (the C library's, off numpy's in the last bit on
   ~3 % of values) in place of numpy's in `scalar.TWIN`, the residual twin differs from the
@@ -66,7 +67,8 @@ def full():
 
 
 def _airframes(full):
-    """The fast path's airframe and one with moment arms and a half-propeller thrust law."""
+    """The fast path's airframe (the full level's propeller thrust), one with moment arms and
+    a half-propeller thrust law, and the paper level's (linear thrust)."""
     from wind_factory.jsbsim.properties import Declared, P
     from wind_factory.randomise.parameters import airframe_with
     af = full.fast_path.airframe
@@ -74,7 +76,9 @@ def _airframes(full):
     other = airframe_with(af, {"payload/mass-kg": 2.0, "payload/x-m": 0.95, "payload/z-m": 0.08,
                                declared(Declared.propeller_fraction): 0.5})
     assert any(other.aero_arm_b_m) and other.thrust.propeller_fraction == 0.5
-    return af, other
+    paper = load_airframe("maraal", fidelity="paper")
+    assert af.thrust.propeller_fraction == 1.0 and paper.thrust.propeller_fraction == 0.0
+    return af, other, paper
 
 
 def _twin_mismatches(af, specs, seed):
@@ -101,9 +105,9 @@ def _twin_mismatches(af, specs, seed):
 
 
 def test_each_twin_is_its_batch_bit_for_bit(full):
-    for af, seed in zip(_airframes(full), (1, 2), strict=True):
-        bad, n = _twin_mismatches(af, _specs(1500, seed), seed)
-        assert n > 1400 and bad == [0, 0, 0, 0, 0], bad
+    for af, seed, n_specs in zip(_airframes(full), (1, 2, 8), (1500, 1500, 500), strict=True):
+        bad, n = _twin_mismatches(af, _specs(n_specs, seed), seed)
+        assert n > 0.95 * n_specs and bad == [0, 0, 0, 0, 0], bad
 
 
 def test_the_twin_check_fails_with_math_atan2(full, monkeypatch):
@@ -142,6 +146,9 @@ def test_solve_is_solve_many_bit_for_bit(full):
         assert bad == 0 and conv >= 140, (lateral, bad, conv)
     bad, conv = _solve_mismatches(full, _randomised(100))
     assert bad == 0 and conv >= 90, (bad, conv)
+    paper = make_solver(backend="jsbsim", fidelity="paper", method="root")    # (no earth step)
+    bad, conv = _solve_mismatches(paper, specs[:60])
+    assert bad == 0 and conv >= 45, (bad, conv)      # (measured 51 converged)
 
 
 def test_the_solve_check_fails_with_math_atan2(full, monkeypatch):
