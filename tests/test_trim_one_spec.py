@@ -16,12 +16,13 @@ written against it, and every comparison is exact (the bytes of the float64 valu
   the paper level (the linear thrust law, no earth step), and
   that solve() really takes the twin (the batched functions made to raise);
 - the checks can fail: with ``math.atan2`` (the C library's, off numpy's in the last bit on
-  ~3 % of values) in place of numpy's in `scalar.TWIN`, the residual twin differs from the
+  ~3 % of values) in place of numpy's in `scalar.TWIN`, the probe `one_spec.agrees` (which
+  `prepare` asks before it takes the twins) says so, the residual twin differs from the
   batch on some rows (measured 17 of 1484), the Jacobians on 14, and solve() from
   solve_many() on some trims (2 of 200: a last-bit change mostly vanishes in a converging
   Newton);
-- where a twin raises (Python raises on a division by 0 where numpy gives inf), `prepare`
-  takes the batched path for that spec: the same warm start.
+- where a twin raises (Python raises on a division by 0 where numpy gives inf), or where the
+  probe fails, `prepare` takes the batched path for that spec: the same warm start.
 
 Run: .venv/bin/python -m pytest tests/test_trim_one_spec.py -q   (~10 s)
 """
@@ -105,6 +106,7 @@ def _twin_mismatches(af, specs, seed):
 
 
 def test_each_twin_is_its_batch_bit_for_bit(full):
+    assert one_spec.agrees()     # (the probe `prepare` asks before it takes the twins)
     for af, seed, n_specs in zip(_airframes(full), (1, 2, 8), (1500, 1500, 500), strict=True):
         bad, n = _twin_mismatches(af, _specs(n_specs, seed), seed)
         assert n > 0.95 * n_specs and bad == [0, 0, 0, 0, 0], bad
@@ -114,6 +116,7 @@ def test_the_twin_check_fails_with_math_atan2(full, monkeypatch):
     monkeypatch.setattr(scalar.TWIN, "atan2", math.atan2)
     bad, _ = _twin_mismatches(full.fast_path.airframe, _specs(1500, 3), 3)
     assert bad[2] > 0 and bad[3] > 0, bad      # (the guess and spec arrays use no atan2 of TWIN)
+    assert not one_spec.agrees.__wrapped__()   # (the probe sees it: `prepare` would not use the twins)
 
 
 def _key(r):
@@ -180,8 +183,11 @@ def test_one_spec_takes_the_twin_and_falls_back_to_the_batch(full, monkeypatch):
         m.setattr(inhouse, "residual_one", divide)
         m.setattr(one_spec, "initial_guess", divide)
         fallback = [fast.prepare(fp, [s]) for s in specs]
+        m.setattr(one_spec, "agrees", lambda: False)     # (a numpy whose functions differ: batched)
+        fallback += [fast.prepare(fp, [s]) for s in specs]
     assert fast.ONE_BY_ONE < len(specs) <= 2 * fast.ONE_BY_ONE    # (``batch`` is batched)
-    pairs = [(alone[i], 0, i) for i in range(len(specs))] + [(fallback[i], 0, i) for i in range(len(specs))]
+    n = len(specs)
+    pairs = [(b, 0, i % n) for i, b in enumerate(alone + fallback)]
     for b, j, i in pairs + [(five, i, i) for i in range(5)]:
         assert [_bits(v) for v in (b.warm[j], b.jacobians[j], b.start[j], b.guess[j])] == \
             [_bits(v) for v in (batch.warm[i], batch.jacobians[i], batch.start[i], batch.guess[i])]

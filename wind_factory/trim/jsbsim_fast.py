@@ -151,7 +151,8 @@ def prepare(fp: FastPath, specs: Sequence[TrimSpec]) -> Batch:
     idx = np.nonzero(nominal)[0]
     jacobians: list = [None] * len(specs)
     # a few specs one by one on Python floats (`one_spec`: the same bits), the rest batched
-    twin = _twin_warm_starts(af, sa, idx, guess, lo, hi, warm, done) if idx.size <= ONE_BY_ONE else {}
+    small = idx.size <= ONE_BY_ONE and one_spec.agrees()
+    twin = _twin_warm_starts(af, sa, idx, guess, lo, hi, warm, done) if small else {}
     many = idx[[i not in twin for i in idx.tolist()]] if twin else idx
     if many.size:
         sub = sa.take(many)
@@ -222,7 +223,7 @@ def _arrays_and_guess(af: Airframe, specs: Sequence[TrimSpec]) -> tuple[eq.SpecA
     """The specs' `SpecArrays` (the in-house density) and `equations.initial_guess` there; for
     a few specs on Python floats (`one_spec`, the same bits), unless a value there raises
     where numpy would give inf or NaN."""
-    if len(specs) <= ONE_BY_ONE:
+    if len(specs) <= ONE_BY_ONE and one_spec.agrees():
         try:
             sa = (one_spec.spec_arrays(specs[0], atmosphere.density_kgpm3) if len(specs) == 1
                   else eq.SpecArrays.from_specs(specs, atmosphere.density_kgpm3))
@@ -246,7 +247,7 @@ def earth_step(sa: eq.SpecArrays, z: np.ndarray, J: np.ndarray, latitude_deg, lo
     same in any batch."""
     vg = sa.v_ground_ned_mps
     r = None
-    if len(z) <= ONE_BY_ONE:    # (on floats: numpy's functions on a scalar are its loops on arrays)
+    if len(z) <= ONE_BY_ONE and one_spec.agrees():    # (on floats: `one_spec.agrees`)
         try:
             r = np.array([earth_residual(a, b, h, tuple(v), att, g) for a, b, h, v, att, g in zip(
                 np.asarray(latitude_deg).tolist(), np.asarray(longitude_deg).tolist(), sa.altitude_m.tolist(),

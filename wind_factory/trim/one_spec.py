@@ -27,6 +27,11 @@ Why the bits are the same, step by step:
   definition); where Python does not raise, inf and NaN propagate through ``+ - * /``,
   ``math.sqrt``, ``cos`` and ``sin`` as through numpy's.
 
+That ``math.cos``/``sin`` equal numpy's is a fact of this numpy and C library, not a law
+(another build's numpy may use its own SIMD code): `agrees` probes every function the twins
+take from ``math`` and every numpy function they call on a scalar against numpy's loop on an
+array, once, and `jsbsim_fast.prepare` uses the twins only where it holds.
+
 tests/test_trim_one_spec.py checks the twins against the batch bit for bit on thousands of
 rows and `JSBSimSolver.solve()` against `solve_many()` on hundreds of specs of each lateral
 mode and randomised, and that the check fails with ``math.atan2`` in the twin.
@@ -34,6 +39,7 @@ mode and randomised, and that the check fails with ``math.atan2`` in the twin.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Callable
@@ -44,10 +50,34 @@ from ..model.airframe import Airframe
 from ..model.atmosphere import G0_MPS2
 from ..model.dynamics import gravity_mps2
 from ..model.frames import ned_to_body_components, wrap_angle
+from ..model.scalar import TWIN
 from . import equations as eq
 from .spec import TrimSpec
 
 _BIG = float(np.finfo(float).max)
+
+
+@functools.cache
+def agrees(n: int = 256) -> bool:
+    """Whether `scalar.TWIN`'s functions on floats and numpy's arctan2, hypot, arcsin,
+    maximum, remainder and radians on scalars give numpy's values on arrays, on ``n`` values
+    of the trims' ranges and beyond (~5 ms, once a process)."""
+    rng = np.random.default_rng(0)
+    x = np.concatenate([rng.uniform(-7.0, 7.0, n), rng.normal(0.0, 0.05, n), rng.uniform(-400.0, 400.0, n)])
+    y = rng.uniform(-40.0, 40.0, x.size)
+    u = np.clip(x / 7.0, -1.0, 1.0)
+    xs, ys, us = x.tolist(), y.tolist(), u.tolist()
+    pairs = [
+        (np.cos(x), [TWIN.cos(v) for v in xs]), (np.sin(x), [TWIN.sin(v) for v in xs]),
+        (np.sqrt(np.abs(x)), [TWIN.sqrt(abs(v)) for v in xs]),
+        (np.arctan2(y, x), [TWIN.atan2(b, a) for a, b in zip(xs, ys, strict=True)]),
+        (np.hypot(x, y), [float(np.hypot(a, b)) for a, b in zip(xs, ys, strict=True)]),
+        (np.arcsin(u), [float(np.arcsin(v)) for v in us]),
+        (np.maximum(x, 0.0), [float(np.maximum(v, 0.0)) for v in xs]),
+        (wrap_angle(x), [float(wrap_angle(v)) for v in xs]),
+        (np.radians(y), [float(np.radians(v)) for v in ys]),
+    ]
+    return all(a.tobytes() == np.array(b).tobytes() for a, b in pairs)
 
 
 @dataclass(frozen=True, slots=True)
