@@ -204,8 +204,8 @@ def _twin_warm_starts(af: Airframe, sa: eq.SpecArrays, idx, guess, lo, hi, warm,
     lets become inf or NaN, Python may raise on: those are left to the batched path)."""
     twin = {}
     for i in idx.tolist():
-        row = one_spec.spec_row(af, sa, i)
         try:
+            row = one_spec.spec_row(af, sa, i)
             z, _, conv, _ = one_spec.bounded_newton_row(
                 lambda zz, r=row: inhouse.residual_one(af, r, zz),
                 lambda zz, r=row: jac.jacobian_one(af, r, zz), guess[i], lo[i], hi[i], tol=WARM_TOL,
