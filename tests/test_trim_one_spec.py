@@ -10,7 +10,7 @@ written against it, and every comparison is exact (the bytes of the float64 valu
   modes, the fast path's airframe, a randomised one with moment arms and a half-propeller
   thrust law and the paper level's, some specs with wind stronger than the airspeed);
 - `JSBSimSolver.solve()` one spec at a time against one `solve_many()` of the same specs,
-  every field of every result, on 150 specs of each lateral mode and 100 randomised ones
+  every field of every result, on 200 specs of each lateral mode and 200 randomised ones
   (`aircraft/maraal/randomise.toml`) at the full level (the one-spec path then runs every
   twin: the spec arrays, the guess, the Newton, the lagged Jacobian, the earth step), 60 at
   the paper level (the linear thrust law, no earth step), and
@@ -24,7 +24,7 @@ written against it, and every comparison is exact (the bytes of the float64 valu
 - where a twin raises (Python raises on a division by 0 where numpy gives inf), or where the
   probe fails, `prepare` takes the batched path for that spec: the same warm start.
 
-Run: .venv/bin/python -m pytest tests/test_trim_one_spec.py -q   (~10 s)
+Run: .venv/bin/python -m pytest tests/test_trim_one_spec.py -q   (~5 s)
 """
 
 from __future__ import annotations
@@ -143,12 +143,12 @@ def _randomised(n):
 
 
 def test_solve_is_solve_many_bit_for_bit(full):
-    specs = _specs(300, 4)
-    for lateral in ("sideslip", "crab"):
+    specs = _specs(400, 4)
+    for lateral in ("sideslip", "crab"):     # (measured 197 and 198 converged of 200)
         bad, conv = _solve_mismatches(full, [s for s in specs if s.lateral == lateral])
-        assert bad == 0 and conv >= 140, (lateral, bad, conv)
-    bad, conv = _solve_mismatches(full, _randomised(100))
-    assert bad == 0 and conv >= 90, (bad, conv)
+        assert bad == 0 and conv >= 185, (lateral, bad, conv)
+    bad, conv = _solve_mismatches(full, _randomised(200))
+    assert bad == 0 and conv >= 180, (bad, conv)      # (measured 191)
     paper = make_solver(backend="jsbsim", fidelity="paper", method="root")    # (no earth step)
     bad, conv = _solve_mismatches(paper, specs[:60])
     assert bad == 0 and conv >= 45, (bad, conv)      # (measured 51 converged)
