@@ -16,7 +16,8 @@
 - ``"batched"``: the same Newton on thousands of specs at once, vectorised Jacobians.
 
 Turn specs (lateral 'coordinated') are solved as one batch by `turning.solve_rows` whatever
-the method (a forward-difference Jacobian); the straight specs of a batch as above.
+the method (a forward-difference Jacobian), a few one by one on floats (`one_turn`, the same
+bits); the straight specs of a batch as above.
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ from ..model.scalar import TWIN
 from ..randomise.parameters import airframe_with
 from . import equations as eq
 from . import jacobian as jac
-from . import turning
+from . import one_turn
 from .spec import STATE_FIELDS, TrimResult, TrimSpec, TrimTable
 
 if TYPE_CHECKING:
@@ -105,8 +106,8 @@ class InhouseSolver:
         if any(s.turning for s in specs):   # turns (`turning`): one batch, whatever the method
             rest = [s for s in specs if not s.turning]
             straight = iter(self._solve_same_airframe(rest) if rest else [])
-            turns = iter(turning.solve_inhouse_many(self.airframe, [s for s in specs if s.turning],
-                                                    f"inhouse-{self.method}", time.perf_counter))
+            turns = iter(one_turn.solve_inhouse_many(self.airframe, [s for s in specs if s.turning],
+                                                     f"inhouse-{self.method}", time.perf_counter))
             return [next(turns) if s.turning else next(straight) for s in specs]
         if self.method == "batched":
             return self._solve_batch(specs)

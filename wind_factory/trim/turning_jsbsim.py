@@ -57,7 +57,7 @@ from ..model.dynamics import gravity_mps2
 from ..model.frames import body_to_ned_components, wrap_angle
 from ..model.propulsion import thrust_N
 from . import equations as eq
-from . import turning
+from . import one_turn, turning
 from .jacobian import thrust_slope_N
 from .jsbsim_fast import ROOT_TOL, THRUST_RTOL, WARM_TOL, TimeLimit, check_time, earth_residual, throttle_for
 from .spec import TrimResult, TrimSpec
@@ -115,8 +115,23 @@ def prepare(fp, specs) -> TurnBatch:
     ones): `turning.solve_rows` (the batched in-house turn trim, to WARM_TOL) on the level's
     thrust law (``fp.airframe``, `jsbsim_fast.warm_airframe`), then where JSBSim flies its
     rotating Earth `earth_starts`. Every value is elementwise (one LAPACK solve per row), so
-    a spec's row is the same in any batch (tests/test_trim_turning_batch.py)."""
+    a spec's row is the same in any batch (tests/test_trim_turning_batch.py). A batch of at
+    most `one_turn.ONE_BY_ONE` specs (`solve`'s one) is computed one by one on Python floats
+    instead (`one_turn`: the same bits; a spec where a twin raises, batched)."""
     t0 = time.perf_counter()
+    n = len(specs)
+    rows = _prepare_one_by_one(fp, specs) if n <= one_turn.ONE_BY_ONE else [None] * n
+    rest = [i for i, r in enumerate(rows) if r is None]
+    if rest:
+        batched = _prepare_batched(fp, [specs[i] for i in rest])
+        for k, i in enumerate(rest):
+            rows[i] = (batched[0][k], batched[1][k], batched[2][k], batched[3][k])
+    rho, warm, start, jacobians = (list(c) for c in zip(*rows, strict=True)) if rows else ([], [], [], [])
+    return TurnBatch(rho, warm, start, jacobians, (time.perf_counter() - t0) / max(n, 1))
+
+
+def _prepare_batched(fp, specs) -> tuple[list, list, list, list]:
+    """`prepare`'s batched path: (density, warm start, start, Jacobian) lists, per spec."""
     af = fp.airframe
     ta = turning.TurnArrays.from_specs(specs)
     guess = turning.initial_guesses(af, ta)
@@ -135,8 +150,37 @@ def prepare(fp, specs) -> TurnBatch:
             start[rows] = earth_starts(af, ta, specs, warm[rows], J, rows, lo, hi)
         for i, Ji in zip(rows.tolist(), J_settled, strict=True):
             jacobians[i] = Ji
-    return TurnBatch(ta.rho_kgpm3.tolist(), warm.tolist(), start.tolist(), jacobians,
-                     (time.perf_counter() - t0) / max(len(specs), 1))
+    return ta.rho_kgpm3.tolist(), warm.tolist(), start.tolist(), jacobians
+
+
+def _prepare_one_by_one(fp, specs) -> list:
+    """`_prepare_batched`'s rows, spec by spec on Python floats (`one_turn`'s twins, the same
+    bits): (density, warm start, start, Jacobian) per spec, None where a twin raised (what
+    numpy lets become inf or NaN, Python may raise on)."""
+    af = fp.airframe
+    ta = turning.TurnArrays.from_specs(specs)
+    guess = turning.initial_guesses(af, ta)
+    lo_ih, hi_ih = turning.bounds(af.limits)
+    lo, hi = turning.bounds(ControlLimits(*fp.limits))
+    out: list = []
+    for i, s in enumerate(specs):
+        g = guess[i].tolist()
+        try:
+            row = one_turn.turn_row(af, ta, i)
+            warm, f, _, _ = one_turn.solve_row_one(af, row, g, lo_ih, hi_ih, tol=WARM_TOL)
+            if not all(map(math.isfinite, warm)):
+                out.append((row.rho_kgpm3, warm, g, None))
+                continue
+            J, J_settled = one_turn.newton_jacobians_one(af, row, warm, f, hi_ih)
+            start = warm
+            if fp.rotating_earth:
+                start = earth_start_one(row, warm, J, float(s.latitude_deg), float(s.longitude_deg), lo,
+                                        hi).tolist()
+        except (ArithmeticError, ValueError):
+            out.append(None)
+            continue
+        out.append((row.rho_kgpm3, warm, start, J_settled))
+    return out
 
 
 def solve(solver, spec: TrimSpec, tolerances) -> TrimResult:
@@ -315,6 +359,20 @@ def earth_starts(af, ta: turning.TurnArrays, specs, z: np.ndarray, J: np.ndarray
     r = earth_residual(lat, lon, alt, body_to_ned_components(st.u, st.v, st.w, *att), att,
                        np.asarray(gravity_mps2(af, alt), dtype=float))
     return np.clip(z + eq._newton_steps(J, r), lo, hi)
+
+
+def earth_start_one(row: one_turn.TurnRow, z: list, J: np.ndarray, latitude_deg: float, longitude_deg: float,
+                    lo, hi) -> np.ndarray:
+    """`earth_starts` of one spec (its `one_turn.TurnRow`, in-house trim z, Jacobian J (6, 6)),
+    the same bits: the turn state and the body-to-NED rotation on floats (`one_turn`), the
+    Earth's residual on the scalars (`jsbsim_fast.earth_residual`: numpy's functions on a
+    scalar are its loops on arrays), the step by `equations._newton_steps` on the one-row
+    arrays."""
+    st = one_turn.turn_state_one(row, z[0], z[1])
+    att = (st.phi, st.theta, row.heading_rad)
+    r = earth_residual(latitude_deg, longitude_deg, row.altitude_m,
+                       body_to_ned_components(st.u, st.v, st.w, *att), att, row.g_mps2)
+    return np.clip(np.asarray(z, dtype=float) + eq._newton_steps(np.asarray(J)[None], r[None])[0], lo, hi)
 
 
 #: what `verify` reads, in its unpacking order

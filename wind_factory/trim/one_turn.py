@@ -1,0 +1,225 @@
+"""The batched turn trims (`turning.turn_states`, `residual_batch`, `fd_jacobians`,
+`solve_rows`, `newton_jacobians`, `turning_jsbsim.earth_starts`) for ONE turn spec on Python
+floats, the same bits as its row of any batch (issue 23: on one spec numpy's ~1 us a call was
+most of a turn's `solve()`: in-house 3.2 ms, JSBSim's warm start 2.5 ms). A batch of at most
+ONE_BY_ONE turns goes one by one here (`turning.solve_inhouse_many`, `turning_jsbsim.prepare`).
+
+Why the bits are the same (as `one_spec` for straight trims):
+
+- The values: `TurnRow` holds spec i of the batch's `turning.TurnArrays` as Python floats
+  (exact conversions: the density, the heading's cos and sin as the batch has them), and g
+  as the batch computes it, `dynamics.gravity_mps2` on the one-element array (numpy's
+  ``(R + h) ** 2`` on an array is ``x * x``, Python's ``** 2`` is C's pow).
+- The arithmetic: the batch's expressions in its order (``+ - * /`` are IEEE in numpy and
+  Python alike), the same code where it is shared (`dynamics.body_accelerations_components`,
+  `frames.dcm_elements_trig`, `turning.turn_accelerations`, `turning.settled_jacobians`), no
+  ``**``. Elementary functions: ``math``'s cos, sin, sqrt (numpy's float64 loops to the bit,
+  `scalar.TWIN`); numpy's own arctan2 (`scalar.TWIN`), arcsin and hypot on the scalar: ``math``'s
+  differ from numpy's in the last bit (measured on 200,000 values here: asin on 8 %, atan2 on
+  5 %, hypot on 0.5 %; numpy on the scalar equals numpy on the array on all).
+- ``np.clip`` by `one_spec._clip`; the Newton by `one_spec.bounded_newton_row`
+  (`equations.bounded_newton` for one row, line by line) with `turning.solve_rows`' Jacobian
+  rule; each LAPACK solve on the (1, 6, 6) array, as the batch's per matrix.
+- What numpy lets become inf or NaN, Python may raise on (a division by 0, ``math``'s domain
+  errors): the callers then take the batched path for that spec (the same bits by definition).
+
+tests/test_trim_one_turn.py checks every twin against its batch bit for bit on thousands of
+random turn states, `solve()` against `solve_many()`, and that the checks fail with ``math``'s
+atan2, asin or hypot, or a ``** 2``, in a twin.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from math import cos, sin, sqrt
+
+import numpy as np
+
+from ..model.airframe import Airframe
+from ..model.dynamics import AttitudeTrig, BodyState, Controls, body_accelerations_components, gravity_mps2
+from ..model.frames import dcm_apply, dcm_elements_trig
+from ..model.scalar import TWIN
+from . import one_spec, turning
+from .spec import TrimResult
+
+#: batches of at most this many turn specs are solved one by one on Python floats (the same bits)
+ONE_BY_ONE = 8
+_SCALE = turning._SCALE
+
+
+def asin(x: float) -> float:
+    """numpy's arcsin on a Python float (its loop on arrays; ``math.asin`` differs)."""
+    return float(np.arcsin(x))
+
+
+def hypot(x: float, y: float) -> float:
+    """numpy's hypot on two Python floats (its loop on arrays; ``math.hypot`` differs)."""
+    return float(np.hypot(x, y))
+
+
+@dataclass(frozen=True, slots=True)
+class TurnRow:
+    """Spec ``i`` of a `turning.TurnArrays` on Python floats, with g at its altitude as the
+    batched residual computes it (`turn_row`)."""
+    airspeed_mps: float
+    altitude_m: float
+    sin_gamma: float
+    heading_rad: float
+    turn_rate_radps: float
+    wind_ned_mps: tuple[float, float, float]
+    rho_kgpm3: float
+    cos_psi: float
+    sin_psi: float
+    g_mps2: float
+
+
+def turn_row(af: Airframe, ta: turning.TurnArrays, i: int) -> TurnRow:
+    """`TurnRow` of spec ``i`` of ``ta`` on airframe ``af``."""
+    return TurnRow(float(ta.airspeed_mps[i]), float(ta.altitude_m[i]), sin(float(ta.gamma_air_rad[i])),
+                   float(ta.heading_rad[i]), float(ta.turn_rate_radps[i]), tuple(ta.wind_ned_mps[i].tolist()),
+                   float(ta.rho_kgpm3[i]), float(ta.cos_psi[i]), float(ta.sin_psi[i]),
+                   float(gravity_mps2(af, ta.altitude_m[i:i + 1])[0]))
+
+
+@dataclass(frozen=True, slots=True)
+class TurnStateOne:
+    """`turning.TurnStates` of one row on floats (the target's moments 0)."""
+    phi: float
+    theta: float
+    u: float
+    v: float
+    w: float
+    p: float
+    q: float
+    r: float
+    target: tuple[float, float, float]
+    alphadot: float
+    betadot: float
+    trig: AttitudeTrig
+
+
+def turn_state_one(row: TurnRow, alpha: float, phi: float) -> TurnStateOne:
+    """`turning.turn_states` of one row at unknowns (alpha, phi), the same bits."""
+    V = row.airspeed_mps
+    ca, sa, cf, sf = cos(alpha), sin(alpha), cos(phi), sin(phi)
+    b = cf * sa
+    theta = TWIN.atan2(b, ca) + asin(one_spec._clip(row.sin_gamma / hypot(ca, b), -1.0, 1.0))
+    ct, st = cos(theta), sin(theta)
+    c = dcm_elements_trig(cf, sf, ct, st, row.cos_psi, row.sin_psi)
+    ua, wa = V * ca, V * sa
+    wn, we, wd = row.wind_ned_mps
+    wx, wy, wz = dcm_apply(c, wn, we, wd)
+    omega = row.turn_rate_radps
+    p, q, r = -omega * st, omega * sf * ct, omega * cf * ct
+    ud, vd, wdd = turning.turn_accelerations(p, q, r, wx, wy, wz)
+    muw = ua * ua + wa * wa
+    adot = (ua * wdd - wa * ud) / muw
+    bdot = muw * vd / (muw * sqrt(muw))
+    return TurnStateOne(phi, theta, ua + wx, 0.0 + wy, wa + wz, p, q, r, (ud, vd, wdd), adot, bdot,
+                        AttitudeTrig(cf, sf, ct, st, c))
+
+
+def residual_one(af: Airframe, row: TurnRow, z, lag_offsets_radps: tuple | None = None,
+                 st: TurnStateOne | None = None) -> list:
+    """`turning.residual_batch` of one row at unknowns z (6 floats), the same bits; ``st``:
+    `turn_state_one` at (z[0], z[1]) where the caller has it."""
+    s = turn_state_one(row, z[0], z[1]) if st is None else st
+    adot, bdot = s.alphadot, s.betadot
+    if lag_offsets_radps is not None:
+        adot, bdot = adot + lag_offsets_radps[0], bdot + lag_offsets_radps[1]
+    acc = body_accelerations_components(
+        af, BodyState(s.u, s.v, s.w, s.p, s.q, s.r, s.phi, s.theta, row.heading_rad, row.altitude_m),
+        Controls(z[2], z[3], z[4], z[5]), row.wind_ned_mps, alphadot_radps=adot, betadot_radps=bdot,
+        rho_kgpm3=row.rho_kgpm3, trig=s.trig, fns=TWIN, g_mps2=row.g_mps2)
+    t = s.target
+    return [(acc[0] - t[0]) / _SCALE[0], (acc[1] - t[1]) / _SCALE[1], (acc[2] - t[2]) / _SCALE[2],
+            acc[3] / _SCALE[3], acc[4] / _SCALE[4], acc[5] / _SCALE[5]]
+
+
+def _perturbed(af: Airframe, row: TurnRow, z, hi, step: float, lags: bool):
+    """The residuals at z plus each column's step h (``eye * h`` as the batch adds it: 0.0 * h
+    to the others), and with ``lags`` at z with alpha-dot, then beta-dot, moved by ``step``
+    (`turning.newton_jacobians`' 8 rows): (h, rows). The control columns leave (alpha, phi)
+    where they are: their turn state is computed once (a pure function, the same values)."""
+    h = [step if v + step <= b else -step for v, b in zip(z, hi, strict=True)]
+    zero = (0.0, 0.0) if lags else None
+    rows, st_controls = [], None
+    for j in range(6):
+        zp = [v + (1.0 if k == j else 0.0) * hk for k, (v, hk) in enumerate(zip(z, h, strict=True))]
+        st = None
+        if j >= 2:
+            if st_controls is None:
+                st_controls = turn_state_one(row, zp[0], zp[1])
+            st = st_controls
+        rows.append(residual_one(af, row, zp, zero, st))
+    if lags:
+        st = turn_state_one(row, z[0], z[1])
+        rows.append(residual_one(af, row, z, (step, 0.0), st))
+        rows.append(residual_one(af, row, z, (0.0, step), st))
+    return h, rows
+
+
+def fd_jacobian_one(af: Airframe, row: TurnRow, z, f, hi, step: float = turning.FD_STEP) -> list:
+    """`turning.fd_jacobians` of one row at z (``f``: its residual), 6 x 6 nested lists, the
+    same bits."""
+    h, fp = _perturbed(af, row, z, hi, step, lags=False)
+    return [[(fp[j][i] - f[i]) / h[j] for j in range(6)] for i in range(6)]
+
+
+def newton_jacobians_one(af: Airframe, row: TurnRow, z, f, hi, step: float = turning.FD_STEP):
+    """`turning.newton_jacobians` of one row at z (``f``: its residual): (J, J_settled), each
+    (6, 6), the same bits (the residuals on floats, `turning.settled_jacobians` on the
+    one-row arrays)."""
+    h, fp = _perturbed(af, row, z, hi, step, lags=True)
+    J, Js = turning.settled_jacobians(np.array([row.airspeed_mps]), np.array([z], dtype=float),
+                                      np.array([f], dtype=float), np.array([fp]), np.array([h]), step)
+    return J[0], Js[0]
+
+
+def solve_row_one(af: Airframe, row: TurnRow, z0, lo, hi, *, tol: float = turning.TOL,
+                  reuse_below: float = 1e-4):
+    """`turning.solve_rows` of one row from z0 on floats, the same bits: (z, residual,
+    converged, iterations). Its Jacobian rule: anew unless there is one, the residual is
+    below ``reuse_below`` and the last step was a full one (one evaluation since)."""
+    last = {"f": None, "evals": 0, "J": None}
+
+    def fun(z):
+        f = residual_one(af, row, z)
+        last["f"] = f
+        last["evals"] += 1
+        return f
+
+    def jac(z):
+        f = last["f"]
+        if not (last["J"] is not None and one_spec._max_abs(f) < reuse_below and last["evals"] == 1):
+            last["J"] = fd_jacobian_one(af, row, z, f, hi)
+        last["evals"] = 0
+        return last["J"]
+
+    return one_spec.bounded_newton_row(fun, jac, z0, lo, hi, tol=tol)
+
+
+def solve_inhouse_many(af: Airframe, specs, method: str, now) -> list[TrimResult]:
+    """`turning.solve_inhouse_many` (the in-house turn trims of ``specs``), a batch of at most
+    ONE_BY_ONE one by one on floats (`solve_row_one`, the same bits; a spec where a twin raises
+    by `turning.solve_rows`, elementwise: the same bits as well)."""
+    if len(specs) > ONE_BY_ONE or not specs:
+        return turning.solve_inhouse_many(af, specs, method, now)
+    t0 = now()
+    ta = turning.TurnArrays.from_specs(specs)
+    guess = turning.initial_guesses(af, ta)
+    lo, hi = turning.bounds(af.limits)
+    rows: list = []
+    for i in range(len(specs)):
+        try:
+            rows.append(solve_row_one(af, turn_row(af, ta, i), guess[i].tolist(), lo, hi))
+        except (ArithmeticError, ValueError):     # (what numpy lets become inf or NaN: batched)
+            rows.append(None)
+    if None in rows:
+        nr = turning.solve_rows(af, ta, guess)
+        rows = [(nr.z[i], nr.residual[i], nr.converged[i], nr.iterations[i]) if r is None else r
+                for i, r in enumerate(rows)]
+    dt = (now() - t0) / len(specs)
+    return [turning._inhouse_result(af, s, np.asarray(z, dtype=float), np.asarray(f, dtype=float),
+                                    bool(ok), int(it), method, dt)
+            for s, (z, f, ok, it) in zip(specs, rows, strict=True)]
