@@ -86,11 +86,22 @@ def _twin_mismatches(af, n: int, seed: int) -> dict:
     lo, hi = turning.bounds(ControlLimits(0.4, 0.35, 0.3))
     earth = turning_jsbsim.earth_starts(af, ta, specs, z, Jn, idx, lo, hi)
     _, hi_ih = turning.bounds(af.limits)
-    names = ("state", "residual", "lagged", "fd_jacobian", "newton_jacobians", "earth", "raised")
+    guess = turning.initial_guesses(af, ta)
+    names = ("row", "guess", "state", "residual", "lagged", "fd_jacobian", "newton_jacobians", "earth",
+             "raised")
     bad = dict.fromkeys(names, 0)
     for i, s in enumerate(specs):
-        row, zi = one_turn.turn_row(af, ta, i), z[i].tolist()
+        zi = z[i].tolist()
         try:
+            row = one_turn.turn_row(af, s)
+            gam = ta.gamma_air_rad[i:i + 1]
+            batch_row = (ta.airspeed_mps[i], ta.altitude_m[i], gam[0], np.cos(gam)[0], np.sin(gam)[0],
+                         ta.heading_rad[i], ta.turn_rate_radps[i], *ta.wind_ned_mps[i], ta.rho_kgpm3[i],
+                         ta.cos_psi[i], ta.sin_psi[i])
+            one_row = (*(getattr(row, f.name) for f in fields(row)[:7]), *row.wind_ned_mps, row.rho_kgpm3,
+                       row.cos_psi, row.sin_psi)
+            bad["row"] += _bits(one_row) != _bits(batch_row)
+            bad["guess"] += _bits(one_turn.initial_guess_one(af, row)) != _bits(guess[i])
             one = one_turn.turn_state_one(row, zi[0], zi[1])
             batch = (st.phi[i], st.theta[i], st.u[i], st.v[i], st.w[i], st.p[i], st.q[i], st.r[i],
                      *(t[i] for t in st.target), st.alphadot[i], st.betadot[i])
@@ -119,7 +130,7 @@ def _newton_mismatches(af, n: int, seed: int, tol: float) -> tuple[int, int]:
     lo, hi = turning.bounds(af.limits)
     bad = 0
     for i in range(n):
-        row = one_turn.turn_row(af, ta, i)
+        row = one_turn.turn_row(af, specs[i])
         z, f, conv, iters = one_turn.solve_row_one(af, row, guess[i].tolist(), lo, hi, tol=tol)
         bad += (_bits(z), _bits(f), conv, iters) != (_bits(nr.z[i]), _bits(nr.residual[i]), nr.converged[i],
                                                      nr.iterations[i])

@@ -31,16 +31,20 @@ atan2, asin or hypot, or a ``** 2``, in a twin.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from math import cos, sin, sqrt
+from math import cos, isfinite, sin, sqrt
+from types import SimpleNamespace
 
 import numpy as np
 
+from ..model import atmosphere
 from ..model.airframe import Airframe
+from ..model.atmosphere import G0_MPS2
 from ..model.dynamics import AttitudeTrig, BodyState, Controls, body_accelerations_components, gravity_mps2
 from ..model.frames import dcm_apply, dcm_elements_trig
+from ..model.propulsion import throttle_for_thrust
 from ..model.scalar import TWIN
 from . import one_spec, turning
-from .spec import TrimResult
+from .spec import TrimResult, TrimSpec
 
 #: batches of at most this many turn specs are solved one by one on Python floats (the same bits)
 ONE_BY_ONE = 8
@@ -57,12 +61,31 @@ def hypot(x: float, y: float) -> float:
     return float(np.hypot(x, y))
 
 
+def atan(x: float) -> float:
+    """numpy's arctan on a Python float (its loop on arrays; ``math.atan`` differs)."""
+    return float(np.arctan(x))
+
+
+def _atan2(y: float, x: float) -> float:
+    """`scalar.TWIN`'s atan2 (numpy's), with atan2(+-0, x > 0) = +-0 without the call (IEEE's
+    value, numpy's too: a turn's sideslip, whose air-relative v is 0 exactly)."""
+    return y if y == 0.0 and x > 0.0 else TWIN.atan2(y, x)
+
+
+#: the elementary functions of the twins: `scalar.TWIN`'s, atan2 through `_atan2`
+FNS = SimpleNamespace(cos=cos, sin=sin, sqrt=sqrt, atan2=_atan2, where=TWIN.where)
+
+
 @dataclass(frozen=True, slots=True)
 class TurnRow:
-    """Spec ``i`` of a `turning.TurnArrays` on Python floats, with g at its altitude as the
-    batched residual computes it (`turn_row`)."""
+    """A turn spec on Python floats as `turning.TurnArrays.from_specs` holds it (the density
+    on the one-element array, the heading's and flight-path angle's cos and sin, ``math``'s:
+    numpy's to the bit), with g at its altitude as the batched residual computes it
+    (`dynamics.gravity_mps2` on the one-element array)."""
     airspeed_mps: float
     altitude_m: float
+    gamma_air_rad: float
+    cos_gamma: float
     sin_gamma: float
     heading_rad: float
     turn_rate_radps: float
@@ -73,12 +96,33 @@ class TurnRow:
     g_mps2: float
 
 
-def turn_row(af: Airframe, ta: turning.TurnArrays, i: int) -> TurnRow:
-    """`TurnRow` of spec ``i`` of ``ta`` on airframe ``af``."""
-    return TurnRow(float(ta.airspeed_mps[i]), float(ta.altitude_m[i]), sin(float(ta.gamma_air_rad[i])),
-                   float(ta.heading_rad[i]), float(ta.turn_rate_radps[i]), tuple(ta.wind_ned_mps[i].tolist()),
-                   float(ta.rho_kgpm3[i]), float(ta.cos_psi[i]), float(ta.sin_psi[i]),
-                   float(gravity_mps2(af, ta.altitude_m[i:i + 1])[0]))
+def turn_row(af: Airframe, spec: TrimSpec) -> TurnRow:
+    """`TurnRow` of ``spec`` on airframe ``af``."""
+    gam, psi = float(spec.gamma_air_rad), float(spec.heading_rad)
+    h = np.array([float(spec.altitude_m)])
+    wn, we, wd = (float(w) for w in spec.wind_ned_mps)
+    rho = float(np.asarray(atmosphere.density_kgpm3(h))[0])
+    omega = float(spec.turn_rate_radps)
+    return TurnRow(float(spec.airspeed_mps), float(h[0]), gam, cos(gam), sin(gam), psi, omega, (wn, we, wd),
+                   rho, cos(psi), sin(psi), float(gravity_mps2(af, h)[0]))
+
+
+def initial_guess_one(af: Airframe, row: TurnRow) -> list:
+    """`turning.initial_guesses` of one row on floats, the same bits: its expressions in its
+    order, ``x * x`` for its ``** 2`` on arrays, numpy's arctan on the scalar,
+    `propulsion.throttle_for_thrust` itself (numpy on the scalars), ``np.clip``'s map."""
+    a, g, m = af.aero, af.geometry, af.mass.m_kg
+    V, rho = row.airspeed_mps, row.rho_kgpm3
+    phi = atan(row.turn_rate_radps * V * row.cos_gamma / G0_MPS2)
+    qS = 0.5 * rho * V * V * g.S_m2
+    W = m * G0_MPS2
+    CLreq = W * row.cos_gamma / (qS * cos(phi))
+    det = a.CLalpha * a.Cmde - a.CLde * a.Cmalpha
+    al = ((CLreq - a.CL0) * a.Cmde + a.CLde * a.Cm0) / det
+    de = (-a.Cm0 - a.Cmalpha * al) / a.Cmde
+    D = qS * (a.CD0 + af.k_induced * (CLreq * CLreq))
+    thr = one_spec._clip(float(throttle_for_thrust(af, D + W * row.sin_gamma, V, rho)), 0.02, 0.98)
+    return [v if isfinite(v) else 0.0 for v in (al, phi, de, 0.0, 0.0, thr)]
 
 
 @dataclass(frozen=True, slots=True)
@@ -130,7 +174,7 @@ def residual_one(af: Airframe, row: TurnRow, z, lag_offsets_radps: tuple | None 
     acc = body_accelerations_components(
         af, BodyState(s.u, s.v, s.w, s.p, s.q, s.r, s.phi, s.theta, row.heading_rad, row.altitude_m),
         Controls(z[2], z[3], z[4], z[5]), row.wind_ned_mps, alphadot_radps=adot, betadot_radps=bdot,
-        rho_kgpm3=row.rho_kgpm3, trig=s.trig, fns=TWIN, g_mps2=row.g_mps2)
+        rho_kgpm3=row.rho_kgpm3, trig=s.trig, fns=FNS, g_mps2=row.g_mps2)
     t = s.target
     return [(acc[0] - t[0]) / _SCALE[0], (acc[1] - t[1]) / _SCALE[1], (acc[2] - t[2]) / _SCALE[2],
             acc[3] / _SCALE[3], acc[4] / _SCALE[4], acc[5] / _SCALE[5]]
@@ -206,19 +250,19 @@ def solve_inhouse_many(af: Airframe, specs, method: str, now) -> list[TrimResult
     if len(specs) > ONE_BY_ONE or not specs:
         return turning.solve_inhouse_many(af, specs, method, now)
     t0 = now()
-    ta = turning.TurnArrays.from_specs(specs)
-    guess = turning.initial_guesses(af, ta)
     lo, hi = turning.bounds(af.limits)
     rows: list = []
-    for i in range(len(specs)):
+    for s in specs:
         try:
-            rows.append(solve_row_one(af, turn_row(af, ta, i), guess[i].tolist(), lo, hi))
+            row = turn_row(af, s)
+            rows.append(solve_row_one(af, row, initial_guess_one(af, row), lo, hi))
         except (ArithmeticError, ValueError):     # (what numpy lets become inf or NaN: batched)
             rows.append(None)
-    if None in rows:
-        nr = turning.solve_rows(af, ta, guess)
-        rows = [(nr.z[i], nr.residual[i], nr.converged[i], nr.iterations[i]) if r is None else r
-                for i, r in enumerate(rows)]
+    rest = [i for i, r in enumerate(rows) if r is None]
+    if rest:
+        nr = turning.solve_rows(af, turning.TurnArrays.from_specs([specs[i] for i in rest]))
+        for k, i in enumerate(rest):
+            rows[i] = (nr.z[k], nr.residual[k], nr.converged[k], nr.iterations[k])
     dt = (now() - t0) / len(specs)
     return [turning._inhouse_result(af, s, np.asarray(z, dtype=float), np.asarray(f, dtype=float),
                                     bool(ok), int(it), method, dt)

@@ -158,15 +158,13 @@ def _prepare_one_by_one(fp, specs) -> list:
     bits): (density, warm start, start, Jacobian) per spec, None where a twin raised (what
     numpy lets become inf or NaN, Python may raise on)."""
     af = fp.airframe
-    ta = turning.TurnArrays.from_specs(specs)
-    guess = turning.initial_guesses(af, ta)
     lo_ih, hi_ih = turning.bounds(af.limits)
     lo, hi = turning.bounds(ControlLimits(*fp.limits))
     out: list = []
-    for i, s in enumerate(specs):
-        g = guess[i].tolist()
+    for s in specs:
         try:
-            row = one_turn.turn_row(af, ta, i)
+            row = one_turn.turn_row(af, s)
+            g = one_turn.initial_guess_one(af, row)
             warm, f, _, _ = one_turn.solve_row_one(af, row, g, lo_ih, hi_ih, tol=WARM_TOL)
             if not all(map(math.isfinite, warm)):
                 out.append((row.rho_kgpm3, warm, g, None))
