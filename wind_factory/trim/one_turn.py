@@ -12,7 +12,7 @@ Why the bits are the same (as `one_spec` for straight trims):
   ``(R + h) ** 2`` on an array is ``x * x``, Python's ``** 2`` is C's pow).
 - The arithmetic: the batch's expressions in its order (``+ - * /`` are IEEE in numpy and
   Python alike), the same code where it is shared (`dynamics.body_accelerations_components`,
-  `frames.dcm_elements_trig`, `turning.turn_accelerations`, `turning.settled_jacobians`), no
+  `frames.dcm_elements_trig`, `turning.turn_accelerations`), no
   ``**``. Elementary functions: ``math``'s cos, sin, sqrt (numpy's float64 loops to the bit,
   `scalar.TWIN`); numpy's own arctan2 (`scalar.TWIN`), arcsin and hypot on the scalar: ``math``'s
   differ from numpy's in the last bit (measured on 200,000 values here: asin on 8 %, atan2 on
@@ -125,7 +125,7 @@ def initial_guess_one(af: Airframe, row: TurnRow) -> list:
     return [v if isfinite(v) else 0.0 for v in (al, phi, de, 0.0, 0.0, thr)]
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class TurnStateOne:
     """`turning.TurnStates` of one row on floats (the target's moments 0)."""
     phi: float
@@ -212,12 +212,21 @@ def fd_jacobian_one(af: Airframe, row: TurnRow, z, f, hi, step: float = turning.
 
 def newton_jacobians_one(af: Airframe, row: TurnRow, z, f, hi, step: float = turning.FD_STEP):
     """`turning.newton_jacobians` of one row at z (``f``: its residual): (J, J_settled), each
-    (6, 6), the same bits (the residuals on floats, `turning.settled_jacobians` on the
-    one-row arrays)."""
+    (6, 6), the same bits: its expressions on floats (the lag rates' feedback A, ``I - A``
+    entry by entry, the zeros included), its LAPACK solve on the one-row arrays."""
     h, fp = _perturbed(af, row, z, hi, step, lags=True)
-    J, Js = turning.settled_jacobians(np.array([row.airspeed_mps]), np.array([z], dtype=float),
-                                      np.array([f], dtype=float), np.array([fp]), np.array([h]), step)
-    return J[0], Js[0]
+    J = [[(fp[j][i] - f[i]) / h[j] for j in range(6)] for i in range(6)]
+    F_a = [(a - b) / step for a, b in zip(fp[6], f, strict=True)]
+    F_b = [(a - b) / step for a, b in zip(fp[7], f, strict=True)]
+    V = row.airspeed_mps
+    ua, wa = V * cos(z[0]), V * sin(z[0])
+    muw = ua * ua + wa * wa
+    g = _SCALE[0]
+    L_a = [-wa * g / muw, 0.0, ua * g / muw, 0.0, 0.0, 0.0]
+    L_b = [0.0, g / sqrt(muw), 0.0, 0.0, 0.0, 0.0]
+    M = [[(1.0 if i == j else 0.0) - (F_a[i] * L_a[j] + F_b[i] * L_b[j]) for j in range(6)] for i in range(6)]
+    J = np.array([J])
+    return J[0], np.linalg.solve(np.array([M]), J)[0]
 
 
 def solve_row_one(af: Airframe, row: TurnRow, z0, lo, hi, *, tol: float = turning.TOL,

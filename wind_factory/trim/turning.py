@@ -380,18 +380,9 @@ def newton_jacobians(airframe: Airframe, ta: TurnArrays, z: np.ndarray, idx: np.
     lag[:, 6, 0] = lag[:, 7, 1] = step
     fp = residual_batch(airframe, ta, zp.reshape(-1, 6), np.repeat(idx, 8),
                         (lag[:, :, 0].ravel(), lag[:, :, 1].ravel())).reshape(n, 8, 6)
-    return settled_jacobians(ta.airspeed_mps[idx], z, f, fp, h, step)
-
-
-def settled_jacobians(V: np.ndarray, z: np.ndarray, f: np.ndarray, fp: np.ndarray, h: np.ndarray,
-                      step: float) -> tuple[np.ndarray, np.ndarray]:
-    """`newton_jacobians` from its residuals: at rows z (n, 6) of airspeeds V (n,) (``f``: their
-    residuals), ``fp`` (n, 8, 6) at z plus each column's step ``h`` (n, 6), then at z with
-    alpha-dot, then beta-dot, moved by ``step``. Elementwise, one LAPACK solve per row."""
-    n = len(V)
     J = np.swapaxes((fp[:, :6] - f[:, None, :]) / h[:, :, None], 1, 2)
     F_lag = np.stack([(fp[:, 6] - f) / step, (fp[:, 7] - f) / step], -1)        # (n, 6, 2)
-    ca, sa = np.cos(z[:, 0]), np.sin(z[:, 0])
+    V, ca, sa = ta.airspeed_mps[idx], np.cos(z[:, 0]), np.sin(z[:, 0])
     ua, wa = V * ca, V * sa
     muw = ua * ua + wa * wa
     g = _SCALE[0]     # (scaled translational residuals: m/s^2 over g0)

@@ -57,7 +57,7 @@ from ..model.dynamics import gravity_mps2
 from ..model.frames import body_to_ned_components, wrap_angle
 from ..model.propulsion import thrust_N
 from . import equations as eq
-from . import one_turn, turning
+from . import one_spec, one_turn, turning
 from .jacobian import thrust_slope_N
 from .jsbsim_fast import ROOT_TOL, THRUST_RTOL, WARM_TOL, TimeLimit, check_time, earth_residual, throttle_for
 from .spec import TrimResult, TrimSpec
@@ -172,8 +172,7 @@ def _prepare_one_by_one(fp, specs) -> list:
             J, J_settled = one_turn.newton_jacobians_one(af, row, warm, f, hi_ih)
             start = warm
             if fp.rotating_earth:
-                start = earth_start_one(row, warm, J, float(s.latitude_deg), float(s.longitude_deg), lo,
-                                        hi).tolist()
+                start = earth_start_one(row, warm, J, float(s.latitude_deg), float(s.longitude_deg), lo, hi)
         except (ArithmeticError, ValueError):
             out.append(None)
             continue
@@ -360,17 +359,18 @@ def earth_starts(af, ta: turning.TurnArrays, specs, z: np.ndarray, J: np.ndarray
 
 
 def earth_start_one(row: one_turn.TurnRow, z: list, J: np.ndarray, latitude_deg: float, longitude_deg: float,
-                    lo, hi) -> np.ndarray:
+                    lo, hi) -> list:
     """`earth_starts` of one spec (its `one_turn.TurnRow`, in-house trim z, Jacobian J (6, 6)),
     the same bits: the turn state and the body-to-NED rotation on floats (`one_turn`), the
     Earth's residual on the scalars (`jsbsim_fast.earth_residual`: numpy's functions on a
     scalar are its loops on arrays), the step by `equations._newton_steps` on the one-row
-    arrays."""
+    arrays, ``np.clip``'s map on floats (`one_spec._clip`)."""
     st = one_turn.turn_state_one(row, z[0], z[1])
     att = (st.phi, st.theta, row.heading_rad)
     r = earth_residual(latitude_deg, longitude_deg, row.altitude_m,
                        body_to_ned_components(st.u, st.v, st.w, *att), att, row.g_mps2)
-    return np.clip(np.asarray(z, dtype=float) + eq._newton_steps(np.asarray(J)[None], r[None])[0], lo, hi)
+    step = eq._newton_steps(np.asarray(J)[None], r[None])[0].tolist()
+    return [one_spec._clip(a + d, a_lo, a_hi) for a, d, a_lo, a_hi in zip(z, step, lo, hi, strict=True)]
 
 
 #: what `verify` reads, in its unpacking order
