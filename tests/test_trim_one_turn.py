@@ -10,10 +10,11 @@ exact (the bytes of the float64 values):
   +-25 deg/s, winds to 8 m/s, random unknowns about the turn's guess), on the full level's
   warm-start airframe, the paper level's (a spherical planet's g) and a randomised one with
   moment arms and a half-propeller thrust law; the Newton twin on a few hundred specs;
-- `solve()` one turn at a time against one `solve_many()` of the same turns (batched above
-  `one_turn.ONE_BY_ONE`), every field of every result, JSBSim full level and in-house; that
-  `solve()` and a small batch really take the twins (the batched functions made to raise),
-  and that where a twin raises the batched path gives the same row;
+- `solve()` one turn at a time and a batch of 3 against one `solve_many()` of the same turns
+  (batched: above `one_turn.ONE_BY_ONE` and `turning_jsbsim.ONE_BY_ONE`), every field of
+  every result, JSBSim full level and in-house; that `solve()` and a batch of 3 really take
+  the twins (the batched functions made to raise), and that where a twin raises the batched
+  path gives the same row;
 - the checks can fail: ``math``'s atan2, asin or hypot in a twin (each differs from numpy's
   in the last bit on some values), or g by Python's ``** 2`` (C's pow, not numpy's ``x * x``),
   make some rows differ, and ``math.asin`` some solve() results.
@@ -180,14 +181,14 @@ def _key(r):
 
 def _solve_mismatches(solver, specs) -> tuple[int, int]:
     many = solver.solve_many(specs)
-    small = solver.solve_many(specs[:5])          # (a small batch: one by one too)
+    small = solver.solve_many(specs[:3])          # (a small batch: one by one too)
     bad = sum(_key(solver.solve(s)) != _key(m) for s, m in zip(specs, many, strict=True))
-    bad += sum(_key(a) != _key(m) for a, m in zip(small, many[:5], strict=True))
+    bad += sum(_key(a) != _key(m) for a, m in zip(small, many[:3], strict=True))
     return bad, sum(m.converged for m in many)
 
 
 def test_solve_is_solve_many_bit_for_bit(full):
-    assert one_turn.ONE_BY_ONE < 60
+    assert 3 <= turning_jsbsim.ONE_BY_ONE <= one_turn.ONE_BY_ONE < 60     # (3: `small` one by one)
     bad, conv = _solve_mismatches(full, sample_specs(TURNS, 8, range(60)))
     assert bad == 0 and conv >= 55, (bad, conv)
     bad, conv = _solve_mismatches(make_solver(backend="inhouse"), sample_specs(TURNS, 9, range(200)))
@@ -217,6 +218,7 @@ def test_solve_takes_the_twins_and_falls_back_to_the_batch(full, monkeypatch):
         m.setattr(turning, "residual_batch", raises)
         m.setattr(turning, "solve_rows", raises)
         alone = [_key(full.solve(s)) for s in specs] + [_key(inhouse.solve(s)) for s in specs]
+        three = [_key(r) for solver in (full, inhouse) for r in solver.solve_many(specs[:3])]
     with monkeypatch.context() as m:      # a twin that raises: the batched path, the same bits
 
         def divide(*args):
@@ -224,4 +226,4 @@ def test_solve_takes_the_twins_and_falls_back_to_the_batch(full, monkeypatch):
 
         m.setattr(one_turn, "residual_one", divide)
         fallback = [_key(full.solve(s)) for s in specs] + [_key(inhouse.solve(s)) for s in specs]
-    assert alone == ref and fallback == ref
+    assert alone == ref and fallback == ref and three == ref[:3] + ref[len(specs):len(specs) + 3]

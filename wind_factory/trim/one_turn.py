@@ -2,7 +2,8 @@
 `solve_rows`, `newton_jacobians`, `turning_jsbsim.earth_starts`) for ONE turn spec on Python
 floats, the same bits as its row of any batch (issue 23: on one spec numpy's ~1 us a call was
 most of a turn's `solve()`: in-house 3.2 ms, JSBSim's warm start 2.5 ms). A batch of at most
-ONE_BY_ONE turns goes one by one here (`turning.solve_inhouse_many`, `turning_jsbsim.prepare`).
+ONE_BY_ONE in-house turns goes one by one here (`solve_inhouse_many`), of at most
+`turning_jsbsim.ONE_BY_ONE` JSBSim turns their warm starts (`turning_jsbsim.prepare`).
 
 Why the bits are the same (as `one_spec` for straight trims):
 
@@ -46,8 +47,11 @@ from ..model.scalar import TWIN
 from . import one_spec, turning
 from .spec import TrimResult, TrimSpec
 
-#: batches of at most this many turn specs are solved one by one on Python floats (the same bits)
-ONE_BY_ONE = 8
+#: in-house batches of at most this many turn specs are solved one by one on Python floats (the
+#: same bits; `turning_jsbsim.ONE_BY_ONE` for JSBSim's warm starts). Measured (2 shared cores, ms a
+#: turn one by one / batched): alone 0.41 / 2.0, in 4s 0.36 / 0.70, in 8s 0.35 / 0.47, in 12s
+#: 0.35 / 0.42, in 16s 0.35 / 0.32
+ONE_BY_ONE = 12
 _SCALE = turning._SCALE
 
 

@@ -72,6 +72,10 @@ THROTTLE_PROBE = 1e-4      # throttle step of the thrust-slope probe
 #: floor (~1e-14). Measured: 13 of 1,000 bench_turning turns take it, 1 of the 1,000 of
 #: ``build_dataset.py --samples 1000 --lateral coordinated`` (whose bank moved by 1.9e-8 without)
 POLISH_ABOVE = 1e-12
+#: batches of at most this many turn specs are warm-started one by one on Python floats
+#: (`one_turn`: the same bits). Measured (2 shared cores, full level, ms a turn of solve_many,
+#: one by one / batched): alone 1.09 / 3.13, in 4s 0.97 / 0.92, in 8s 0.99 / 0.78
+ONE_BY_ONE = 3
 _INV_SCALE = [1.0 / float(k) for k in eq.RESIDUAL_SCALE]
 
 
@@ -116,11 +120,11 @@ def prepare(fp, specs) -> TurnBatch:
     thrust law (``fp.airframe``, `jsbsim_fast.warm_airframe`), then where JSBSim flies its
     rotating Earth `earth_starts`. Every value is elementwise (one LAPACK solve per row), so
     a spec's row is the same in any batch (tests/test_trim_turning_batch.py). A batch of at
-    most `one_turn.ONE_BY_ONE` specs (`solve`'s one) is computed one by one on Python floats
+    most ONE_BY_ONE specs (`solve`'s one) is computed one by one on Python floats
     instead (`one_turn`: the same bits; a spec where a twin raises, batched)."""
     t0 = time.perf_counter()
     n = len(specs)
-    rows = _prepare_one_by_one(fp, specs) if n <= one_turn.ONE_BY_ONE else [None] * n
+    rows = _prepare_one_by_one(fp, specs) if n <= ONE_BY_ONE else [None] * n
     rest = [i for i, r in enumerate(rows) if r is None]
     if rest:
         batched = _prepare_batched(fp, [specs[i] for i in rest])
