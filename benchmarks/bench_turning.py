@@ -5,15 +5,17 @@ alternating blocks of 50 so that a change of load on the machine hits both alike
 time of the process (`time.process_time`), as wall time on a shared machine measures the
 other jobs.
 
-    python benchmarks/bench_turning.py [--n 500] [--seed 0]
+    python benchmarks/bench_turning.py [--n 500] [--seed 0] [--repeat 1]
 
 Prints, per solver (in-house root, JSBSim root at the full and the paper level), timed one
 spec at a time (``solve``) and a block at a time (``solve_many``, as the factory solves a
 batch: the JSBSim fast path's warm starts, straight and turning, and the in-house turn
-trims are batched; ``solve`` of one spec is a batch of one, whose fixed numpy cost a call
-is most of its time): converged fractions, median and mean CPU time per trim, the ratio turn /
+trims are batched; ``solve`` of one spec, and a batch of a few, runs the same numbers on
+Python floats, `trim.one_spec` and `trim.one_turn`, as numpy's fixed cost a call would be
+most of its time): converged fractions, median and mean CPU time per trim, the ratio turn /
 straight of the means, and for JSBSim the evaluations a trim (run_ic and frozen passes:
-one for a straight trim, `turning_jsbsim.PASSES` for a turn).
+one for a straight trim, `turning_jsbsim.PASSES` for a turn). ``--repeat R``: each block
+timed R times, its best kept (a shared machine's load only adds time).
 """
 
 import argparse
@@ -52,6 +54,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=500)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--repeat", type=int, default=1, help="times each block is timed (its best kept)")
     a = ap.parse_args(argv)
     base = SamplingConfig(track_mode="uniform", wind_h_max_mps=8.0)
     straight = sample_specs(base, a.seed, range(a.n))
@@ -69,11 +72,13 @@ def main(argv=None):
                 for name, specs in (("straight", straight), ("turn", turns)):
                     before = dict(counts) if counts else None
                     r, t = timer(solver, specs[b0:b0 + BLOCK])
-                    res[name][0].extend(r)
-                    res[name][1].extend(t)
                     if counts:
                         evals[name][0] += counts["evaluations"] - before["evaluations"]
                         evals[name][1] += counts["trims"] - before["trims"]
+                    for _ in range(a.repeat - 1):
+                        t = np.minimum(t, timer(solver, specs[b0:b0 + BLOCK])[1]).tolist()
+                    res[name][0].extend(r)
+                    res[name][1].extend(t)
             line = []
             for name, (r, t) in res.items():
                 t = np.array(t) * 1e3
