@@ -184,14 +184,19 @@ def residual_one(af: Airframe, row: TurnRow, z, lag_offsets_radps: tuple | None 
             acc[3] / _SCALE[3], acc[4] / _SCALE[4], acc[5] / _SCALE[5]]
 
 
-def _perturbed(af: Airframe, row: TurnRow, z, hi, step: float, lags: bool):
+def _perturbed(af: Airframe, row: TurnRow, z, hi, step: float, lags: bool, st_z: TurnStateOne | None = None):
     """The residuals at z plus each column's step h (``eye * h`` as the batch adds it: 0.0 * h
     to the others), and with ``lags`` at z with alpha-dot, then beta-dot, moved by ``step``
     (`turning.newton_jacobians`' 8 rows): (h, rows). The control columns leave (alpha, phi)
-    where they are: their turn state is computed once (a pure function, the same values)."""
+    where they are: their turn state is computed once (a pure function, the same values), and
+    is z's (``st_z``, where the caller has it) when alpha and phi are finite and not 0 (then
+    adding a signed 0 leaves their bits)."""
     h = [step if v + step <= b else -step for v, b in zip(z, hi, strict=True)]
     zero = (0.0, 0.0) if lags else None
-    rows, st_controls = [], None
+    same = all(v != 0.0 and isfinite(v) for v in z[:2])
+    if st_z is None and (same or lags):
+        st_z = turn_state_one(row, z[0], z[1])
+    rows, st_controls = [], st_z if same else None
     for j in range(6):
         zp = [v + (1.0 if k == j else 0.0) * hk for k, (v, hk) in enumerate(zip(z, h, strict=True))]
         st = None
@@ -201,16 +206,16 @@ def _perturbed(af: Airframe, row: TurnRow, z, hi, step: float, lags: bool):
             st = st_controls
         rows.append(residual_one(af, row, zp, zero, st))
     if lags:
-        st = turn_state_one(row, z[0], z[1])
-        rows.append(residual_one(af, row, z, (step, 0.0), st))
-        rows.append(residual_one(af, row, z, (0.0, step), st))
+        rows.append(residual_one(af, row, z, (step, 0.0), st_z))
+        rows.append(residual_one(af, row, z, (0.0, step), st_z))
     return h, rows
 
 
-def fd_jacobian_one(af: Airframe, row: TurnRow, z, f, hi, step: float = turning.FD_STEP) -> list:
-    """`turning.fd_jacobians` of one row at z (``f``: its residual), 6 x 6 nested lists, the
-    same bits."""
-    h, fp = _perturbed(af, row, z, hi, step, lags=False)
+def fd_jacobian_one(af: Airframe, row: TurnRow, z, f, hi, step: float = turning.FD_STEP,
+                    st_z: TurnStateOne | None = None) -> list:
+    """`turning.fd_jacobians` of one row at z (``f``: its residual; ``st_z``: z's turn state,
+    where the caller has it), 6 x 6 nested lists, the same bits."""
+    h, fp = _perturbed(af, row, z, hi, step, False, st_z)
     return [[(fp[j][i] - f[i]) / h[j] for j in range(6)] for i in range(6)]
 
 
@@ -238,18 +243,19 @@ def solve_row_one(af: Airframe, row: TurnRow, z0, lo, hi, *, tol: float = turnin
     """`turning.solve_rows` of one row from z0 on floats, the same bits: (z, residual,
     converged, iterations). Its Jacobian rule: anew unless there is one, the residual is
     below ``reuse_below`` and the last step was a full one (one evaluation since)."""
-    last = {"f": None, "evals": 0, "J": None}
+    last = {"z": None, "st": None, "f": None, "evals": 0, "J": None}
 
     def fun(z):
-        f = residual_one(af, row, z)
-        last["f"] = f
+        st = turn_state_one(row, z[0], z[1])
+        f = residual_one(af, row, z, None, st)
+        last["z"], last["st"], last["f"] = z, st, f
         last["evals"] += 1
         return f
 
     def jac(z):
         f = last["f"]
         if not (last["J"] is not None and one_spec._max_abs(f) < reuse_below and last["evals"] == 1):
-            last["J"] = fd_jacobian_one(af, row, z, f, hi)
+            last["J"] = fd_jacobian_one(af, row, z, f, hi, st_z=last["st"] if last["z"] is z else None)
         last["evals"] = 0
         return last["J"]
 
