@@ -132,7 +132,8 @@ def _newton_mismatches(af, n: int, seed: int, tol: float) -> tuple[int, int]:
     bad = 0
     for i in range(n):
         row = one_turn.turn_row(af, specs[i])
-        z, f, conv, iters = one_turn.solve_row_one(af, row, guess[i].tolist(), lo, hi, tol=tol)
+        z, f, conv, iters, st = one_turn.solve_row_one(af, row, guess[i].tolist(), lo, hi, tol=tol)
+        bad += _bits(st.theta) != _bits(one_turn.turn_state_one(row, z[0], z[1]).theta)
         bad += (_bits(z), _bits(f), conv, iters) != (_bits(nr.z[i]), _bits(nr.residual[i]), nr.converged[i],
                                                      nr.iterations[i])
     return bad, int(nr.converged.sum())

@@ -42,7 +42,6 @@ from ..model.airframe import Airframe
 from ..model.atmosphere import G0_MPS2
 from ..model.dynamics import AttitudeTrig, BodyState, Controls, body_accelerations_components, gravity_mps2
 from ..model.frames import dcm_apply, dcm_elements_trig
-from ..model.propulsion import throttle_for_thrust
 from ..model.scalar import TWIN
 from . import one_spec, turning
 from .spec import TrimResult, TrimSpec
@@ -114,7 +113,7 @@ def turn_row(af: Airframe, spec: TrimSpec) -> TurnRow:
 def initial_guess_one(af: Airframe, row: TurnRow) -> list:
     """`turning.initial_guesses` of one row on floats, the same bits: its expressions in its
     order, ``x * x`` for its ``** 2`` on arrays, numpy's arctan on the scalar,
-    `propulsion.throttle_for_thrust` itself (numpy on the scalars), ``np.clip``'s map."""
+    `_throttle_for_thrust`, ``np.clip``'s map."""
     a, g, m = af.aero, af.geometry, af.mass.m_kg
     V, rho = row.airspeed_mps, row.rho_kgpm3
     phi = atan(row.turn_rate_radps * V * row.cos_gamma / G0_MPS2)
@@ -125,8 +124,24 @@ def initial_guess_one(af: Airframe, row: TurnRow) -> list:
     al = ((CLreq - a.CL0) * a.Cmde + a.CLde * a.Cm0) / det
     de = (-a.Cm0 - a.Cmalpha * al) / a.Cmde
     D = qS * (a.CD0 + af.k_induced * (CLreq * CLreq))
-    thr = one_spec._clip(float(throttle_for_thrust(af, D + W * row.sin_gamma, V, rho)), 0.02, 0.98)
+    thr = one_spec._clip(_throttle_for_thrust(af, D + W * row.sin_gamma, V, rho), 0.02, 0.98)
     return [v if isfinite(v) else 0.0 for v in (al, phi, de, 0.0, 0.0, thr)]
+
+
+def _throttle_for_thrust(af: Airframe, thrust_n: float, V: float, rho: float) -> float:
+    """`propulsion.throttle_for_thrust` on floats, the same bits: its expressions in its order
+    (``V * V`` for its ``V ** 2`` on arrays; ``k_motor ** 2`` a Python constant's power in
+    both), its branches as its ``np.where`` selects them (a NaN ``a`` takes the linear one),
+    ``max(x, 0.0)`` keeping a NaN x as ``np.maximum`` does."""
+    t = af.thrust
+    f = t.propeller_fraction
+    c = 0.5 * rho * t.disk_area_m2 * t.C_prop
+    a = f * c * t.k_motor_mps ** 2
+    b = (1.0 - f) * t.T_max_N
+    rhs = thrust_n + f * c * (V * V)
+    if a > 0:
+        return (-b + sqrt(max(b * b + 4 * a * rhs, 0.0))) / (2 * a)
+    return rhs / max(b, 1e-9)
 
 
 @dataclass(slots=True)
@@ -219,11 +234,13 @@ def fd_jacobian_one(af: Airframe, row: TurnRow, z, f, hi, step: float = turning.
     return [[(fp[j][i] - f[i]) / h[j] for j in range(6)] for i in range(6)]
 
 
-def newton_jacobians_one(af: Airframe, row: TurnRow, z, f, hi, step: float = turning.FD_STEP):
-    """`turning.newton_jacobians` of one row at z (``f``: its residual): (J, J_settled), each
-    (6, 6), the same bits: its expressions on floats (the lag rates' feedback A, ``I - A``
-    entry by entry, the zeros included), its LAPACK solve on the one-row arrays."""
-    h, fp = _perturbed(af, row, z, hi, step, lags=True)
+def newton_jacobians_one(af: Airframe, row: TurnRow, z, f, hi, step: float = turning.FD_STEP,
+                         st_z: TurnStateOne | None = None):
+    """`turning.newton_jacobians` of one row at z (``f``: its residual; ``st_z``: z's turn
+    state, where the caller has it): (J, J_settled), each (6, 6), the same bits: its
+    expressions on floats (the lag rates' feedback A, ``I - A`` entry by entry, the zeros
+    included), its LAPACK solve on the one-row arrays."""
+    h, fp = _perturbed(af, row, z, hi, step, True, st_z)
     J = [[(fp[j][i] - f[i]) / h[j] for j in range(6)] for i in range(6)]
     F_a = [(a - b) / step for a, b in zip(fp[6], f, strict=True)]
     F_b = [(a - b) / step for a, b in zip(fp[7], f, strict=True)]
@@ -241,7 +258,7 @@ def newton_jacobians_one(af: Airframe, row: TurnRow, z, f, hi, step: float = tur
 def solve_row_one(af: Airframe, row: TurnRow, z0, lo, hi, *, tol: float = turning.TOL,
                   reuse_below: float = 1e-4):
     """`turning.solve_rows` of one row from z0 on floats, the same bits: (z, residual,
-    converged, iterations). Its Jacobian rule: anew unless there is one, the residual is
+    converged, iterations, z's `TurnStateOne`). Its Jacobian rule: anew unless there is one, the residual is
     below ``reuse_below`` and the last step was a full one (one evaluation since)."""
     last = {"z": None, "st": None, "f": None, "evals": 0, "J": None}
 
@@ -259,7 +276,8 @@ def solve_row_one(af: Airframe, row: TurnRow, z0, lo, hi, *, tol: float = turnin
         last["evals"] = 0
         return last["J"]
 
-    return one_spec.bounded_newton_row(fun, jac, z0, lo, hi, tol=tol)
+    z, f, conv, iters = one_spec.bounded_newton_row(fun, jac, z0, lo, hi, tol=tol)
+    return z, f, conv, iters, last["st"] if last["z"] is z else turn_state_one(row, z[0], z[1])
 
 
 def solve_inhouse_many(af: Airframe, specs, method: str, now) -> list[TrimResult]:
@@ -274,7 +292,7 @@ def solve_inhouse_many(af: Airframe, specs, method: str, now) -> list[TrimResult
     for s in specs:
         try:
             row = turn_row(af, s)
-            rows.append(solve_row_one(af, row, initial_guess_one(af, row), lo, hi))
+            rows.append(solve_row_one(af, row, initial_guess_one(af, row), lo, hi)[:4])
         except (ArithmeticError, ValueError):     # (what numpy lets become inf or NaN: batched)
             rows.append(None)
     rest = [i for i, r in enumerate(rows) if r is None]

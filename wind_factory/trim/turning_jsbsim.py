@@ -169,14 +169,15 @@ def _prepare_one_by_one(fp, specs) -> list:
         try:
             row = one_turn.turn_row(af, s)
             g = one_turn.initial_guess_one(af, row)
-            warm, f, _, _ = one_turn.solve_row_one(af, row, g, lo_ih, hi_ih, tol=WARM_TOL)
+            warm, f, _, _, st = one_turn.solve_row_one(af, row, g, lo_ih, hi_ih, tol=WARM_TOL)
             if not all(map(math.isfinite, warm)):
                 out.append((row.rho_kgpm3, warm, g, None))
                 continue
-            J, J_settled = one_turn.newton_jacobians_one(af, row, warm, f, hi_ih)
+            J, J_settled = one_turn.newton_jacobians_one(af, row, warm, f, hi_ih, st_z=st)
             start = warm
             if fp.rotating_earth:
-                start = earth_start_one(row, warm, J, float(s.latitude_deg), float(s.longitude_deg), lo, hi)
+                start = earth_start_one(row, warm, J, float(s.latitude_deg), float(s.longitude_deg), lo, hi,
+                                        st)
         except (ArithmeticError, ValueError):
             out.append(None)
             continue
@@ -363,13 +364,15 @@ def earth_starts(af, ta: turning.TurnArrays, specs, z: np.ndarray, J: np.ndarray
 
 
 def earth_start_one(row: one_turn.TurnRow, z: list, J: np.ndarray, latitude_deg: float, longitude_deg: float,
-                    lo, hi) -> list:
+                    lo, hi, st: one_turn.TurnStateOne | None = None) -> list:
     """`earth_starts` of one spec (its `one_turn.TurnRow`, in-house trim z, Jacobian J (6, 6)),
     the same bits: the turn state and the body-to-NED rotation on floats (`one_turn`), the
     Earth's residual on the scalars (`jsbsim_fast.earth_residual`: numpy's functions on a
     scalar are its loops on arrays), the step by `equations._newton_steps` on the one-row
-    arrays, ``np.clip``'s map on floats (`one_spec._clip`)."""
-    st = one_turn.turn_state_one(row, z[0], z[1])
+    arrays, ``np.clip``'s map on floats (`one_spec._clip`). ``st``: z's turn state, where the
+    caller has it."""
+    if st is None:
+        st = one_turn.turn_state_one(row, z[0], z[1])
     att = (st.phi, st.theta, row.heading_rad)
     r = earth_residual(latitude_deg, longitude_deg, row.altitude_m,
                        body_to_ned_components(st.u, st.v, st.w, *att), att, row.g_mps2)
