@@ -33,8 +33,10 @@ Solvers. In-house: `equations.newton_one` on Python floats with a forward-differ
 Jacobian (`fd_jacobian`); straight specs keep their analytic-Jacobian path untouched. The
 same equations for a batch (`TurnArrays`, `turn_states`, `residual_batch`, `solve_rows`:
 numpy, elementwise, so a row's values do not depend on its batch; numpy's transcendental
-functions may differ from ``math``'s in the last bit): the warm starts of the JSBSim turn
-trims (`turning_jsbsim`).
+functions may differ from ``math``'s in the last bit): the in-house turn trims of a block
+(`solve_inhouse_many`) and the warm starts of the JSBSim turn trims (`turning_jsbsim`). A
+turn alone or in a small batch runs their twins on Python floats instead (`one_turn`: the
+same bits, without numpy's fixed cost a call).
 """
 
 from __future__ import annotations
@@ -396,7 +398,8 @@ def newton_jacobians(airframe: Airframe, ta: TurnArrays, z: np.ndarray, idx: np.
 def solve_inhouse_many(airframe: Airframe, specs, method: str, now) -> list[TrimResult]:
     """The in-house turn trims of ``specs`` as `TrimResult`s: `solve_rows` on them all (a row
     is the same in any batch, alone included), each timed as the batch's mean (``now``: the
-    clock). The state of a result is `turn_state`'s at its unknowns."""
+    clock). The state of a result is `turn_state`'s at its unknowns. (`one_turn.
+    solve_inhouse_many`, the solvers' entry, takes a small batch one by one on floats.)"""
     if not specs:
         return []
     t0 = now()

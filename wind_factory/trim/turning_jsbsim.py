@@ -12,7 +12,8 @@
   evaluations never repeats and runs to its 40; 1.9e-9 with 3, 1.4e-7 with 2).
 - Warm start, for a batch of specs at once (`prepare`, as `jsbsim_fast.prepare` for straight
   trims; `solve` of one spec is a batch of one, so a row is the same bit for bit alone or in
-  any batch): the in-house turn trims (`turning.solve_rows`, vectorised) on the level's
+  any batch; a batch of at most ONE_BY_ONE specs runs the same numbers on Python floats,
+  `one_turn`'s twins): the in-house turn trims (`turning.solve_rows`, vectorised) on the level's
   thrust law (`jsbsim_fast.warm_airframe`), on JSBSim's rotating Earth plus the Newton step
   its gravity and Coriolis ask for there (`earth_starts`, the straight trims' `jsbsim_fast.
   earth_step`: 200 bench_turning turns, full level, scaled residual at the start median
