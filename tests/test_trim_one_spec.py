@@ -7,22 +7,24 @@ from_specs`, `equations.initial_guess`), the code the datasets are built by; the
 written against it, and every comparison is exact (the bytes of the float64 values):
 
 - each twin on thousands of rows (random unknowns about the initial guess, both lateral
-  modes, the nominal airframe and a randomised one with moment arms and a half-propeller
-  thrust law, some specs with wind stronger than the airspeed);
+  modes, the fast path's airframe, a randomised one with moment arms and a half-propeller
+  thrust law and the paper level's, some specs with wind stronger than the airspeed);
 - `JSBSimSolver.solve()` one spec at a time against one `solve_many()` of the same specs,
-  every field of every result, on 150 specs of each lateral mode and 100 randomised ones
+  every field of every result, on 200 specs of each lateral mode and 200 randomised ones
   (`aircraft/maraal/randomise.toml`) at the full level (the one-spec path then runs every
-  twin: the spec arrays, the guess, the Newton, the lagged Jacobian, the earth step), and
+  twin: the spec arrays, the guess, the Newton, the lagged Jacobian, the earth step), 60 at
+  the paper level (the linear thrust law, no earth step), and
   that solve() really takes the twin (the batched functions made to raise);
 - the checks can fail: with ``math.atan2`` (the C library's, off numpy's in the last bit on
-  ~3 % of values) in place of numpy's in `scalar.TWIN`, the residual twin differs from the
+  ~3 % of values) in place of numpy's in `scalar.TWIN`, the probe `one_spec.agrees` (which
+  `prepare` asks before it takes the twins) says so, the residual twin differs from the
   batch on some rows (measured 17 of 1484), the Jacobians on 14, and solve() from
   solve_many() on some trims (2 of 200: a last-bit change mostly vanishes in a converging
   Newton);
-- where a twin raises (Python raises on a division by 0 where numpy gives inf), `prepare`
-  takes the batched path for that spec: the same warm start.
+- where a twin raises (Python raises on a division by 0 where numpy gives inf), or where the
+  probe fails, `prepare` takes the batched path for that spec: the same warm start.
 
-Run: .venv/bin/python -m pytest tests/test_trim_one_spec.py -q   (~10 s)
+Run: .venv/bin/python -m pytest tests/test_trim_one_spec.py -q   (~5 s)
 """
 
 from __future__ import annotations
@@ -66,7 +68,8 @@ def full():
 
 
 def _airframes(full):
-    """The fast path's airframe and one with moment arms and a half-propeller thrust law."""
+    """The fast path's airframe (the full level's propeller thrust), one with moment arms and
+    a half-propeller thrust law, and the paper level's (linear thrust)."""
     from wind_factory.jsbsim.properties import Declared, P
     from wind_factory.randomise.parameters import airframe_with
     af = full.fast_path.airframe
@@ -74,7 +77,9 @@ def _airframes(full):
     other = airframe_with(af, {"payload/mass-kg": 2.0, "payload/x-m": 0.95, "payload/z-m": 0.08,
                                declared(Declared.propeller_fraction): 0.5})
     assert any(other.aero_arm_b_m) and other.thrust.propeller_fraction == 0.5
-    return af, other
+    paper = load_airframe("maraal", fidelity="paper")
+    assert af.thrust.propeller_fraction == 1.0 and paper.thrust.propeller_fraction == 0.0
+    return af, other, paper
 
 
 def _twin_mismatches(af, specs, seed):
@@ -101,15 +106,17 @@ def _twin_mismatches(af, specs, seed):
 
 
 def test_each_twin_is_its_batch_bit_for_bit(full):
-    for af, seed in zip(_airframes(full), (1, 2), strict=True):
-        bad, n = _twin_mismatches(af, _specs(1500, seed), seed)
-        assert n > 1400 and bad == [0, 0, 0, 0, 0], bad
+    assert one_spec.agrees()     # (the probe `prepare` asks before it takes the twins)
+    for af, seed, n_specs in zip(_airframes(full), (1, 2, 8), (1500, 1500, 500), strict=True):
+        bad, n = _twin_mismatches(af, _specs(n_specs, seed), seed)
+        assert n > 0.95 * n_specs and bad == [0, 0, 0, 0, 0], bad
 
 
 def test_the_twin_check_fails_with_math_atan2(full, monkeypatch):
     monkeypatch.setattr(scalar.TWIN, "atan2", math.atan2)
     bad, _ = _twin_mismatches(full.fast_path.airframe, _specs(1500, 3), 3)
     assert bad[2] > 0 and bad[3] > 0, bad      # (the guess and spec arrays use no atan2 of TWIN)
+    assert not one_spec.agrees.__wrapped__()   # (the probe sees it: `prepare` would not use the twins)
 
 
 def _key(r):
@@ -136,12 +143,15 @@ def _randomised(n):
 
 
 def test_solve_is_solve_many_bit_for_bit(full):
-    specs = _specs(300, 4)
-    for lateral in ("sideslip", "crab"):
+    specs = _specs(400, 4)
+    for lateral in ("sideslip", "crab"):     # (measured 197 and 198 converged of 200)
         bad, conv = _solve_mismatches(full, [s for s in specs if s.lateral == lateral])
-        assert bad == 0 and conv >= 140, (lateral, bad, conv)
-    bad, conv = _solve_mismatches(full, _randomised(100))
-    assert bad == 0 and conv >= 90, (bad, conv)
+        assert bad == 0 and conv >= 185, (lateral, bad, conv)
+    bad, conv = _solve_mismatches(full, _randomised(200))
+    assert bad == 0 and conv >= 180, (bad, conv)      # (measured 191)
+    paper = make_solver(backend="jsbsim", fidelity="paper", method="root")    # (no earth step)
+    bad, conv = _solve_mismatches(paper, specs[:60])
+    assert bad == 0 and conv >= 45, (bad, conv)      # (measured 51 converged)
 
 
 def test_the_solve_check_fails_with_math_atan2(full, monkeypatch):
@@ -173,8 +183,11 @@ def test_one_spec_takes_the_twin_and_falls_back_to_the_batch(full, monkeypatch):
         m.setattr(inhouse, "residual_one", divide)
         m.setattr(one_spec, "initial_guess", divide)
         fallback = [fast.prepare(fp, [s]) for s in specs]
+        m.setattr(one_spec, "agrees", lambda: False)     # (a numpy whose functions differ: batched)
+        fallback += [fast.prepare(fp, [s]) for s in specs]
     assert fast.ONE_BY_ONE < len(specs) <= 2 * fast.ONE_BY_ONE    # (``batch`` is batched)
-    pairs = [(alone[i], 0, i) for i in range(len(specs))] + [(fallback[i], 0, i) for i in range(len(specs))]
+    n = len(specs)
+    pairs = [(b, 0, i % n) for i, b in enumerate(alone + fallback)]
     for b, j, i in pairs + [(five, i, i) for i in range(5)]:
         assert [_bits(v) for v in (b.warm[j], b.jacobians[j], b.start[j], b.guess[j])] == \
             [_bits(v) for v in (batch.warm[i], batch.jacobians[i], batch.start[i], batch.guess[i])]
