@@ -13,8 +13,8 @@ exact (the bytes of the float64 values):
 - `solve()` one turn at a time and a batch of 3 against one `solve_many()` of the same turns
   (batched: above `one_turn.ONE_BY_ONE` and `turning_jsbsim.ONE_BY_ONE`), every field of
   every result, JSBSim full level and in-house; that `solve()` and a batch of 3 really take
-  the twins (the batched functions made to raise), and that where a twin raises the batched
-  path gives the same row;
+  the twins (the batched functions made to raise), and that where a twin raises, or where
+  `one_turn.agrees` does not hold, the batched path gives the same row;
 - the checks can fail: ``math``'s atan2, asin or hypot in a twin (each differs from numpy's
   in the last bit on some values), or g by Python's ``** 2`` (C's pow, not numpy's ``x * x``),
   make some rows differ, and ``math.asin`` some solve() results.
@@ -227,4 +227,11 @@ def test_solve_takes_the_twins_and_falls_back_to_the_batch(full, monkeypatch):
 
         m.setattr(one_turn, "residual_one", divide)
         fallback = [_key(full.solve(s)) for s in specs] + [_key(inhouse.solve(s)) for s in specs]
-    assert alone == ref and fallback == ref and three == ref[:3] + ref[len(specs):len(specs) + 3]
+    with monkeypatch.context() as m:      # functions that do not agree with numpy's: batched
+        m.setattr(one_turn, "agrees", lambda: False)
+        m.setattr(one_turn, "residual_one", divide)
+        m.setattr(one_turn, "solve_row_one", divide)
+        disagree = [_key(full.solve(s)) for s in specs] + [_key(inhouse.solve(s)) for s in specs]
+    assert one_turn.agrees()
+    assert alone == ref and fallback == ref and disagree == ref
+    assert three == ref[:3] + ref[len(specs):len(specs) + 3]

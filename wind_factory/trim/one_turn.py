@@ -22,7 +22,9 @@ Why the bits are the same (as `one_spec` for straight trims):
   (`equations.bounded_newton` for one row, line by line) with `turning.solve_rows`' Jacobian
   rule; each LAPACK solve on the (1, 6, 6) array, as the batch's per matrix.
 - What numpy lets become inf or NaN, Python may raise on (a division by 0, ``math``'s domain
-  errors): the callers then take the batched path for that spec (the same bits by definition).
+  errors): the callers then take the batched path for that spec (the same bits by definition),
+  as for every spec where the functions do not give numpy's values on arrays (`agrees`: another
+  build's numpy may use its own SIMD code).
 
 tests/test_trim_one_turn.py checks every twin against its batch bit for bit on thousands of
 random turn states, `solve()` against `solve_many()`, and that the checks fail with ``math``'s
@@ -31,6 +33,7 @@ atan2, asin or hypot, or a ``** 2``, in a twin.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from math import cos, isfinite, sin, sqrt
 from types import SimpleNamespace
@@ -52,6 +55,16 @@ from .spec import TrimResult, TrimSpec
 #: 0.35 / 0.42, in 16s 0.35 / 0.32
 ONE_BY_ONE = 12
 _SCALE = turning._SCALE
+
+
+@functools.cache
+def agrees(n: int = 256) -> bool:
+    """Whether the twins' functions give numpy's values on arrays here: `one_spec.agrees`
+    (``scalar.TWIN``'s, numpy's arctan2, hypot, arcsin on scalars, ...) and numpy's arctan on
+    scalars (the guess's), on ``n`` values of the trims' ranges and beyond (once a process);
+    where not, the callers take the batched path."""
+    x = np.random.default_rng(1).uniform(-40.0, 40.0, n)
+    return one_spec.agrees() and np.arctan(x).tobytes() == np.array([atan(v) for v in x.tolist()]).tobytes()
 
 
 def asin(x: float) -> float:
@@ -284,7 +297,7 @@ def solve_inhouse_many(af: Airframe, specs, method: str, now) -> list[TrimResult
     """`turning.solve_inhouse_many` (the in-house turn trims of ``specs``), a batch of at most
     ONE_BY_ONE one by one on floats (`solve_row_one`, the same bits; a spec where a twin raises
     by `turning.solve_rows`, elementwise: the same bits as well)."""
-    if len(specs) > ONE_BY_ONE or not specs:
+    if len(specs) > ONE_BY_ONE or not specs or not agrees():
         return turning.solve_inhouse_many(af, specs, method, now)
     t0 = now()
     lo, hi = turning.bounds(af.limits)

@@ -122,10 +122,11 @@ def prepare(fp, specs) -> TurnBatch:
     rotating Earth `earth_starts`. Every value is elementwise (one LAPACK solve per row), so
     a spec's row is the same in any batch (tests/test_trim_turning_batch.py). A batch of at
     most ONE_BY_ONE specs (`solve`'s one) is computed one by one on Python floats
-    instead (`one_turn`: the same bits; a spec where a twin raises, batched)."""
+    instead (`one_turn`: the same bits; a spec where a twin raises, batched, and all where
+    `one_turn.agrees` does not hold)."""
     t0 = time.perf_counter()
     n = len(specs)
-    rows = _prepare_one_by_one(fp, specs) if n <= ONE_BY_ONE else [None] * n
+    rows = _prepare_one_by_one(fp, specs) if n <= ONE_BY_ONE and one_turn.agrees() else [None] * n
     rest = [i for i, r in enumerate(rows) if r is None]
     if rest:
         batched = _prepare_batched(fp, [specs[i] for i in rest])
