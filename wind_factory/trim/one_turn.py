@@ -1,9 +1,12 @@
 """The batched turn trims (`turning.turn_states`, `residual_batch`, `fd_jacobians`,
 `solve_rows`, `newton_jacobians`, `turning_jsbsim.earth_starts`) for ONE turn spec on Python
 floats, the same bits as its row of any batch (issue 23: on one spec numpy's ~1 us a call was
-most of a turn's `solve()`: in-house 3.2 ms, JSBSim's warm start 2.5 ms). A batch of at most
-ONE_BY_ONE in-house turns goes one by one here (`solve_inhouse_many`), of at most
-`turning_jsbsim.ONE_BY_ONE` JSBSim turns their warm starts (`turning_jsbsim.prepare`).
+most of a turn's `solve()`). A batch of at most ONE_BY_ONE in-house turns goes one by one here
+(`solve_inhouse_many`), of at most `turning_jsbsim.ONE_BY_ONE` JSBSim turns their warm starts
+(`turning_jsbsim.prepare`). Measured (2 shared cores, CPU ms a turn of `solve()`, best of 20
+passes over 60 turns, alternated with the trees before): in-house 0.34-0.37 (batch of one
+1.6-1.7; before the batching 0.34-0.35), JSBSim full level 0.90-1.01 (batch of one 2.1-2.2;
+before the batching 0.92-1.01).
 
 Why the bits are the same (as `one_spec` for straight trims):
 
@@ -13,11 +16,11 @@ Why the bits are the same (as `one_spec` for straight trims):
   ``(R + h) ** 2`` on an array is ``x * x``, Python's ``** 2`` is C's pow).
 - The arithmetic: the batch's expressions in its order (``+ - * /`` are IEEE in numpy and
   Python alike), the same code where it is shared (`dynamics.body_accelerations_components`,
-  `frames.dcm_elements_trig`, `turning.turn_accelerations`), no
-  ``**``. Elementary functions: ``math``'s cos, sin, sqrt (numpy's float64 loops to the bit,
-  `scalar.TWIN`); numpy's own arctan2 (`scalar.TWIN`), arcsin and hypot on the scalar: ``math``'s
-  differ from numpy's in the last bit (measured on 200,000 values here: asin on 8 %, atan2 on
-  5 %, hypot on 0.5 %; numpy on the scalar equals numpy on the array on all).
+  `frames.dcm_elements_trig`, `turning.turn_accelerations`), no ``**``. Elementary functions:
+  ``math``'s cos, sin, sqrt (numpy's float64 loops to the bit, `scalar.TWIN`); numpy's own
+  arctan2 (`scalar.TWIN`), arcsin, hypot and arctan on the scalar: ``math``'s differ from
+  numpy's in the last bit (measured on 200,000 values here: asin on 8.5 %, atan2 on 5.1 %,
+  hypot on 0.5 %, atan on 0.16 %; numpy on the scalar equals numpy on the array on all).
 - ``np.clip`` by `one_spec._clip`; the Newton by `one_spec.bounded_newton_row`
   (`equations.bounded_newton` for one row, line by line) with `turning.solve_rows`' Jacobian
   rule; each LAPACK solve on the (1, 6, 6) array, as the batch's per matrix.
