@@ -12,7 +12,8 @@
   evaluations never repeats and runs to its 40; 1.9e-9 with 3, 1.4e-7 with 2).
 - Warm start, for a batch of specs at once (`prepare`, as `jsbsim_fast.prepare` for straight
   trims; `solve` of one spec is a batch of one, so a row is the same bit for bit alone or in
-  any batch): the in-house turn trims (`turning.solve_rows`, vectorised) on the level's
+  any batch; a batch of at most ONE_BY_ONE specs runs the same numbers on Python floats,
+  `one_turn`'s twins): the in-house turn trims (`turning.solve_rows`, vectorised) on the level's
   thrust law (`jsbsim_fast.warm_airframe`), on JSBSim's rotating Earth plus the Newton step
   its gravity and Coriolis ask for there (`earth_starts`, the straight trims' `jsbsim_fast.
   earth_step`: 200 bench_turning turns, full level, scaled residual at the start median
@@ -57,7 +58,7 @@ from ..model.dynamics import gravity_mps2
 from ..model.frames import body_to_ned_components, wrap_angle
 from ..model.propulsion import thrust_N
 from . import equations as eq
-from . import turning
+from . import one_spec, one_turn, turning
 from .jacobian import thrust_slope_N
 from .jsbsim_fast import ROOT_TOL, THRUST_RTOL, WARM_TOL, TimeLimit, check_time, earth_residual, throttle_for
 from .spec import TrimResult, TrimSpec
@@ -72,6 +73,10 @@ THROTTLE_PROBE = 1e-4      # throttle step of the thrust-slope probe
 #: floor (~1e-14). Measured: 13 of 1,000 bench_turning turns take it, 1 of the 1,000 of
 #: ``build_dataset.py --samples 1000 --lateral coordinated`` (whose bank moved by 1.9e-8 without)
 POLISH_ABOVE = 1e-12
+#: batches of at most this many turn specs are warm-started one by one on Python floats
+#: (`one_turn`: the same bits). Measured (2 shared cores, full level, ms a turn of solve_many,
+#: one by one / batched): alone 1.09 / 3.13, in 4s 0.97 / 0.92, in 8s 0.99 / 0.78
+ONE_BY_ONE = 3
 _INV_SCALE = [1.0 / float(k) for k in eq.RESIDUAL_SCALE]
 
 
@@ -115,8 +120,24 @@ def prepare(fp, specs) -> TurnBatch:
     ones): `turning.solve_rows` (the batched in-house turn trim, to WARM_TOL) on the level's
     thrust law (``fp.airframe``, `jsbsim_fast.warm_airframe`), then where JSBSim flies its
     rotating Earth `earth_starts`. Every value is elementwise (one LAPACK solve per row), so
-    a spec's row is the same in any batch (tests/test_trim_turning_batch.py)."""
+    a spec's row is the same in any batch (tests/test_trim_turning_batch.py). A batch of at
+    most ONE_BY_ONE specs (`solve`'s one) is computed one by one on Python floats
+    instead (`one_turn`: the same bits; a spec where a twin raises, batched, and all where
+    `one_turn.agrees` does not hold)."""
     t0 = time.perf_counter()
+    n = len(specs)
+    rows = _prepare_one_by_one(fp, specs) if n <= ONE_BY_ONE and one_turn.agrees() else [None] * n
+    rest = [i for i, r in enumerate(rows) if r is None]
+    if rest:
+        batched = _prepare_batched(fp, [specs[i] for i in rest])
+        for k, i in enumerate(rest):
+            rows[i] = (batched[0][k], batched[1][k], batched[2][k], batched[3][k])
+    rho, warm, start, jacobians = (list(c) for c in zip(*rows, strict=True)) if rows else ([], [], [], [])
+    return TurnBatch(rho, warm, start, jacobians, (time.perf_counter() - t0) / max(n, 1))
+
+
+def _prepare_batched(fp, specs) -> tuple[list, list, list, list]:
+    """`prepare`'s batched path: (density, warm start, start, Jacobian) lists, per spec."""
     af = fp.airframe
     ta = turning.TurnArrays.from_specs(specs)
     guess = turning.initial_guesses(af, ta)
@@ -135,8 +156,35 @@ def prepare(fp, specs) -> TurnBatch:
             start[rows] = earth_starts(af, ta, specs, warm[rows], J, rows, lo, hi)
         for i, Ji in zip(rows.tolist(), J_settled, strict=True):
             jacobians[i] = Ji
-    return TurnBatch(ta.rho_kgpm3.tolist(), warm.tolist(), start.tolist(), jacobians,
-                     (time.perf_counter() - t0) / max(len(specs), 1))
+    return ta.rho_kgpm3.tolist(), warm.tolist(), start.tolist(), jacobians
+
+
+def _prepare_one_by_one(fp, specs) -> list:
+    """`_prepare_batched`'s rows, spec by spec on Python floats (`one_turn`'s twins, the same
+    bits): (density, warm start, start, Jacobian) per spec, None where a twin raised (what
+    numpy lets become inf or NaN, Python may raise on)."""
+    af = fp.airframe
+    lo_ih, hi_ih = turning.bounds(af.limits)
+    lo, hi = turning.bounds(ControlLimits(*fp.limits))
+    out: list = []
+    for s in specs:
+        try:
+            row = one_turn.turn_row(af, s)
+            g = one_turn.initial_guess_one(af, row)
+            warm, f, _, _, st = one_turn.solve_row_one(af, row, g, lo_ih, hi_ih, tol=WARM_TOL)
+            if not all(map(math.isfinite, warm)):
+                out.append((row.rho_kgpm3, warm, g, None))
+                continue
+            J, J_settled = one_turn.newton_jacobians_one(af, row, warm, f, hi_ih, st_z=st)
+            start = warm
+            if fp.rotating_earth:
+                start = earth_start_one(row, warm, J, float(s.latitude_deg), float(s.longitude_deg), lo, hi,
+                                        st)
+        except (ArithmeticError, ValueError):
+            out.append(None)
+            continue
+        out.append((row.rho_kgpm3, warm, start, J_settled))
+    return out
 
 
 def solve(solver, spec: TrimSpec, tolerances) -> TrimResult:
@@ -315,6 +363,23 @@ def earth_starts(af, ta: turning.TurnArrays, specs, z: np.ndarray, J: np.ndarray
     r = earth_residual(lat, lon, alt, body_to_ned_components(st.u, st.v, st.w, *att), att,
                        np.asarray(gravity_mps2(af, alt), dtype=float))
     return np.clip(z + eq._newton_steps(J, r), lo, hi)
+
+
+def earth_start_one(row: one_turn.TurnRow, z: list, J: np.ndarray, latitude_deg: float, longitude_deg: float,
+                    lo, hi, st: one_turn.TurnStateOne | None = None) -> list:
+    """`earth_starts` of one spec (its `one_turn.TurnRow`, in-house trim z, Jacobian J (6, 6)),
+    the same bits: the turn state and the body-to-NED rotation on floats (`one_turn`), the
+    Earth's residual on the scalars (`jsbsim_fast.earth_residual`: numpy's functions on a
+    scalar are its loops on arrays), the step by `equations._newton_steps` on the one-row
+    arrays, ``np.clip``'s map on floats (`one_spec._clip`). ``st``: z's turn state, where the
+    caller has it."""
+    if st is None:
+        st = one_turn.turn_state_one(row, z[0], z[1])
+    att = (st.phi, st.theta, row.heading_rad)
+    r = earth_residual(latitude_deg, longitude_deg, row.altitude_m,
+                       body_to_ned_components(st.u, st.v, st.w, *att), att, row.g_mps2)
+    step = eq._newton_steps(np.asarray(J)[None], r[None])[0].tolist()
+    return [one_spec._clip(a + d, a_lo, a_hi) for a, d, a_lo, a_hi in zip(z, step, lo, hi, strict=True)]
 
 
 #: what `verify` reads, in its unpacking order
