@@ -259,42 +259,45 @@ def _governed_near(fdm, gov: list[EngineInfo], *, max_iter: int = 8, memo: dict 
     -100 rpm/deg, as `_governed_solve`), each a GetSteadyState, until every RPM is its
     governor's to 1e-12 (relative, as `_governed_solve`) or the blade is at a stop that
     cannot reach it; the governors back on after. False when that took more than
-    ``max_iter`` steps."""
+    ``max_iter`` steps. Plain floats, per engine (the arithmetic of numpy's elementwise
+    clip, where and division, so the same values bit for bit; it runs at every evaluation
+    of a trim, and numpy's per-call overhead on one engine cost ~2x the GetSteadyState
+    calls)."""
     prop = fdm.get_propulsion()
-    target = np.array([e.governor_rpm(fdm[P.engine_fcs(e.index, "advance-pos-norm").name]) for e in gov])
-    lo_p = np.array([e.min_pitch_deg for e in gov])
-    hi_p = np.array([e.max_pitch_deg for e in gov])
+    target = [e.governor_rpm(fdm[P.engine_fcs(e.index, "advance-pos-norm").name]) for e in gov]
+    lo_p = [e.min_pitch_deg for e in gov]
+    hi_p = [e.max_pitch_deg for e in gov]
     blade = [P.engine(e.index, "blade-angle").name for e in gov]
     rpm = [P.engine(e.index, "propeller-rpm").name for e in gov]
     mode = [P.engine(e.index, "constant-speed-mode").name for e in gov]
+    n = len(gov)
 
-    def g(pitch: np.ndarray) -> np.ndarray:
+    def g(pitch: list[float]) -> list[float]:
         for name, v in zip(blade, pitch, strict=True):
-            fdm[name] = float(v)
+            fdm[name] = v
         prop.get_steady_state()
-        return np.array([fdm[x] for x in rpm]) - target
+        return [fdm[x] - t for x, t in zip(rpm, target, strict=True)]
 
-    def done(p: np.ndarray, gp: np.ndarray) -> bool:
-        return bool(np.all((np.abs(gp) <= 1e-12 * target) | ((p <= lo_p) & (gp <= 0))
-                           | ((p >= hi_p) & (gp >= 0))))
+    def done(p: list[float], gp: list[float]) -> bool:
+        return all(abs(gp[j]) <= 1e-12 * target[j] or (p[j] <= lo_p[j] and gp[j] <= 0)
+                   or (p[j] >= hi_p[j] and gp[j] >= 0) for j in range(n))
 
     for x in mode:
         fdm[x] = 0
     try:
-        p = np.clip(np.array([fdm[x] for x in blade]), lo_p, hi_p)
+        p = [min(max(fdm[x], a), b) for x, a, b in zip(blade, lo_p, hi_p, strict=True)]
         gp = g(p)
-        slope = np.full(len(gov), -100.0) if memo is None else memo.get("slope", np.full(len(gov), -100.0))
+        slope = [-100.0] * n if memo is None else memo.get("slope", [-100.0] * n)
         for _ in range(max_iter):
             if done(p, gp):
                 if memo is not None:
                     memo["slope"] = slope
                 return True
-            new = np.clip(p - gp / slope, lo_p, hi_p)
+            new = [min(max(p[j] - gp[j] / slope[j], lo_p[j]), hi_p[j]) for j in range(n)]
             gn = g(new)
-            dp = new - p
-            moved = dp != 0.0
-            slope = np.where(moved, (gn - gp) / np.where(moved, dp, 1.0), slope)
-            slope = np.where(slope < 0.0, slope, -100.0)   # the RPM falls with the blade angle
+            dp = [a - b for a, b in zip(new, p, strict=True)]
+            slope = [(gn[j] - gp[j]) / dp[j] if dp[j] != 0.0 else slope[j] for j in range(n)]
+            slope = [v if v < 0.0 else -100.0 for v in slope]   # the RPM falls with the blade angle
             p, gp = new, gn
         return done(p, gp)
     finally:
