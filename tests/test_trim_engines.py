@@ -146,8 +146,8 @@ def test_the_first_steps_attitude_columns_follow_the_specs_kinematics(solved):
                       psi_rad=spec.track_rad)
         rho = get(solver.fdm, P.rho)
         z0 = envelope.polar_guess(polar, spec, sa, rho)
-        ev = je.Evaluations(solver._frozen, lambda z, spec=spec, vg=vg: solver._state(spec, vg, z),
-                            dict(solver._counts))
+        ev = je.Evaluations(solver._frozen, lambda z, spec=spec, vg=vg: solver._state_values(spec, vg, z),
+                            dict(solver._counts), spec.wind_ned_mps)
         z = [float(v) for v in z0[0]]
         ref = ev.jacobian(z, ev.residual(z), hi[0].tolist())
         for J0, ok in ((je._polar_jacobian(solver, polar, spec, rho, vg, z0), True),

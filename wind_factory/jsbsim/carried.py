@@ -7,6 +7,8 @@ evaluation: a trim starts and is verified from a full start.
 
 from __future__ import annotations
 
+from operator import sub
+
 from . import engines as eng
 from .fdmexec import suspended
 from .state import Frozen, FrozenState
@@ -21,25 +23,58 @@ def restart(fz: Frozen, state: FrozenState) -> None:
     the result depends on the sequence of states since the last `Frozen.start`, so a
     caller that evaluates a sequence fixed by one case from one start gets results that
     depend on that case alone (a trim's own evaluations), and verifies the end point from
-    a full `Frozen.start`. The airframe parameters are those the last start wrote."""
-    plan = fz._writes()
-    for set_ in plan["ic_zero"]:
+    a full `Frozen.start`. The airframe parameters are those the last start wrote.
+    (`restart_values` on plain values.)"""
+    restart_values(fz, (state.latitude_deg, state.longitude_deg, state.altitude_m, state.phi_rad,
+                        state.theta_rad, state.psi_rad), (state.u_b_mps, state.v_b_mps, state.w_b_mps),
+                   (state.p_radps, state.q_radps, state.r_radps),
+                   (state.elevator_cmd, state.aileron_cmd, state.rudder_cmd), state.throttle,
+                   state.wind_ned_mps)
+
+
+def restart_values(fz: Frozen, head, uvw, pqr, surfaces, throttle: float, wind_ned) -> None:
+    """`restart` on plain values (`Frozen.start_values`' arguments, no `FrozenState`: a
+    root-finder's inner loop): the same writes with the same values in the same order as
+    `Frozen.start_values` between its reset and its engine start (`Frozen._start_plan`),
+    which are those of `Frozen.set_ic`, `Frozen.set_controls`, `Frozen.set_wind`,
+    run_ic(), `Frozen.set_wind` and the IC wind zeroed."""
+    zero, varied, consts, engines, magneto, gusts, _after = fz._start_plan()
+    for set_ in zero:
         set_(0.0)
-    ic = state.initial_state()
-    head = (ic.latitude_deg, ic.longitude_deg, ic.altitude_m, ic.phi_rad, ic.theta_rad, ic.psi_rad)
-    for (set_, f), v in zip(plan["ic_head"], head, strict=True):
-        set_(v / f)
-    for (set_, f), v in zip(plan["ic_body"], (ic.u_b_mps, ic.v_b_mps, ic.w_b_mps), strict=True):
-        set_(v / f)
-    for (set_, f), v in zip(plan["ic_tail"], (ic.p_radps, ic.q_radps, ic.r_radps), strict=True):
-        set_(v / f)
-    fz.set_controls(elevator_cmd=state.elevator_cmd, aileron_cmd=state.aileron_cmd,
-                    rudder_cmd=state.rudder_cmd, throttle=state.throttle)
-    fz.set_wind(state.wind_ned_mps)
+    for (set_, f), x in zip(varied, (*head, *uvw, *pqr, *surfaces), strict=True):
+        set_(x / f)
+    for set_, v in consts:
+        set_(v)
+    for set_, f, others in engines:
+        set_(throttle / f)
+        for set2, v in others:
+            set2(v)
+    for set_, v in magneto:
+        set_(v)
+    gust = [(set_, float(x) / f) for (set_, f), x in zip(gusts, wind_ned, strict=True)]
+    for set_, v in gust:
+        set_(v)
     fz.fdm.run_ic()
-    fz.set_wind(state.wind_ned_mps)
-    for set_ in plan["wind_ic"]:
+    for set_, v in gust:
+        set_(v)
+    for set_ in fz._writes()["wind_ic"]:
         set_(0.0)
+
+
+def _controls_values(fz: Frozen, surfaces, throttle: float) -> None:
+    """`Frozen.set_controls` (the default propeller lever) on plain values, through
+    `Frozen._start_plan`'s setters: the same writes and values in the same order."""
+    _zero, varied, consts, engines, magneto, _gusts, _after = fz._start_plan()
+    for (set_, f), x in zip(varied[-3:], surfaces, strict=True):
+        set_(x / f)
+    for set_, v in consts:
+        set_(v)
+    for set_, f, others in engines:
+        set_(throttle / f)
+        for set2, v in others:
+            set2(v)
+    for set_, v in magneto:
+        set_(v)
 
 
 #: `carried_accelerations`' settling tolerance [m/s^2, rad/s^2]: passes until no
@@ -61,21 +96,34 @@ def carried_accelerations(fz: Frozen, state: FrozenState, *, ic: bool = True, en
     `engines.near_steady_state`'s, kept over ONE trim's evaluations. ``rtol``: settled
     once no acceleration moves by more than ``rtol`` x the largest of them either (far from
     a root a root-finder's step needs its residual to a few digits only: 3-4 passes instead
-    of 5-7; near one CARRIED_SETTLE_ATOL rules)."""
+    of 5-7; near one CARRIED_SETTLE_ATOL rules). (`carried_values` on plain values.)"""
+    return carried_values(fz, (state.latitude_deg, state.longitude_deg, state.altitude_m, state.phi_rad,
+                               state.theta_rad, state.psi_rad), (state.u_b_mps, state.v_b_mps, state.w_b_mps),
+                          (state.p_radps, state.q_radps, state.r_radps),
+                          (state.elevator_cmd, state.aileron_cmd, state.rudder_cmd), state.throttle,
+                          state.wind_ned_mps, ic=ic, engines=engines, max_passes=max_passes, memo=memo,
+                          rtol=rtol)
+
+
+def carried_values(fz: Frozen, head, uvw, pqr, surfaces, throttle: float, wind_ned, *, ic: bool = True,
+                   engines: bool = True, max_passes: int = 40, memo: dict | None = None,
+                   rtol: float = 0.0) -> list[float]:
+    """`carried_accelerations` on plain values (`restart_values`' arguments)."""
     if ic:
-        restart(fz, state)
+        restart_values(fz, head, uvw, pqr, surfaces, throttle, wind_ned)
     else:
-        fz.set_controls(elevator_cmd=state.elevator_cmd, aileron_cmd=state.aileron_cmd,
-                        rudder_cmd=state.rudder_cmd, throttle=state.throttle)
-    with suspended(fz.fdm):
+        _controls_values(fz, surfaces, throttle)
+    fdm = fz.fdm
+    reads = fz._writes()["accelerations"]
+    with suspended(fdm):
         if engines:
-            eng.near_steady_state(fz.fdm, fz.engines, load=not ic, memo=memo)
+            eng.near_steady_state(fdm, fz.engines, load=not ic, memo=memo)
         prev = None
         for _ in range(max_passes):
-            fz.fdm.run()
-            cur = fz.read_accelerations()
-            if prev is not None and max(abs(a - b) for a, b in zip(cur, prev, strict=True)) \
-                    <= max(CARRIED_SETTLE_ATOL, rtol * max(abs(a) for a in cur)):
+            fdm.run()
+            cur = [g() * f for g, f in reads]
+            if prev is not None and max(map(abs, map(sub, cur, prev))) \
+                    <= max(CARRIED_SETTLE_ATOL, rtol * max(map(abs, cur))):
                 break
             prev = cur
         return cur

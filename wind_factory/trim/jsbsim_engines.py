@@ -80,6 +80,7 @@ _THROTTLE_COL = 5
 STEP_RTOL = 1e-6
 
 _INV_SCALE = [1.0 / float(k) for k in eq.RESIDUAL_SCALE]
+_NO_RATES = (0.0, 0.0, 0.0)   # a straight trim's body rates
 
 
 class Evaluations:
@@ -88,9 +89,10 @@ class Evaluations:
     steady state from the one they hold, settled). Python floats (numpy's per-call overhead
     on 6-vectors costs more than the arithmetic). ``counts``: the solver's counters."""
 
-    def __init__(self, fz: jst.Frozen, make_state, counts: dict[str, int]) -> None:
+    def __init__(self, fz: jst.Frozen, make_values, counts: dict[str, int], wind_ned=None) -> None:
         self.fz = fz
-        self.make_state = make_state    # unknowns -> FrozenState
+        self.make_values = make_values    # unknowns -> `JSBSimSolver._state_values`' tuple
+        self.wind_ned = wind_ned          # the spec's wind (NED, blowing toward) [m/s]
         self.counts = counts
         self._at: list[float] | None = None   # the unknowns the FDM holds (after `residual`)
         self._loose = False   # ... settled to STEP_RTOL only
@@ -98,8 +100,9 @@ class Evaluations:
 
     def _pass(self, z: list[float], *, ic: bool, engines: bool, max_passes: int = 40,
               rtol: float = 0.0) -> list[float]:
-        acc = carried.carried_accelerations(self.fz, self.make_state(z), ic=ic, engines=engines,
-                                        max_passes=max_passes, memo=self._memo, rtol=rtol)
+        head, uvw, surfaces, throttle = self.make_values(z)
+        acc = carried.carried_values(self.fz, head, uvw, _NO_RATES, surfaces, throttle, self.wind_ned, ic=ic,
+                                     engines=engines, max_passes=max_passes, memo=self._memo, rtol=rtol)
         self.counts["evaluations"] += 1
         return [a * k for a, k in zip(acc, _INV_SCALE, strict=True)]
 
@@ -219,8 +222,8 @@ def polar_jacobians(solver: "JSBSimSolver", polar: LevelPolar) -> np.ndarray:
         solver._start(spec, sa.v_ground_ned_mps[0], phi_rad=0.0, theta_rad=spec.gamma_rad,
                       psi_rad=spec.track_rad)
         vg = sa.v_ground_ned_mps[0].tolist()
-        ev = Evaluations(solver._frozen, lambda z, spec=spec, vg=vg: solver._state(spec, vg, z),
-                         solver._counts)
+        ev = Evaluations(solver._frozen, lambda z, spec=spec, vg=vg: solver._state_values(spec, vg, z),
+                         solver._counts, spec.wind_ned_mps)
         z = [float(v) for v in polar.z[i]]
         out[i] = ev.jacobian(z, ev.residual(z), hi[0].tolist())
     _POLAR_J[solver] = (polar, out)
@@ -329,12 +332,12 @@ def solve(solver: "JSBSimSolver", spec: TrimSpec, sa: eq.SpecArrays, z0: np.ndar
                           psi_rad=spec.track_rad)
     solver._counts["trims"] += 1
 
-    def make_state(z):
+    def make_values(z):
         check_time(t0, limit)
-        return solver._state(spec, vg, z)
+        return solver._state_values(spec, vg, z)
 
     try:
-        nr = newton(Evaluations(fz, make_state, solver._counts), z0, lo[0], hi[0], J0=J0)
+        nr = newton(Evaluations(fz, make_values, solver._counts, spec.wind_ned_mps), z0, lo[0], hi[0], J0=J0)
     except TimeLimit:
         return solver._fail(spec, "jsbsim-root", f"time limit {limit:g} s reached", t0)
     z = nr.z[0]
