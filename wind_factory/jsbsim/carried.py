@@ -113,11 +113,31 @@ def carried_values(fz: Frozen, head, uvw, pqr, surfaces, throttle: float, wind_n
         restart_values(fz, head, uvw, pqr, surfaces, throttle, wind_ned)
     else:
         _controls_values(fz, surfaces, throttle)
+    return _settled(fz, engines=engines, load=not ic, max_passes=max_passes, memo=memo, rtol=rtol)
+
+
+def started_values(fz: Frozen, head, uvw, pqr, surfaces, throttle: float, wind_ned, params=(), *,
+                   max_passes: int = 40, memo: dict | None = None, rtol: float = 0.0) -> list[float]:
+    """A trim's FIRST evaluation: `carried_values` from a full canonical start instead of
+    the state the FDM holds (`Frozen.start_values` with the canonical IC: the reset, this
+    state, run_ic(), the engines started), so that it and the evaluations carried from it
+    depend on this trim alone; the engines brought to steady state from their start
+    (`engines.near_steady_state`, the commands loaded first: the start left the engines
+    at full throttle), then settled as `carried_values`. ``params``: the airframe's."""
+    fz.start_values(head, uvw, pqr, surfaces, throttle, wind_ned, params, canonical=True)
+    return _settled(fz, engines=True, load=True, max_passes=max_passes, memo=memo, rtol=rtol)
+
+
+def _settled(fz: Frozen, *, engines: bool, load: bool, max_passes: int, memo: dict | None,
+             rtol: float) -> list[float]:
+    """`carried_values` after its writes: the engines to steady state (``engines``; ``load``:
+    the commands into them first, `engines.near_steady_state`), then frozen passes until no
+    acceleration moves by more than CARRIED_SETTLE_ATOL (or ``rtol`` x the largest)."""
     fdm = fz.fdm
     reads = fz._writes()["accelerations"]
     with suspended(fdm):
         if engines:
-            eng.near_steady_state(fdm, fz.engines, load=not ic, memo=memo)
+            eng.near_steady_state(fdm, fz.engines, load=load, memo=memo)
         prev = None
         for _ in range(max_passes):
             fdm.run()

@@ -47,6 +47,8 @@ from ..jsbsim import carried
 from ..jsbsim import engines as jeng
 from ..jsbsim import state as jst
 from ..jsbsim.fdmexec import suspended
+from ..jsbsim.properties import P
+from ..model import atmosphere as atm
 from ..model.airframe import ControlLimits
 from ..model.atmosphere import G0_MPS2
 from . import envelope
@@ -89,7 +91,8 @@ class Evaluations:
     steady state from the one they hold, settled). Python floats (numpy's per-call overhead
     on 6-vectors costs more than the arithmetic). ``counts``: the solver's counters."""
 
-    def __init__(self, fz: jst.Frozen, make_values, counts: dict[str, int], wind_ned=None) -> None:
+    def __init__(self, fz: jst.Frozen, make_values, counts: dict[str, int], wind_ned=None, *,
+                 start_params=None) -> None:
         self.fz = fz
         self.make_values = make_values    # unknowns -> `JSBSimSolver._state_values`' tuple
         self.wind_ned = wind_ned          # the spec's wind (NED, blowing toward) [m/s]
@@ -97,12 +100,21 @@ class Evaluations:
         self._at: list[float] | None = None   # the unknowns the FDM holds (after `residual`)
         self._loose = False   # ... settled to STEP_RTOL only
         self._memo: dict = {}   # `engines.near_steady_state`'s, this trim's only
+        # not None: the first evaluation starts the trim (`carried.started_values`, the
+        # canonical IC and these airframe parameters), the others are carried from it
+        self._start_params = start_params
 
     def _pass(self, z: list[float], *, ic: bool, engines: bool, max_passes: int = 40,
               rtol: float = 0.0) -> list[float]:
         head, uvw, surfaces, throttle = self.make_values(z)
-        acc = carried.carried_values(self.fz, head, uvw, _NO_RATES, surfaces, throttle, self.wind_ned, ic=ic,
-                                     engines=engines, max_passes=max_passes, memo=self._memo, rtol=rtol)
+        if ic and self._start_params is not None:
+            params, self._start_params = self._start_params, None
+            acc = carried.started_values(self.fz, head, uvw, _NO_RATES, surfaces, throttle, self.wind_ned,
+                                         params, max_passes=max_passes, memo=self._memo, rtol=rtol)
+        else:
+            acc = carried.carried_values(self.fz, head, uvw, _NO_RATES, surfaces, throttle, self.wind_ned,
+                                         ic=ic, engines=engines, max_passes=max_passes, memo=self._memo,
+                                         rtol=rtol)
         self.counts["evaluations"] += 1
         return [a * k for a, k in zip(acc, _INV_SCALE, strict=True)]
 
@@ -314,22 +326,43 @@ def _polar_jacobian(solver: "JSBSimSolver", polar: LevelPolar, spec: TrimSpec,
     return J
 
 
-def solve(solver: "JSBSimSolver", spec: TrimSpec, sa: eq.SpecArrays, z0: np.ndarray, lo: np.ndarray,
-          hi: np.ndarray, t0: float, limit: float | None, *, polar: LevelPolar | None = None,
-          rho: float = math.nan) -> TrimResult:
-    """`JSBSimSolver._solve_root`'s Newton for an airframe with engine states, from ``z0`` (1, 6),
-    the FDM at the trim's start (`JSBSimSolver._start`); verified like JSBSim's own trim.
-    ``polar``: the level polar z0 was read from at density ``rho`` (its Jacobian there then
-    makes the first step: `polar_jacobians`)."""
+def polar_density(solver: "JSBSimSolver", polar: LevelPolar, altitude_m: float) -> float:
+    """JSBSim's air density [kg/m^3] at ``altitude_m`` as the level polar gives it: the
+    polar's own (read from JSBSim at its altitude) times the standard atmosphere's density
+    ratio (`model.atmosphere`, US 1976 with JSBSim's constants: its densities are 1.34e-8
+    below JSBSim's, the same share at every altitude to ~5e-11 over 0-2 km, so the ratio is
+    JSBSim's to ~5e-11). A trim's guess needs it before its start (`solve`)."""
+    got = _POLAR_RHO.get(solver)
+    if got is None or got[0] is not polar:
+        got = _POLAR_RHO[solver] = (polar, polar.rho / float(atm.density_kgpm3(polar.altitude_m)))
+    return got[1] * float(atm.density_kgpm3(altitude_m))
+
+
+#: `polar_density`'s factor per solver (JSBSim's density at the polar over the standard's)
+_POLAR_RHO: "weakref.WeakKeyDictionary[JSBSimSolver, tuple[LevelPolar, float]]" = weakref.WeakKeyDictionary()
+
+
+def solve(solver: "JSBSimSolver", spec: TrimSpec, sa: eq.SpecArrays, z0: np.ndarray | None, lo: np.ndarray,
+          hi: np.ndarray, t0: float, limit: float | None, *, polar: LevelPolar | None = None) -> TrimResult:
+    """`JSBSimSolver._solve_root`'s Newton for an airframe with engine states, from ``z0`` (1, 6;
+    None: the level polar's guess, `envelope.polar_guess` at `polar_density`, whose Jacobian
+    there then makes the first step: `polar_jacobians`; without a polar, the in-house
+    airframe's `equations.initial_guess` at JSBSim's density); verified like JSBSim's own trim.
+    The trim's first evaluation is its canonical start (`carried.started_values`), the
+    others carried from it: nothing of what the FDM did before enters."""
     fz = solver._frozen
     vg = sa.v_ground_ned_mps[0].tolist()
     J0 = None
-    if polar is not None:
-        built = (got := _POLAR_J.get(solver)) is not None and got[0] is polar
+    if z0 is not None:
+        z0 = np.asarray(z0, dtype=float).reshape(1, 6)
+    elif polar is None:
+        solver._start(spec, sa.v_ground_ned_mps[0], phi_rad=0.0, theta_rad=spec.gamma_rad,
+                      psi_rad=spec.track_rad)
+        z0 = eq.initial_guess(solver._guess_airframe, sa, np.array([fz.get(P.rho)]))
+    else:
+        rho = polar_density(solver, polar, spec.altitude_m)
+        z0 = envelope.polar_guess(polar, spec, sa, rho)
         J0 = _polar_jacobian(solver, polar, spec, rho, vg, z0)
-        if not built:   # building them ran trims of their own: this trim's start again
-            solver._start(spec, sa.v_ground_ned_mps[0], phi_rad=0.0, theta_rad=spec.gamma_rad,
-                          psi_rad=spec.track_rad)
     solver._counts["trims"] += 1
 
     def make_values(z):
@@ -337,7 +370,8 @@ def solve(solver: "JSBSimSolver", spec: TrimSpec, sa: eq.SpecArrays, z0: np.ndar
         return solver._state_values(spec, vg, z)
 
     try:
-        nr = newton(Evaluations(fz, make_values, solver._counts, spec.wind_ned_mps), z0, lo[0], hi[0], J0=J0)
+        ev = Evaluations(fz, make_values, solver._counts, spec.wind_ned_mps, start_params=spec.params)
+        nr = newton(ev, z0, lo[0], hi[0], J0=J0)
     except TimeLimit:
         return solver._fail(spec, "jsbsim-root", f"time limit {limit:g} s reached", t0)
     z = nr.z[0]

@@ -252,6 +252,8 @@ class JSBSimSolver:
                                          time_limit_s=time_limit_s)
         # the level polar (built once, trims of its own) before this trim's canonical start
         polar = self.level_polar() if z0 is None and self._guess_airframe is None else None
+        if self.steady_engines:   # engines with a state of their own: `jsbsim_engines` (its own start)
+            return jsbsim_engines.solve(self, spec, sa, z0, lo, hi, t0, limit, polar=polar)
         # a canonical IC (jst.load_canonical_ic), then this trim's own evaluations only:
         # the result depends on the spec alone, not on what the solver did before
         self._start(spec, sa.v_ground_ned_mps[0], phi_rad=0.0, theta_rad=spec.gamma_rad,
@@ -264,8 +266,6 @@ class JSBSimSolver:
             z0 = eq.initial_guess(self._guess_airframe, sa, rho)
         else:
             z0 = envelope.polar_guess(polar, spec, sa, float(rho[0]))
-        if self.steady_engines:   # engines with a state of their own: `jsbsim_engines`
-            return jsbsim_engines.solve(self, spec, sa, z0, lo, hi, t0, limit, polar=polar, rho=float(rho[0]))
 
         def fun(z, idx):
             check_time(t0, limit)
