@@ -105,9 +105,10 @@ def test_a_newton_steps_loosely_settled_residual_is_the_settled_one_to_its_digit
     moves by more than STEP_RTOL x the largest) away from the trim (throttle 0.05, pitch
     0.01 rad off: accelerations ~1e-1), carried from the trimmed state, agrees with a fresh
     FDM's fully settled evaluation to 10 x STEP_RTOL of its largest acceleration (the lags
-    contract by <= ~1e-2 a pass, so what the last pass leaves is ~1e-2 of its own move, far
-    below STEP_RTOL); after one pass only (the lags of the state before carried) it does
-    not."""
+    contract by <= ~1e-2 a pass, so what the last pass leaves is ~1e-2 of its own move,
+    below STEP_RTOL); with the engines left in the state before's steady state (throttle
+    0.05 lower) it does not. (At STEP_RTOL 1e-3 one pass alone is within the tolerance for
+    pa28, whose lags contract by ~3e-3 a pass: a pass count is no failing case here.)"""
     from wind_factory.trim import jsbsim_engines as je
     name, solver, res = solved
     r = res[0]
@@ -116,12 +117,12 @@ def test_a_newton_steps_loosely_settled_residual_is_the_settled_one_to_its_digit
     tol = 10 * je.STEP_RTOL * np.max(np.abs(ref))
     assert np.max(np.abs(ref)) > 1e-2, ref
     fz = solver._frozen
-    for max_passes, ok in ((40, True), (1, False)):
+    for engines, ok in ((True, True), (False, False)):
         fz.start(_state(solver, r), canonical=False)
         with suspended(fz.fdm):
             jeng.steady_state(fz.fdm, fz.engines)
-        acc = np.array(carried.carried_accelerations(fz, st, rtol=je.STEP_RTOL, max_passes=max_passes))
-        assert (np.max(np.abs(acc - ref)) < tol) == ok, (name, max_passes, np.max(np.abs(acc - ref)), tol)
+        acc = np.array(carried.carried_accelerations(fz, st, rtol=je.STEP_RTOL, engines=engines))
+        assert (np.max(np.abs(acc - ref)) < tol) == ok, (name, engines, np.max(np.abs(acc - ref)), tol)
 
 
 def test_the_first_steps_attitude_columns_follow_the_specs_kinematics(solved):

@@ -75,11 +75,13 @@ _THROTTLE_COL = 5
 
 
 #: `carried.carried_accelerations`' relative settling tolerance of a Newton step's residual:
-#: its lags' share left ~1e-6 of itself (the step and the residual-norm test need a few
-#: digits; near the root CARRIED_SETTLE_ATOL rules, so the converged point is unchanged).
+#: its lags' share left ~1e-3 of itself (a step here lowers the residual by ~1e-2-1e-3, so
+#: the step and the residual-norm test need ~3 digits: 200 specs of pa28 and of c172x take
+#: the same evaluations a trim as at 1e-6, ~0.5-0.6 passes fewer an evaluation; near the
+#: root CARRIED_SETTLE_ATOL rules, so the converged point is the same to ~2e-10 relative).
 #: A residual that a forward difference is taken from is settled to CARRIED_SETTLE_ATOL
 #: (its error / FD_STEP enters the Jacobian)
-STEP_RTOL = 1e-6
+STEP_RTOL = 1e-3
 
 _INV_SCALE = [1.0 / float(k) for k in eq.RESIDUAL_SCALE]
 _NO_RATES = (0.0, 0.0, 0.0)   # a straight trim's body rates
