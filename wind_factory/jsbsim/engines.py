@@ -14,8 +14,6 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from ..xmlfiles import engine_elements
 from .fdmexec import DT
 from .location import AircraftLocation
@@ -399,51 +397,74 @@ def _rpm_solve(fdm, idx, *, max_steps: int = 80, rtol: float = 1e-13, presolve: 
     return False
 
 
+def _div(x: float, y: float) -> float:
+    """x / y as numpy divides float64 (a zero divisor gives +-inf or NaN, not an error)."""
+    if y != 0.0:
+        return x / y
+    if x == 0.0 or x != x:
+        return math.nan
+    return math.copysign(math.inf, x) * math.copysign(1.0, y)
+
+
 def _governed_solve(fdm, engines: list[EngineInfo], gov: list[EngineInfo], *, max_iter: int = 40,
                     presolve: bool = False) -> bool:
+    """The bracketed secant (Illinois) on the governed propellers' blade angles (see
+    `_propeller_steady_state`), per engine on plain floats: the elementwise arithmetic of
+    numpy's where, clip and division it was written in, so the same values bit for bit
+    (numpy's per-call overhead on one engine cost more than its RPM solves)."""
     all_idx = [e.index for e in engines]
-    target = np.array([e.governor_rpm(fdm[P.engine_fcs(e.index, "advance-pos-norm").name]) for e in gov])
-    lo_p = np.array([e.min_pitch_deg for e in gov])
-    hi_p = np.array([e.max_pitch_deg for e in gov])
+    target = [e.governor_rpm(fdm[P.engine_fcs(e.index, "advance-pos-norm").name]) for e in gov]
+    lo_p = [e.min_pitch_deg for e in gov]
+    hi_p = [e.max_pitch_deg for e in gov]
     gidx = [all_idx.index(e.index) for e in gov]
+    n = len(gov)
+    rng = range(n)
 
-    def g(pitch: np.ndarray) -> tuple[np.ndarray, bool]:
+    def g(pitch: list[float]) -> tuple[list[float], bool]:
         for e, p in zip(gov, pitch, strict=True):
             put(fdm, P.engine(e.index, "blade-angle"), float(p))
         ok = _rpm_solve(fdm, all_idx, presolve=presolve)
-        return np.array(_rpms(fdm, all_idx))[gidx] - target, ok
+        rpms = _rpms(fdm, all_idx)
+        return [rpms[gidx[j]] - target[j] for j in rng], ok
 
     # fine stop first (highest RPM): a governor that cannot reach its RPM there sits on it
-    p = lo_p.copy()
+    p = list(lo_p)
     gp, ok = g(p)
-    a, ga = p.copy(), gp.copy()                  # bracket end with g >= 0 (RPM too high)
-    b, gb = hi_p.copy(), np.full(len(gov), np.nan)  # end with g < 0, not yet evaluated
-    done = gp <= 0                               # saturated at the fine stop
-    side = np.zeros(len(gov), dtype=int)
+    a, ga = list(p), list(gp)                    # bracket end with g >= 0 (RPM too high)
+    b, gb = list(hi_p), [math.nan] * n           # end with g < 0, not yet evaluated
+    done = [v <= 0 for v in gp]                  # saturated at the fine stop
+    side = [0] * n
     for _ in range(max_iter):
-        if done.all():
+        if all(done):
             break
         # next pitch: secant inside the bracket (Illinois-damped); before a lower end is
         # known, a step of the size a typical slope (-100 rpm/deg) suggests
-        nb = np.isnan(gb)
-        sec = np.where(nb, a + ga / 100.0, (a * gb - b * ga) / np.where(nb, 1.0, gb - ga))
-        new = np.where(done, p, np.clip(sec, lo_p, hi_p))
-        if np.array_equal(new, p):
+        new = []
+        for j in rng:
+            if done[j]:
+                new.append(p[j])
+                continue
+            sec = a[j] + ga[j] / 100.0 if gb[j] != gb[j] else _div(a[j] * gb[j] - b[j] * ga[j], gb[j] - ga[j])
+            new.append(min(max(sec, lo_p[j]), hi_p[j]))
+        if all(x == y for x, y in zip(new, p, strict=True)):
             break
         p = new
         gp, ok = g(p)
-        conv = np.abs(gp) <= 1e-12 * target
-        at_hi = (p >= hi_p) & (gp > 0)           # the coarse stop still turns too fast
-        done |= conv | at_hi
-        upd = ~done
-        hi_side = gp >= 0
-        # Illinois: when the same end is replaced twice running, halve the other's value
-        ga = np.where(upd & ~hi_side & (side == -1), ga / 2, ga)
-        gb = np.where(upd & hi_side & (side == 1), gb / 2, gb)
-        a = np.where(upd & hi_side, p, a)
-        ga = np.where(upd & hi_side, gp, ga)
-        b = np.where(upd & ~hi_side, p, b)
-        gb = np.where(upd & ~hi_side, gp, gb)
-        side = np.where(upd, np.where(hi_side, 1, -1), side)
-        done |= np.abs(b - a) <= 1e-12 * (hi_p - lo_p)
-    return bool(ok and done.all())
+        for j in rng:
+            conv = abs(gp[j]) <= 1e-12 * target[j]
+            at_hi = p[j] >= hi_p[j] and gp[j] > 0   # the coarse stop still turns too fast
+            done[j] = done[j] or conv or at_hi
+            if not done[j]:
+                hi_side = gp[j] >= 0
+                # Illinois: when the same end is replaced twice running, halve the other's value
+                if not hi_side and side[j] == -1:
+                    ga[j] = ga[j] / 2
+                if hi_side and side[j] == 1:
+                    gb[j] = gb[j] / 2
+                if hi_side:
+                    a[j], ga[j] = p[j], gp[j]
+                else:
+                    b[j], gb[j] = p[j], gp[j]
+                side[j] = 1 if hi_side else -1
+            done[j] = done[j] or abs(b[j] - a[j]) <= 1e-12 * (hi_p[j] - lo_p[j])
+    return bool(ok and all(done))
