@@ -316,8 +316,9 @@ def _polar_jacobian(solver: "JSBSimSolver", polar: LevelPolar, spec: TrimSpec,
     Js = polar_jacobians(solver, polar)
     Ve = spec.airspeed_mps * math.sqrt(rho / polar.rho)
     Vs = polar.airspeed_mps
-    k = int(np.clip(np.searchsorted(Vs, Ve) - 1, 0, Vs.size - 2))
-    w = float(np.clip((Ve - Vs[k]) / (Vs[k + 1] - Vs[k]), 0.0, 1.0))
+    # (np.clip's values, on Python numbers: ~5 us a call on a scalar)
+    k = min(max(int(np.searchsorted(Vs, Ve)) - 1, 0), Vs.size - 2)
+    w = min(max(float((Ve - Vs[k]) / (Vs[k + 1] - Vs[k])), 0.0), 1.0)
     J = (1.0 - w) * Js[k] + w * Js[k + 1]
     if z0 is not None:
         # the attitude columns at the spec's own kinematics: its wind, bank and sideslip
@@ -380,7 +381,8 @@ def solve(solver: "JSBSimSolver", spec: TrimSpec, sa: eq.SpecArrays, z0: np.ndar
     reason = eq.unconverged_reason(nr, lo[0], hi[0], eq.UNKNOWNS[spec.lateral])
     # the end point from a reset (nothing of the path), the engines in steady state from
     # there; `_verify` settles and checks it
-    fz.start(solver._state(spec, vg, z), canonical=False)
+    head, uvw, surfaces, throttle = solver._state_values(spec, vg, z)
+    fz.start_values(head, uvw, _NO_RATES, surfaces, throttle, spec.wind_ned_mps, spec.params, canonical=False)
     with suspended(fz.fdm):
         steady = jeng.steady_state(fz.fdm, fz.engines, presolve=True)
     solver._counts["evaluations"] += 1

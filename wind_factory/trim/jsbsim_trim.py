@@ -200,7 +200,7 @@ class JSBSimSolver:
         for airframes whose engines have a state of their own (none for Maraal)."""
         if not self.steady_engines:
             return ()
-        g = (lambda p: math.nan) if nan else (lambda p: get(self.fdm, p))  # noqa: E731
+        g = (lambda p: math.nan) if nan else self._frozen.get   # (through the nodes: `get`'s values)
         return tuple(EngineState(
             rpm=g(P.engine(e.index, "propeller-rpm")) if e.thruster == "propeller" else None,
             thrust_n=g(P.engine(e.index, "thrust-lbs")),
