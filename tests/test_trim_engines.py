@@ -259,3 +259,47 @@ def test_a_climb_beyond_full_power_fails_with_its_reason():
     r = solver.solve(TrimSpec(airspeed_mps=40.0, altitude_m=800.0, gamma_rad=0.26))
     assert not r.converged
     assert "throttle saturated" in r.fail_reason or "no trim found" in r.fail_reason, r.fail_reason
+
+
+def test_polar_density_is_jsbsims_density(solved):
+    """`jsbsim_engines.polar_density` (what a trim's guess uses before its start) against
+    JSBSim's own density (``atmosphere/rho-slugs_ft3``, read after a start at each altitude:
+    the independent reference) to 1e-10 relative, 100-2000 m (the standard atmosphere's
+    density ratio is JSBSim's to ~5e-11 there); the standard atmosphere's density alone,
+    without the polar's factor, is not (1.3e-8 below JSBSim's: its unit constants)."""
+    from wind_factory.model import atmosphere as atm
+    from wind_factory.trim import jsbsim_engines as je
+    name, solver, _ = solved
+    polar = solver.level_polar()
+    for h in (100.0, 733.3, 1500.0, 2000.0):
+        spec = TrimSpec(airspeed_mps=40.0, altitude_m=h)
+        solver._start(spec, np.array([40.0, 0.0, 0.0]), phi_rad=0.0, theta_rad=0.0, psi_rad=0.0)
+        ref = get(solver.fdm, P.rho)
+        for got, ok in ((je.polar_density(solver, polar, h), True), (float(atm.density_kgpm3(h)), False)):
+            assert (abs(got / ref - 1.0) <= 1e-10) == ok, (name, h, got / ref - 1.0)
+
+
+def test_a_trims_first_evaluation_starts_from_nothing_the_fdm_held(solved):
+    """A trim's first evaluation (`jsbsim_engines.Evaluations` with ``start_params``: the
+    canonical start, `carried.started_values`) at one state is the same bit for bit whatever
+    the FDM held before (each of the two trims' states, engines in steady state there); the
+    same evaluation carried from what the FDM held (no start) is not: the engines' steady
+    state is then found from the RPM they had (JSBSim's GetSteadyState stops on a 1e-4 lbf
+    thrust repeat, so where it ends depends on where it began), and the one-frame lags
+    start from the state before (settled to STEP_RTOL, as a Newton step's residual)."""
+    from wind_factory.trim import jsbsim_engines as je
+    name, solver, res = solved
+    spec = res[0].spec
+    vg = eq.SpecArrays.from_specs([spec]).v_ground_ned_mps[0].tolist()
+    z = (solver.unknowns(res[0]) + np.array([0.01, 0.0, 0.0, 0.0, 0.0, 0.05])).tolist()
+    fz = solver._frozen
+    for start, same in (((), True), (None, False)):
+        got = []
+        for before in res:
+            fz.start(_state(solver, before), canonical=False)
+            with suspended(fz.fdm):
+                jeng.steady_state(fz.fdm, fz.engines)
+            ev = je.Evaluations(fz, lambda z: solver._state_values(spec, vg, z), dict(solver._counts),
+                                spec.wind_ned_mps, start_params=start)
+            got.append(ev.residual(z, rtol=je.STEP_RTOL))   # (as a Newton step's)
+        assert (got[0] == got[1]) == same, (name, start, np.subtract(got[0], got[1]))
