@@ -24,9 +24,11 @@ the engines in true steady state vanish (to ROOT_TOL, scaled). What makes a trim
 - the Newton on Python floats, and one polishing step below ROOT_TOL x `POLISH`, so that
   the point is the root's to round-off whatever path led there.
 
-Nothing of a trim survives into the next: every trim starts from `JSBSimSolver._start` (a
-reset and the canonical IC), and its evaluations are a sequence fixed by its spec (the
-polar's Jacobians depend on the airframe alone). The end point is evaluated again from a
+Nothing of a trim survives into the next: a trim's first evaluation is its start (a reset,
+the canonical IC, the guess's state, the engines started: `carried.started_values`; the
+guess's density from the polar's, `polar_density`, as it is needed before that start), and
+its evaluations are a sequence fixed by its spec (the polar's Jacobians depend on the
+airframe alone). The end point is evaluated again from a
 full `Frozen.start` (a reset: nothing of the path), the engines brought to steady state
 from there by `engines.steady_state` (with ``presolve``: GetSteadyState, then the same
 Newton steps in time as before, which test it), and `JSBSimSolver._verify` checks it on the
