@@ -155,9 +155,13 @@ def _norm(v: list[float]) -> float:
 
 
 #: a root-finder that stops at a residual just below ROOT_TOL leaves ~ROOT_TOL / J of
-#: the unknowns: below ROOT_TOL x POLISH one step more (kept where it lowers the residual),
-#: so that the point is the root's to round-off whatever path led there (a small command,
-#: ~1e-4, otherwise moves by ~1e-8 of itself between two paths)
+#: the unknowns: below ROOT_TOL x POLISH one step more, so that the point is the root's to
+#: round-off whatever path led there (a small command, ~1e-4, otherwise moves by ~1e-8 of
+#: itself between two paths). That step is taken without an evaluation of its own: the
+#: point before it already met ROOT_TOL, the step from there is ~1e-12 of the unknowns,
+#: and the end point is evaluated from a reset and verified anyway (`solve`, `_verify`).
+#: (Evaluated, it was kept where it lowered the residual norm: in 400 pa28 and c172x trims
+#: it always did, so the end points are the same bit for bit; ~0.4 evaluations a trim less.)
 POLISH = 1e-1
 
 
@@ -168,8 +172,9 @@ def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int 
     after every step, a new forward-difference one after a poor step: one that needed halving
     or lowered the residual norm by under 10 %; Broyden's secant steps that lower it less than
     4x still converge, faster than 6 differences would), on `Evaluations`;
-    converged below ``tol``, then polished (`POLISH`). ``J0``: the first step's Jacobian
-    (None: forward differences at z0)."""
+    converged below ``tol``, then polished (`POLISH`; the result's residual is then that of
+    the point before the polishing step). ``J0``: the first step's Jacobian (None: forward
+    differences at z0)."""
     lo, hi = [float(v) for v in lo], [float(v) for v in hi]
     z = [min(max(float(v), a), b) for v, a, b in zip(np.ravel(z0), lo, hi, strict=True)]
     f = ev.residual(z, rtol=STEP_RTOL)
@@ -191,16 +196,18 @@ def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int 
         r0 = _norm(f)
         lam = 1.0
         znew = [min(max(a + s, zl), zh) for a, s, zl, zh in zip(z, step, lo, hi, strict=True)]
+        if conv:   # the polishing step: taken, not evaluated (`POLISH`)
+            z = znew
+            iters += 1
+            break
         fnew = ev.residual(znew, rtol=STEP_RTOL)
-        for _ in range(0 if conv else 6):
+        for _ in range(6):
             if _norm(fnew) < r0:
                 break
             lam *= 0.5
             znew = [min(max(a + lam * s, zl), zh) for a, s, zl, zh in zip(z, step, lo, hi, strict=True)]
             fnew = ev.residual(znew, rtol=STEP_RTOL)
         r1 = _norm(fnew)
-        if conv and not r1 < r0:   # the polishing step did not lower the residual
-            break
         at_bound = any(v <= zl or v >= zh for v, zl, zh in zip(znew, lo, hi, strict=True))
         stall = stall + 1 if at_bound and r1 > 0.9 * r0 else 0
         # Broyden's rank-one update (`equations._broyden`, one system)
