@@ -269,7 +269,20 @@ def engine_airframe_bench(aircraft: str, n: int, reps: int = 3, clock=time.perf_
     root-finder's ``solve_many``, side by side, best of ``reps`` runs each, timed by ``clock``
     (``--cpu``: process time, steadier on a shared machine); the ratios to both loops, the
     evaluations and forward-difference Jacobians a trim (`JSBSimSolver._counts`; the level
-    polar and its Jacobians are built before the timing)."""
+    polar and its Jacobians are built before the timing).
+
+    Measured (issue 23, third push; 2 cores shared, load 2-5, ``--n 200 --repeat 5 --clock
+    cpu``, two rounds, main 3a81419 run back to back): pa28 2.58-3.11x -> 3.58-3.69x the
+    plain loop (4.48-4.54x -> 4.78-5.47x the engines-run one), 9.4 -> 9.0 evaluations a
+    trim; c172x 1.86-2.04x -> 2.28-2.38x (2.41-2.49x -> 2.52-2.75x), 8.1 -> 7.7 evaluations.
+    c172x's floor: its JSBSim calls alone (per trim 7.7 run_ic, 34 passes, 7.7 + 2
+    GetSteadyState, a canonical IC load, 2 resets) cost ~0.85 ms at their repeated-call
+    costs (run_ic 27 us, of which its <output> elements' re-initialisation ~19 us; run 10.5;
+    GetSteadyState 26; the IC load 32), ~5x the plain loop's time a trim (4.3 ms at 230/s)
+    with no Python at all; timed in the trim's own sequence those calls are ~55 % of a trim
+    (more than the repeated-call costs: run_ic 60-90 us there), Python (the evaluations'
+    writes and settling tests, the Newton algebra, the guess and the verification's reads)
+    ~45 % (the same split in a perf profile: _jsbsim.so + libm ~50 %, libpython + numpy ~43 %)."""
     from wind_factory.factory.config import BuildConfig
     from wind_factory.factory.sampling import sample_specs
 
