@@ -105,9 +105,10 @@ def test_a_newton_steps_loosely_settled_residual_is_the_settled_one_to_its_digit
     moves by more than STEP_RTOL x the largest) away from the trim (throttle 0.05, pitch
     0.01 rad off: accelerations ~1e-1), carried from the trimmed state, agrees with a fresh
     FDM's fully settled evaluation to 10 x STEP_RTOL of its largest acceleration (the lags
-    contract by <= ~1e-2 a pass, so what the last pass leaves is ~1e-2 of its own move, far
-    below STEP_RTOL); after one pass only (the lags of the state before carried) it does
-    not."""
+    contract by <= ~1e-2 a pass, so what the last pass leaves is ~1e-2 of its own move,
+    below STEP_RTOL); with the engines left in the state before's steady state (throttle
+    0.05 lower) it does not. (At STEP_RTOL 1e-3 one pass alone is within the tolerance for
+    pa28, whose lags contract by ~3e-3 a pass: a pass count is no failing case here.)"""
     from wind_factory.trim import jsbsim_engines as je
     name, solver, res = solved
     r = res[0]
@@ -116,12 +117,12 @@ def test_a_newton_steps_loosely_settled_residual_is_the_settled_one_to_its_digit
     tol = 10 * je.STEP_RTOL * np.max(np.abs(ref))
     assert np.max(np.abs(ref)) > 1e-2, ref
     fz = solver._frozen
-    for max_passes, ok in ((40, True), (1, False)):
+    for engines, ok in ((True, True), (False, False)):
         fz.start(_state(solver, r), canonical=False)
         with suspended(fz.fdm):
             jeng.steady_state(fz.fdm, fz.engines)
-        acc = np.array(carried.carried_accelerations(fz, st, rtol=je.STEP_RTOL, max_passes=max_passes))
-        assert (np.max(np.abs(acc - ref)) < tol) == ok, (name, max_passes, np.max(np.abs(acc - ref)), tol)
+        acc = np.array(carried.carried_accelerations(fz, st, rtol=je.STEP_RTOL, engines=engines))
+        assert (np.max(np.abs(acc - ref)) < tol) == ok, (name, engines, np.max(np.abs(acc - ref)), tol)
 
 
 def test_the_first_steps_attitude_columns_follow_the_specs_kinematics(solved):
@@ -146,8 +147,8 @@ def test_the_first_steps_attitude_columns_follow_the_specs_kinematics(solved):
                       psi_rad=spec.track_rad)
         rho = get(solver.fdm, P.rho)
         z0 = envelope.polar_guess(polar, spec, sa, rho)
-        ev = je.Evaluations(solver._frozen, lambda z, spec=spec, vg=vg: solver._state(spec, vg, z),
-                            dict(solver._counts))
+        ev = je.Evaluations(solver._frozen, lambda z, spec=spec, vg=vg: solver._state_values(spec, vg, z),
+                            dict(solver._counts), spec.wind_ned_mps)
         z = [float(v) for v in z0[0]]
         ref = ev.jacobian(z, ev.residual(z), hi[0].tolist())
         for J0, ok in ((je._polar_jacobian(solver, polar, spec, rho, vg, z0), True),
@@ -258,3 +259,47 @@ def test_a_climb_beyond_full_power_fails_with_its_reason():
     r = solver.solve(TrimSpec(airspeed_mps=40.0, altitude_m=800.0, gamma_rad=0.26))
     assert not r.converged
     assert "throttle saturated" in r.fail_reason or "no trim found" in r.fail_reason, r.fail_reason
+
+
+def test_polar_density_is_jsbsims_density(solved):
+    """`jsbsim_engines.polar_density` (what a trim's guess uses before its start) against
+    JSBSim's own density (``atmosphere/rho-slugs_ft3``, read after a start at each altitude:
+    the independent reference) to 1e-10 relative, 100-2000 m (the standard atmosphere's
+    density ratio is JSBSim's to ~5e-11 there); the standard atmosphere's density alone,
+    without the polar's factor, is not (1.3e-8 below JSBSim's: its unit constants)."""
+    from wind_factory.model import atmosphere as atm
+    from wind_factory.trim import jsbsim_engines as je
+    name, solver, _ = solved
+    polar = solver.level_polar()
+    for h in (100.0, 733.3, 1500.0, 2000.0):
+        spec = TrimSpec(airspeed_mps=40.0, altitude_m=h)
+        solver._start(spec, np.array([40.0, 0.0, 0.0]), phi_rad=0.0, theta_rad=0.0, psi_rad=0.0)
+        ref = get(solver.fdm, P.rho)
+        for got, ok in ((je.polar_density(solver, polar, h), True), (float(atm.density_kgpm3(h)), False)):
+            assert (abs(got / ref - 1.0) <= 1e-10) == ok, (name, h, got / ref - 1.0)
+
+
+def test_a_trims_first_evaluation_starts_from_nothing_the_fdm_held(solved):
+    """A trim's first evaluation (`jsbsim_engines.Evaluations` with ``start_params``: the
+    canonical start, `carried.started_values`) at one state is the same bit for bit whatever
+    the FDM held before (each of the two trims' states, engines in steady state there); the
+    same evaluation carried from what the FDM held (no start) is not: the engines' steady
+    state is then found from the RPM they had (JSBSim's GetSteadyState stops on a 1e-4 lbf
+    thrust repeat, so where it ends depends on where it began), and the one-frame lags
+    start from the state before (settled to STEP_RTOL, as a Newton step's residual)."""
+    from wind_factory.trim import jsbsim_engines as je
+    name, solver, res = solved
+    spec = res[0].spec
+    vg = eq.SpecArrays.from_specs([spec]).v_ground_ned_mps[0].tolist()
+    z = (solver.unknowns(res[0]) + np.array([0.01, 0.0, 0.0, 0.0, 0.0, 0.05])).tolist()
+    fz = solver._frozen
+    for start, same in (((), True), (None, False)):
+        got = []
+        for before in res:
+            fz.start(_state(solver, before), canonical=False)
+            with suspended(fz.fdm):
+                jeng.steady_state(fz.fdm, fz.engines)
+            ev = je.Evaluations(fz, lambda z: solver._state_values(spec, vg, z), dict(solver._counts),
+                                spec.wind_ned_mps, start_params=start)
+            got.append(ev.residual(z, rtol=je.STEP_RTOL))   # (as a Newton step's)
+        assert (got[0] == got[1]) == same, (name, start, np.subtract(got[0], got[1]))

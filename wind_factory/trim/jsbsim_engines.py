@@ -24,9 +24,11 @@ the engines in true steady state vanish (to ROOT_TOL, scaled). What makes a trim
 - the Newton on Python floats, and one polishing step below ROOT_TOL x `POLISH`, so that
   the point is the root's to round-off whatever path led there.
 
-Nothing of a trim survives into the next: every trim starts from `JSBSimSolver._start` (a
-reset and the canonical IC), and its evaluations are a sequence fixed by its spec (the
-polar's Jacobians depend on the airframe alone). The end point is evaluated again from a
+Nothing of a trim survives into the next: a trim's first evaluation is its start (a reset,
+the canonical IC, the guess's state, the engines started: `carried.started_values`; the
+guess's density from the polar's, `polar_density`, as it is needed before that start), and
+its evaluations are a sequence fixed by its spec (the polar's Jacobians depend on the
+airframe alone). The end point is evaluated again from a
 full `Frozen.start` (a reset: nothing of the path), the engines brought to steady state
 from there by `engines.steady_state` (with ``presolve``: GetSteadyState, then the same
 Newton steps in time as before, which test it), and `JSBSimSolver._verify` checks it on the
@@ -47,6 +49,8 @@ from ..jsbsim import carried
 from ..jsbsim import engines as jeng
 from ..jsbsim import state as jst
 from ..jsbsim.fdmexec import suspended
+from ..jsbsim.properties import P
+from ..model import atmosphere as atm
 from ..model.airframe import ControlLimits
 from ..model.atmosphere import G0_MPS2
 from . import envelope
@@ -73,13 +77,16 @@ _THROTTLE_COL = 5
 
 
 #: `carried.carried_accelerations`' relative settling tolerance of a Newton step's residual:
-#: its lags' share left ~1e-6 of itself (the step and the residual-norm test need a few
-#: digits; near the root CARRIED_SETTLE_ATOL rules, so the converged point is unchanged).
+#: its lags' share left ~1e-3 of itself (a step here lowers the residual by ~1e-2-1e-3, so
+#: the step and the residual-norm test need ~3 digits: 200 specs of pa28 and of c172x take
+#: the same evaluations a trim as at 1e-6, ~0.5-0.6 passes fewer an evaluation; near the
+#: root CARRIED_SETTLE_ATOL rules, so the converged point is the same to ~2e-10 relative).
 #: A residual that a forward difference is taken from is settled to CARRIED_SETTLE_ATOL
 #: (its error / FD_STEP enters the Jacobian)
-STEP_RTOL = 1e-6
+STEP_RTOL = 1e-3
 
 _INV_SCALE = [1.0 / float(k) for k in eq.RESIDUAL_SCALE]
+_NO_RATES = (0.0, 0.0, 0.0)   # a straight trim's body rates
 
 
 class Evaluations:
@@ -88,18 +95,30 @@ class Evaluations:
     steady state from the one they hold, settled). Python floats (numpy's per-call overhead
     on 6-vectors costs more than the arithmetic). ``counts``: the solver's counters."""
 
-    def __init__(self, fz: jst.Frozen, make_state, counts: dict[str, int]) -> None:
+    def __init__(self, fz: jst.Frozen, make_values, counts: dict[str, int], wind_ned=None, *,
+                 start_params=None) -> None:
         self.fz = fz
-        self.make_state = make_state    # unknowns -> FrozenState
+        self.make_values = make_values    # unknowns -> `JSBSimSolver._state_values`' tuple
+        self.wind_ned = wind_ned          # the spec's wind (NED, blowing toward) [m/s]
         self.counts = counts
         self._at: list[float] | None = None   # the unknowns the FDM holds (after `residual`)
         self._loose = False   # ... settled to STEP_RTOL only
         self._memo: dict = {}   # `engines.near_steady_state`'s, this trim's only
+        # not None: the first evaluation starts the trim (`carried.started_values`, the
+        # canonical IC and these airframe parameters), the others are carried from it
+        self._start_params = start_params
 
     def _pass(self, z: list[float], *, ic: bool, engines: bool, max_passes: int = 40,
               rtol: float = 0.0) -> list[float]:
-        acc = carried.carried_accelerations(self.fz, self.make_state(z), ic=ic, engines=engines,
-                                        max_passes=max_passes, memo=self._memo, rtol=rtol)
+        head, uvw, surfaces, throttle = self.make_values(z)
+        if ic and self._start_params is not None:
+            params, self._start_params = self._start_params, None
+            acc = carried.started_values(self.fz, head, uvw, _NO_RATES, surfaces, throttle, self.wind_ned,
+                                         params, max_passes=max_passes, memo=self._memo, rtol=rtol)
+        else:
+            acc = carried.carried_values(self.fz, head, uvw, _NO_RATES, surfaces, throttle, self.wind_ned,
+                                         ic=ic, engines=engines, max_passes=max_passes, memo=self._memo,
+                                         rtol=rtol)
         self.counts["evaluations"] += 1
         return [a * k for a, k in zip(acc, _INV_SCALE, strict=True)]
 
@@ -136,9 +155,13 @@ def _norm(v: list[float]) -> float:
 
 
 #: a root-finder that stops at a residual just below ROOT_TOL leaves ~ROOT_TOL / J of
-#: the unknowns: below ROOT_TOL x POLISH one step more (kept where it lowers the residual),
-#: so that the point is the root's to round-off whatever path led there (a small command,
-#: ~1e-4, otherwise moves by ~1e-8 of itself between two paths)
+#: the unknowns: below ROOT_TOL x POLISH one step more, so that the point is the root's to
+#: round-off whatever path led there (a small command, ~1e-4, otherwise moves by ~1e-8 of
+#: itself between two paths). That step is taken without an evaluation of its own: the
+#: point before it already met ROOT_TOL, the step from there is ~1e-12 of the unknowns,
+#: and the end point is evaluated from a reset and verified anyway (`solve`, `_verify`).
+#: (Evaluated, it was kept where it lowered the residual norm: in 400 pa28 and c172x trims
+#: it always did, so the end points are the same bit for bit; ~0.4 evaluations a trim less.)
 POLISH = 1e-1
 
 
@@ -149,8 +172,9 @@ def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int 
     after every step, a new forward-difference one after a poor step: one that needed halving
     or lowered the residual norm by under 10 %; Broyden's secant steps that lower it less than
     4x still converge, faster than 6 differences would), on `Evaluations`;
-    converged below ``tol``, then polished (`POLISH`). ``J0``: the first step's Jacobian
-    (None: forward differences at z0)."""
+    converged below ``tol``, then polished (`POLISH`; the result's residual is then that of
+    the point before the polishing step). ``J0``: the first step's Jacobian (None: forward
+    differences at z0)."""
     lo, hi = [float(v) for v in lo], [float(v) for v in hi]
     z = [min(max(float(v), a), b) for v, a, b in zip(np.ravel(z0), lo, hi, strict=True)]
     f = ev.residual(z, rtol=STEP_RTOL)
@@ -172,16 +196,18 @@ def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int 
         r0 = _norm(f)
         lam = 1.0
         znew = [min(max(a + s, zl), zh) for a, s, zl, zh in zip(z, step, lo, hi, strict=True)]
+        if conv:   # the polishing step: taken, not evaluated (`POLISH`)
+            z = znew
+            iters += 1
+            break
         fnew = ev.residual(znew, rtol=STEP_RTOL)
-        for _ in range(0 if conv else 6):
+        for _ in range(6):
             if _norm(fnew) < r0:
                 break
             lam *= 0.5
             znew = [min(max(a + lam * s, zl), zh) for a, s, zl, zh in zip(z, step, lo, hi, strict=True)]
             fnew = ev.residual(znew, rtol=STEP_RTOL)
         r1 = _norm(fnew)
-        if conv and not r1 < r0:   # the polishing step did not lower the residual
-            break
         at_bound = any(v <= zl or v >= zh for v, zl, zh in zip(znew, lo, hi, strict=True))
         stall = stall + 1 if at_bound and r1 > 0.9 * r0 else 0
         # Broyden's rank-one update (`equations._broyden`, one system)
@@ -219,8 +245,8 @@ def polar_jacobians(solver: "JSBSimSolver", polar: LevelPolar) -> np.ndarray:
         solver._start(spec, sa.v_ground_ned_mps[0], phi_rad=0.0, theta_rad=spec.gamma_rad,
                       psi_rad=spec.track_rad)
         vg = sa.v_ground_ned_mps[0].tolist()
-        ev = Evaluations(solver._frozen, lambda z, spec=spec, vg=vg: solver._state(spec, vg, z),
-                         solver._counts)
+        ev = Evaluations(solver._frozen, lambda z, spec=spec, vg=vg: solver._state_values(spec, vg, z),
+                         solver._counts, spec.wind_ned_mps)
         z = [float(v) for v in polar.z[i]]
         out[i] = ev.jacobian(z, ev.residual(z), hi[0].tolist())
     _POLAR_J[solver] = (polar, out)
@@ -299,8 +325,9 @@ def _polar_jacobian(solver: "JSBSimSolver", polar: LevelPolar, spec: TrimSpec,
     Js = polar_jacobians(solver, polar)
     Ve = spec.airspeed_mps * math.sqrt(rho / polar.rho)
     Vs = polar.airspeed_mps
-    k = int(np.clip(np.searchsorted(Vs, Ve) - 1, 0, Vs.size - 2))
-    w = float(np.clip((Ve - Vs[k]) / (Vs[k + 1] - Vs[k]), 0.0, 1.0))
+    # (np.clip's values, on Python numbers: ~5 us a call on a scalar)
+    k = min(max(int(np.searchsorted(Vs, Ve)) - 1, 0), Vs.size - 2)
+    w = min(max(float((Ve - Vs[k]) / (Vs[k + 1] - Vs[k])), 0.0), 1.0)
     J = (1.0 - w) * Js[k] + w * Js[k + 1]
     if z0 is not None:
         # the attitude columns at the spec's own kinematics: its wind, bank and sideslip
@@ -311,37 +338,60 @@ def _polar_jacobian(solver: "JSBSimSolver", polar: LevelPolar, spec: TrimSpec,
     return J
 
 
-def solve(solver: "JSBSimSolver", spec: TrimSpec, sa: eq.SpecArrays, z0: np.ndarray, lo: np.ndarray,
-          hi: np.ndarray, t0: float, limit: float | None, *, polar: LevelPolar | None = None,
-          rho: float = math.nan) -> TrimResult:
-    """`JSBSimSolver._solve_root`'s Newton for an airframe with engine states, from ``z0`` (1, 6),
-    the FDM at the trim's start (`JSBSimSolver._start`); verified like JSBSim's own trim.
-    ``polar``: the level polar z0 was read from at density ``rho`` (its Jacobian there then
-    makes the first step: `polar_jacobians`)."""
+def polar_density(solver: "JSBSimSolver", polar: LevelPolar, altitude_m: float) -> float:
+    """JSBSim's air density [kg/m^3] at ``altitude_m`` as the level polar gives it: the
+    polar's own (read from JSBSim at its altitude) times the standard atmosphere's density
+    ratio (`model.atmosphere`, US 1976 with JSBSim's constants: its densities are 1.34e-8
+    below JSBSim's, the same share at every altitude to ~5e-11 over 0-2 km, so the ratio is
+    JSBSim's to ~5e-11). A trim's guess needs it before its start (`solve`)."""
+    got = _POLAR_RHO.get(solver)
+    if got is None or got[0] is not polar:
+        got = _POLAR_RHO[solver] = (polar, polar.rho / float(atm.density_kgpm3(polar.altitude_m)))
+    return got[1] * float(atm.density_kgpm3(altitude_m))
+
+
+#: `polar_density`'s factor per solver (JSBSim's density at the polar over the standard's)
+_POLAR_RHO: "weakref.WeakKeyDictionary[JSBSimSolver, tuple[LevelPolar, float]]" = weakref.WeakKeyDictionary()
+
+
+def solve(solver: "JSBSimSolver", spec: TrimSpec, sa: eq.SpecArrays, z0: np.ndarray | None, lo: np.ndarray,
+          hi: np.ndarray, t0: float, limit: float | None, *, polar: LevelPolar | None = None) -> TrimResult:
+    """`JSBSimSolver._solve_root`'s Newton for an airframe with engine states, from ``z0`` (1, 6;
+    None: the level polar's guess, `envelope.polar_guess` at `polar_density`, whose Jacobian
+    there then makes the first step: `polar_jacobians`; without a polar, the in-house
+    airframe's `equations.initial_guess` at JSBSim's density); verified like JSBSim's own trim.
+    The trim's first evaluation is its canonical start (`carried.started_values`), the
+    others carried from it: nothing of what the FDM did before enters."""
     fz = solver._frozen
     vg = sa.v_ground_ned_mps[0].tolist()
     J0 = None
-    if polar is not None:
-        built = (got := _POLAR_J.get(solver)) is not None and got[0] is polar
+    if z0 is not None:
+        z0 = np.asarray(z0, dtype=float).reshape(1, 6)
+    elif polar is None:
+        solver._start(spec, sa.v_ground_ned_mps[0], phi_rad=0.0, theta_rad=spec.gamma_rad,
+                      psi_rad=spec.track_rad)
+        z0 = eq.initial_guess(solver._guess_airframe, sa, np.array([fz.get(P.rho)]))
+    else:
+        rho = polar_density(solver, polar, spec.altitude_m)
+        z0 = envelope.polar_guess(polar, spec, sa, rho)
         J0 = _polar_jacobian(solver, polar, spec, rho, vg, z0)
-        if not built:   # building them ran trims of their own: this trim's start again
-            solver._start(spec, sa.v_ground_ned_mps[0], phi_rad=0.0, theta_rad=spec.gamma_rad,
-                          psi_rad=spec.track_rad)
     solver._counts["trims"] += 1
 
-    def make_state(z):
+    def make_values(z):
         check_time(t0, limit)
-        return solver._state(spec, vg, z)
+        return solver._state_values(spec, vg, z)
 
     try:
-        nr = newton(Evaluations(fz, make_state, solver._counts), z0, lo[0], hi[0], J0=J0)
+        ev = Evaluations(fz, make_values, solver._counts, spec.wind_ned_mps, start_params=spec.params)
+        nr = newton(ev, z0, lo[0], hi[0], J0=J0)
     except TimeLimit:
         return solver._fail(spec, "jsbsim-root", f"time limit {limit:g} s reached", t0)
     z = nr.z[0]
     reason = eq.unconverged_reason(nr, lo[0], hi[0], eq.UNKNOWNS[spec.lateral])
     # the end point from a reset (nothing of the path), the engines in steady state from
     # there; `_verify` settles and checks it
-    fz.start(solver._state(spec, vg, z), canonical=False)
+    head, uvw, surfaces, throttle = solver._state_values(spec, vg, z)
+    fz.start_values(head, uvw, _NO_RATES, surfaces, throttle, spec.wind_ned_mps, spec.params, canonical=False)
     with suspended(fz.fdm):
         steady = jeng.steady_state(fz.fdm, fz.engines, presolve=True)
     solver._counts["evaluations"] += 1
