@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Sequence
 
 from ..fileio import atomic_write_text
+from ..jsbsim.outputs import cache_dir
 
 FORMAT = 1
 CACHE_FILE = "jsbsim-load-checks.json"
@@ -37,14 +38,10 @@ MAX_BYTES = 64 << 20
 
 
 def cache_path() -> Path | None:
-    """Where the verdicts live (the XDG base directory rule: an absolute $XDG_CACHE_HOME,
-    else ~/.cache); None when there is no home folder to put it in (no caching)."""
-    xdg = os.environ.get("XDG_CACHE_HOME", "")
-    try:
-        base = Path(xdg) if xdg and os.path.isabs(xdg) else Path.home() / ".cache"
-    except RuntimeError:  # no $HOME and no password entry
-        return None
-    return base / "wind-factory" / CACHE_FILE
+    """Where the verdicts live (the project's cache folder, `jsbsim.outputs.cache_dir`: the
+    XDG base directory rule); None when there is no home folder to put it in (no caching)."""
+    base = cache_dir()
+    return None if base is None else base / CACHE_FILE
 
 
 def _jsbsim_identity() -> str:

@@ -7,6 +7,8 @@ Modules (only `fdmexec` and `loadcheck` import ``jsbsim``; the others load witho
 - `properties`  the typed property registry `P` (engines via `P.engine(i, leaf)`), get/put
 - `errors`      `AircraftLoadError`
 - `location`    the one aircraft resolver (`locate_aircraft`, `available_aircraft`)
+- `outputs`     the aircraft's files without its own <output> elements (a cached copy
+                `open_fdm` loads), the project's cache folder (`cache_dir`)
 - `fdmexec`     `open_fdm` (quiet, no files), `last_error`, the `suspended` context
                 manager (integration suspended, trim status on), JSBSim's own trim
 - `state`       frozen-state evaluation with the reset discipline (`FrozenState`, `evaluate`)

@@ -15,6 +15,7 @@ import jsbsim  # noqa: E402
 
 from .errors import AircraftLoadError  # noqa: E402
 from .location import locate_aircraft  # noqa: E402
+from .outputs import aircraft_dir_without_outputs  # noqa: E402
 from .properties import P, put  # noqa: E402
 
 DT = 1.0 / 120.0           # the time step every FDM runs at
@@ -81,18 +82,28 @@ def last_error() -> str:
 
 def open_fdm(aircraft: str | os.PathLike = "maraal",
              root: str | os.PathLike | None = None) -> "jsbsim.FGFDMExec":
-    """A quiet FGFDMExec with the aircraft loaded, output files disabled.
+    """A quiet FGFDMExec with the aircraft loaded without its own <output> elements (no
+    output file or socket, `outputs`), output disabled.
     Raises AircraftLoadError naming the file and JSBSim's reason."""
     loc = locate_aircraft(aircraft, root)
     name, xml = loc.name, loc.xml_path
     since = _quiet().count
     fdm = jsbsim.FGFDMExec(str(loc.root_dir))
     fdm.set_debug_level(0)
-    # An aircraft's own <output> element would write a CSV file at run_ic(), whatever
-    # disable_output() says: point output at a folder that cannot exist.
+    # An aircraft's own <output> elements are re-initialised at every run_ic(), whatever
+    # disable_output() says (a CSV file opened again, ~14 us of c172x's ~30 us run_ic): load a
+    # copy without them (`outputs`; docs/jsbsim-behaviour.md §6), and point output at a folder
+    # that cannot exist should one remain.
     fdm.set_output_path(os.devnull)
     try:
-        if loc.standard_layout and (loc.root_dir / "engine").is_dir():
+        copy = aircraft_dir_without_outputs(xml)
+    except OSError:  # nowhere to put the copy: load the original, outputs and all
+        copy = None
+    try:
+        if copy is not None:
+            ok = fdm.load_model_with_paths(name, str(copy), str(loc.support_dir("engine")),
+                                           str(loc.support_dir("systems")), False)
+        elif loc.standard_layout and (loc.root_dir / "engine").is_dir():
             ok = fdm.load_model(name)
         else:  # a file outside a JSBSim root, or a root without engines: JSBSim's for those
             ok = fdm.load_model_with_paths(name, str(xml.parent), str(loc.support_dir("engine")),
