@@ -175,15 +175,17 @@ def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int 
     converged below ``tol``, then polished (`POLISH`; the result's residual is then that of
     the point before the polishing step). ``J0``: the first step's Jacobian (None: forward
     differences at z0)."""
-    lo, hi = [float(v) for v in lo], [float(v) for v in hi]
-    z = [min(max(float(v), a), b) for v, a, b in zip(np.ravel(z0), lo, hi, strict=True)]
+    lo, hi = np.asarray(lo, dtype=float).tolist(), np.asarray(hi, dtype=float).tolist()
+    z0 = np.asarray(z0, dtype=float).ravel().tolist()
+    z = [min(max(v, a), b) for v, a, b in zip(z0, lo, hi, strict=True)]
     f = ev.residual(z, rtol=STEP_RTOL)
     J = J0
     need_J = J0 is None
     stall = iters = 0
     conv = False
+    r0 = _norm(f)   # |f|, carried as the accepted step's |fnew| (the same sum, the same value)
     for _ in range(max_iter + 1):
-        rmax = max(abs(v) for v in f)
+        rmax = max(map(abs, f))
         if rmax < tol:
             if conv or rmax < tol * POLISH:
                 break
@@ -193,7 +195,6 @@ def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int 
         if need_J and not conv:
             J = ev.jacobian(z, f, hi)
         step = eq._newton_step_one(J, f)
-        r0 = _norm(f)
         lam = 1.0
         znew = [min(max(a + s, zl), zh) for a, s, zl, zh in zip(z, step, lo, hi, strict=True)]
         if conv:   # the polishing step: taken, not evaluated (`POLISH`)
@@ -201,22 +202,26 @@ def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int 
             iters += 1
             break
         fnew = ev.residual(znew, rtol=STEP_RTOL)
+        r1 = _norm(fnew)
         for _ in range(6):
-            if _norm(fnew) < r0:
+            if r1 < r0:
                 break
             lam *= 0.5
             znew = [min(max(a + lam * s, zl), zh) for a, s, zl, zh in zip(z, step, lo, hi, strict=True)]
             fnew = ev.residual(znew, rtol=STEP_RTOL)
-        r1 = _norm(fnew)
+            r1 = _norm(fnew)
         at_bound = any(v <= zl or v >= zh for v, zl, zh in zip(znew, lo, hi, strict=True))
         stall = stall + 1 if at_bound and r1 > 0.9 * r0 else 0
-        # Broyden's rank-one update (`equations._broyden`, one system)
-        dz = np.subtract(znew, z)
+        # Broyden's rank-one update (`equations._broyden`, one system): the differences on
+        # floats (numpy's subtraction, the same values), the products in numpy (its BLAS
+        # dot and matrix-vector sums are ordered otherwise than a Python sum)
+        dz = np.array([a - b for a, b in zip(znew, z, strict=True)])
         dzz = float(dz @ dz)
         if dzz > 0.0:
-            J = J + np.outer((np.subtract(fnew, f) - J @ dz) / dzz, dz)
+            u = (np.array([a - b for a, b in zip(fnew, f, strict=True)]) - J @ dz) / dzz
+            J = J + u[:, None] * dz   # (np.outer's product)
         need_J = r1 > 0.9 * r0 or lam < 1.0
-        z, f = znew, fnew
+        z, f, r0 = znew, fnew, r1
         iters += 1
         if stall >= 3:
             break
@@ -287,10 +292,14 @@ def _attitude_kinematics(solver: "JSBSimSolver", spec: TrimSpec, vg: list[float]
     cb = math.sqrt(uw2 / (uw2 + v * v))   # cos(beta); V does not turn
     V = math.sqrt(uw2 + v * v)
     A = np.array([[(u * c[2] - w * c[0]) / uw2 for c in cols], [c[1] / (V * cb) for c in cols]])
-    G = np.zeros((6, 2))
-    for j, c in enumerate(gcols):
-        G[:3, j] = [c[i] * _INV_SCALE[i] for i in range(3)]
+    g0, g1 = gcols
+    k0, k1, k2 = _INV_SCALE[:3]
+    G = np.array([[g0[0] * k0, g1[0] * k0], [g0[1] * k1, g1[1] * k1], [g0[2] * k2, g1[2] * k2],
+                  _NO_G, _NO_G, _NO_G])
     return A, G
+
+
+_NO_G = (0.0, 0.0)   # gravity's share of the rotational residuals
 
 
 def _polar_air_jacobians(solver: "JSBSimSolver", polar: LevelPolar, Js: np.ndarray) -> np.ndarray:
@@ -333,7 +342,7 @@ def _polar_jacobian(solver: "JSBSimSolver", polar: LevelPolar, spec: TrimSpec,
         # the attitude columns at the spec's own kinematics: its wind, bank and sideslip
         # turn (alpha, beta) differently than the polar's wings-level no-wind trims
         F = _polar_air_jacobians(solver, polar, Js)
-        A, G = _attitude_kinematics(solver, spec, vg, [float(v) for v in np.ravel(z0)])
+        A, G = _attitude_kinematics(solver, spec, vg, np.asarray(z0, dtype=float).ravel().tolist())
         J[:, :2] = ((1.0 - w) * F[k] + w * F[k + 1]) @ A + G
     return J
 
