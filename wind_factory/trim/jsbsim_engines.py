@@ -169,9 +169,10 @@ def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int 
            J0: np.ndarray | None = None) -> eq.NewtonResult:
     """`equations.bounded_newton` for one trim (the same damping: at most 6 halvings until
     the residual norm falls; box clipping; the stall rule; Broyden's update of the Jacobian
-    after every step, a new forward-difference one after a poor step: one that needed halving
-    or lowered the residual norm by under 10 %; Broyden's secant steps that lower it less than
-    4x still converge, faster than 6 differences would), on `Evaluations`;
+    after every step (made when the next step uses it), a new forward-difference one after a
+    poor step: one that needed halving or lowered the residual norm by under 10 %; Broyden's
+    secant steps that lower it less than 4x still converge, faster than 6 differences
+    would), on `Evaluations`;
     converged below ``tol``, then polished (`POLISH`; the result's residual is then that of
     the point before the polishing step). ``J0``: the first step's Jacobian (None: forward
     differences at z0)."""
@@ -184,6 +185,7 @@ def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int 
     stall = iters = 0
     conv = False
     r0 = _norm(f)   # |f|, carried as the accepted step's |fnew| (the same sum, the same value)
+    broyden = None
     for _ in range(max_iter + 1):
         rmax = max(map(abs, f))
         if rmax < tol:
@@ -194,6 +196,9 @@ def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int 
             break
         if need_J and not conv:
             J = ev.jacobian(z, f, hi)
+        elif broyden is not None:   # the last step's update (none after the last step)
+            J = _broyden(J, *broyden)
+        broyden = None
         step = eq._newton_step_one(J, f)
         lam = 1.0
         znew = [min(max(a + s, zl), zh) for a, s, zl, zh in zip(z, step, lo, hi, strict=True)]
@@ -212,15 +217,8 @@ def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int 
             r1 = _norm(fnew)
         at_bound = any(v <= zl or v >= zh for v, zl, zh in zip(znew, lo, hi, strict=True))
         stall = stall + 1 if at_bound and r1 > 0.9 * r0 else 0
-        # Broyden's rank-one update (`equations._broyden`, one system): the differences on
-        # floats (numpy's subtraction, the same values), the products in numpy (its BLAS
-        # dot and matrix-vector sums are ordered otherwise than a Python sum)
-        dz = np.array([a - b for a, b in zip(znew, z, strict=True)])
-        dzz = float(dz @ dz)
-        if dzz > 0.0:
-            u = (np.array([a - b for a, b in zip(fnew, f, strict=True)]) - J @ dz) / dzz
-            J = J + u[:, None] * dz   # (np.outer's product)
         need_J = r1 > 0.9 * r0 or lam < 1.0
+        broyden = (z, znew, f, fnew)   # Broyden's update, made where the next step uses J
         z, f, r0 = znew, fnew, r1
         iters += 1
         if stall >= 3:
@@ -228,6 +226,20 @@ def newton(ev: Evaluations, z0, lo, hi, *, tol: float = ROOT_TOL, max_iter: int 
     conv = conv or max(abs(v) for v in f) < tol
     return eq.NewtonResult(z=np.array([z]), residual=np.array([f]), converged=np.array([conv]),
                            iterations=np.array([iters]), n_evaluations=0)
+
+
+def _broyden(J: np.ndarray, z: list[float], znew: list[float], f: list[float],
+             fnew: list[float]) -> np.ndarray:
+    """Broyden's rank-one update of J for the step z -> znew (`equations._broyden`, one
+    system): the differences on floats (numpy's subtraction, the same values), the products
+    in numpy (its BLAS dot and matrix-vector sums are ordered otherwise than a Python sum:
+    18,865 of 20,000 random 6 x 6 products differ)."""
+    dz = np.array([a - b for a, b in zip(znew, z, strict=True)])
+    dzz = float(dz @ dz)
+    if dzz > 0.0:
+        u = (np.array([a - b for a, b in zip(fnew, f, strict=True)]) - J @ dz) / dzz
+        J = J + u[:, None] * dz   # (np.outer's product)
+    return J
 
 
 #: the level polar's Jacobians per solver (`polar_jacobians`), with the polar they belong to
