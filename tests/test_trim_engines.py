@@ -303,3 +303,34 @@ def test_a_trims_first_evaluation_starts_from_nothing_the_fdm_held(solved):
                                 spec.wind_ned_mps, start_params=start)
             got.append(ev.residual(z, rtol=je.STEP_RTOL))   # (as a Newton step's)
         assert (got[0] == got[1]) == same, (name, start, np.subtract(got[0], got[1]))
+
+
+def test_broydens_update_meets_the_secant_condition_and_changes_j_along_the_step_only():
+    """`jsbsim_engines._broyden` (the Newton's update, on float lists) against what
+    Broyden's update is defined by, independently of its code: the new J maps the step dz
+    onto the residual's change df (the secant condition) and equals the old J on every
+    direction orthogonal to dz (the least change). Random 6 x 6 systems at the scales of a
+    trim's (J entries 1e-3..1e3, steps 1e-8..1e-1); tolerances 1e-9 of the terms' size
+    (round-off of six products). A zero step leaves J as it was (bit for bit). An update
+    whose outer product is transposed (dz corr^T instead of corr dz^T) fails the same
+    secant check."""
+    from wind_factory.trim import jsbsim_engines as je
+    rng = np.random.default_rng(23)
+    for _ in range(50):
+        J = rng.standard_normal((6, 6)) * 10.0 ** rng.uniform(-3, 3, (6, 6))
+        z = rng.standard_normal(6).tolist()
+        dz = rng.standard_normal(6) * 10.0 ** rng.uniform(-8, -1)
+        znew = (np.array(z) + dz).tolist()
+        dz = np.subtract(znew, z)   # the step as floats hold it
+        f = rng.standard_normal(6).tolist()
+        fnew = (np.array(f) + rng.standard_normal(6) * 1e-2).tolist()
+        df = np.subtract(fnew, f)
+        Jn = je._broyden(J, z, znew, f, fnew)
+        scale = np.abs(J) @ np.abs(dz) + np.abs(df)
+        assert np.all(np.abs(Jn @ dz - df) <= 1e-9 * scale)
+        v = rng.standard_normal(6)
+        v -= (v @ dz) / (dz @ dz) * dz   # orthogonal to the step
+        assert np.all(np.abs((Jn - J) @ v) <= 1e-9 * (np.abs(Jn) + np.abs(J)) @ np.abs(v))
+        wrong = J + np.outer(dz, (df - J @ dz) / (dz @ dz))
+        assert not np.all(np.abs(wrong @ dz - df) <= 1e-9 * scale)
+    assert je._broyden(J, z, z, f, fnew) is J
