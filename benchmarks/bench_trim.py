@@ -271,18 +271,31 @@ def engine_airframe_bench(aircraft: str, n: int, reps: int = 3, clock=time.perf_
     evaluations and forward-difference Jacobians a trim (`JSBSimSolver._counts`; the level
     polar and its Jacobians are built before the timing).
 
-    Measured (issue 23, third push; 2 cores shared, load 2-5, ``--n 200 --repeat 5 --clock
-    cpu``, two rounds, main 3a81419 run back to back): pa28 2.58-3.11x -> 3.58-3.69x the
-    plain loop (4.48-4.54x -> 4.78-5.47x the engines-run one), 9.4 -> 9.0 evaluations a
-    trim; c172x 1.86-2.04x -> 2.28-2.38x (2.41-2.49x -> 2.52-2.75x), 8.1 -> 7.7 evaluations.
-    c172x's floor: its JSBSim calls alone (per trim 7.7 run_ic, 34 passes, 7.7 + 2
-    GetSteadyState, a canonical IC load, 2 resets) cost ~0.85 ms at their repeated-call
-    costs (run_ic 27 us, of which its <output> elements' re-initialisation ~19 us; run 10.5;
-    GetSteadyState 26; the IC load 32), ~5x the plain loop's time a trim (4.3 ms at 230/s)
-    with no Python at all; timed in the trim's own sequence those calls are ~55 % of a trim
-    (more than the repeated-call costs: run_ic 60-90 us there), Python (the evaluations'
-    writes and settling tests, the Newton algebra, the guess and the verification's reads)
-    ~45 % (the same split in a perf profile: _jsbsim.so + libm ~50 %, libpython + numpy ~43 %)."""
+    Measured (issue 23, fourth push; 2 cores shared, load ~3-4, ``--n 200 --repeat 5 --clock
+    cpu``, two rounds, main 27ed192 then this tree back to back): c172x main 2.79x / 3.04x the
+    plain loop (140 / 163 trims/s against 390 / 496) -> 2.66x / 3.02x (221 / 148 against
+    589 / 446), 3.15x / 4.09x -> 3.25x / 3.18x the engines-run one; pa28 3.57x / 3.77x ->
+    4.04x / 3.92x (4.97x / 4.85x -> 5.23x / 5.14x); 7.7 (c172x) and 9.0 (pa28, 0.17 forward-
+    difference Jacobians) evaluations a trim, unchanged. The plain loop itself moves by
+    ~50 % between rounds on this machine, more than this push's cuts (the Newton's algebra,
+    a few per cent; rows identical bit for bit), so c172x sits at ~3x, within the noise.
+    Where a c172x trim's time goes (the same tree, quiet repeated-call costs): per
+    evaluation run_ic ~28-33 us, GetSteadyState ~24-30, a frozen pass ~15 (~3 a step), the
+    IC and command writes ~20 us of Python, the settling test ~13; fixed a trim: the
+    canonical IC load ~37 us, the final start ~61 and steady state ~64, and Python before
+    the first evaluation: `SpecArrays.from_specs` 44 us and `equations.bounds` 15 (in
+    `JSBSimSolver._solve_root`), the guess's density 30 (US76 on 0-d numpy arrays),
+    `envelope.polar_guess` 21, the first step's Jacobian ~27.
+    Third push (main 3a81419 -> its tree): pa28 2.58-3.11x -> 3.58-3.69x the plain loop,
+    c172x 1.86-2.04x -> 2.28-2.38x.
+    c172x's floor then (third push, before `jsbsim.outputs`): its JSBSim calls alone (per
+    trim 7.7 run_ic, 34 passes, 7.7 + 2 GetSteadyState, a canonical IC load, 2 resets) cost
+    ~0.85 ms at their repeated-call costs (run_ic 27 us, of which its <output> elements'
+    re-initialisation ~19 us; run 10.5; GetSteadyState 26; the IC load 32), ~5x the plain
+    loop's time a trim (4.3 ms at 230/s) with no Python at all; timed in the trim's own
+    sequence those calls were ~55 % of a trim, Python (the evaluations' writes and settling
+    tests, the Newton algebra, the guess and the verification's reads) ~45 % (a perf
+    profile: _jsbsim.so + libm ~50 %, libpython + numpy ~43 %)."""
     from wind_factory.factory.config import BuildConfig
     from wind_factory.factory.sampling import sample_specs
 
