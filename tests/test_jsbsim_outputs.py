@@ -19,6 +19,7 @@ from wind_factory.jsbsim import fdmexec
 from wind_factory.jsbsim.errors import AircraftLoadError
 from wind_factory.jsbsim.location import locate_aircraft
 from wind_factory.jsbsim.outputs import aircraft_dir_without_outputs, output_spans, strip_outputs
+from wind_factory.jsbsim.properties import P
 
 C172X_XML = Path(jsbsim.get_default_root_dir()) / "aircraft" / "c172x" / "c172x.xml"
 
@@ -33,8 +34,8 @@ def _raw_c172x(output_dir: Path):
     assert fdm.load_model("c172x")
     fdm.disable_output()
     fdm.set_dt(fdmexec.DT)
-    fdm["ic/vt-fps"] = 100.0
-    fdm["ic/h-sl-ft"] = 3000.0
+    fdm[P.ic_vt.name] = 100.0
+    fdm[P.ic_h.name] = 3000.0
     fdm.run_ic()
     return fdm
 
@@ -110,15 +111,14 @@ def test_c172x_without_outputs_flies_bit_for_bit_as_the_original(tmp_path):
     c172x equal those of JSBSim's load of the original file exactly (0 difference)."""
     ours = fdmexec.open_fdm("c172x")
     raw = _raw_c172x(tmp_path)
-    props = ["accelerations/udot-ft_sec2", "accelerations/wdot-ft_sec2", "accelerations/qdot-rad_sec2",
-             "accelerations/pdot-rad_sec2", "forces/fbx-aero-lbs", "forces/fbz-aero-lbs",
-             "moments/m-aero-lbsft", "propulsion/engine/propeller-rpm", "aero/alpha-rad"]
-    for vt, alpha, thr in [(100.0, 0.02, 0.6), (150.0, -0.03, 0.9), (80.0, 0.12, 0.3)]:
+    props = [p.name for p in (P.udot, P.wdot, P.qdot, P.pdot, P.fx_aero, P.fz_aero, P.m_aero,
+                              P.engine(0, "propeller-rpm"), P.alpha)]
+    for vt, theta, thr in [(100.0, 0.02, 0.6), (150.0, -0.03, 0.9), (80.0, 0.12, 0.3)]:
         rows = []
         for fdm in (ours, raw):
-            fdm["ic/vt-fps"] = vt
-            fdm["ic/alpha-rad"] = alpha
-            fdm["fcs/throttle-cmd-norm"] = thr
+            fdm[P.ic_vt.name] = vt
+            fdm[P.ic_theta.name] = theta
+            fdm[P.throttle_cmd.name] = thr
             fdm.run_ic()
             for _ in range(12):
                 fdm.run()
