@@ -20,7 +20,7 @@ from wind_factory import dataset as ds
 from wind_factory.factory.work import result_rows
 from wind_factory.trim import TrimResult, TrimSpec, make_solver
 from wind_factory.trim.crosscheck import crosscheck_specs
-from wind_factory.trim.spec import STATE_FIELDS, TrimTable
+from wind_factory.trim.spec import STATE_FIELDS, TrimTable, result_row
 
 SKIP = ("solve_time_s", "solver_result")   # wall time differs between two solves
 
@@ -186,3 +186,23 @@ def test_row_reductions_are_numpys_bit_for_bit():
     s = a * a
     backwards = np.sqrt(s[:, 5] + s[:, 4] + s[:, 3] + s[:, 2] + s[:, 1] + s[:, 0])
     assert not np.array_equal(backwards, np.linalg.norm(a, axis=1), equal_nan=True)
+
+
+def test_a_no_trim_rows_nans_are_the_one_quiet_nan(solver, specs):
+    """A spec with no trim (row 17) has NaN states, and the velocities and angles its row
+    derives from them are NaN too. Their bits must not depend on how arithmetic propagated
+    the NaN: CPython's specialised float multiply keeps the other operand's NaN than the
+    generic one, so the same row computed before and after a function's warm-up differed in
+    v_d's sign bit. Every NaN of the row is ``math.nan``'s bits, also from a state of -NaN
+    (which the rotation's products pass on: without the canonical NaN v_n, v_e, v_d are -NaN),
+    and before and after warm-up (20 calls)."""
+    row = solver.solve_many(specs[17:18])[0].as_row()
+    nans = [k for k, v in row.items() if isinstance(v, float) and math.isnan(v)]
+    assert {"v_n_mps", "v_e_mps", "v_d_mps", "gamma_air_rad", "u_b_mps"} <= set(nans)
+    assert {k: _bits(row[k]) for k in nans} == {k: _bits(math.nan) for k in nans}
+    derived = ("v_n_mps", "v_e_mps", "v_d_mps", "gamma_air_rad")
+    for _ in range(20):
+        neg = result_row(specs[17], "m", False, "no trim", [-math.nan] * len(STATE_FIELDS), [math.nan] * 6,
+                         0, 0.0)
+        assert {k: _bits(neg[k]) for k in derived} == {k: _bits(math.nan) for k in derived}
+    assert _bits(-math.nan) != _bits(math.nan)      # (the check sees a sign bit)

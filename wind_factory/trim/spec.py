@@ -192,6 +192,11 @@ def max_abs_residual(residuals: Sequence[float]) -> float:
     return max(r) if all(math.isfinite(v) for v in r) else math.inf
 
 
+def _quiet_nan(x: float) -> float:
+    """x, or the one quiet NaN (``math.nan``, sign bit clear) where x is any NaN."""
+    return x if x == x else math.nan
+
+
 def result_row(s: TrimSpec, method: str, converged: bool, fail_reason: str | None, state: Sequence[float],
                residuals: Sequence[float], iterations: int, solve_time_s: float,
                engines: Sequence[EngineState] = ()) -> dict[str, Any]:
@@ -199,11 +204,17 @@ def result_row(s: TrimSpec, method: str, converged: bool, fail_reason: str | Non
     `STATE_FIELDS` in order). A turn's ``gamma_rad`` and ``track_rad`` (ground) are those
     its state results in; a straight trim's ``gamma_air_rad`` is the one its state results in."""
     st = dict(zip(STATE_FIELDS, (float(v) for v in state), strict=True))
-    vn, ve, vd = (float(x) for x in body_to_ned_components(
+    # (a NaN state, a spec with no trim, gives NaN velocities: written as the one quiet NaN,
+    # as the state's own NaNs are. The sign bit of a NaN that arithmetic propagates is not a
+    # value and was seen to change between identical calls in one process: CPython 3.11's
+    # specialised float multiply, taken after a few calls of a function, keeps the other
+    # operand's NaN than the generic one (-NaN * NaN: NaN for 7 calls, then -NaN), so
+    # tests/test_trim_table.py once saw the table's row and the object's differ in v_d's bits)
+    vn, ve, vd = (_quiet_nan(float(x)) for x in body_to_ned_components(
         st["u_b_mps"], st["v_b_mps"], st["w_b_mps"], st["phi_rad"], st["theta_rad"], st["psi_rad"]))
     wn, we, wd = s.wind_ned_mps
-    ground = (math.atan2(-vd, math.hypot(vn, ve)), math.atan2(ve, vn))
-    gamma_air = math.atan2(-(vd - wd), math.hypot(vn - wn, ve - we))
+    ground = tuple(_quiet_nan(a) for a in (math.atan2(-vd, math.hypot(vn, ve)), math.atan2(ve, vn)))
+    gamma_air = _quiet_nan(math.atan2(-(vd - wd), math.hypot(vn - wn, ve - we)))
     row = {
         "airspeed_mps": s.airspeed_mps,
         "altitude_m": s.altitude_m,
