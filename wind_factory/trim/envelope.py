@@ -12,6 +12,7 @@ nothing of JSBSim itself.
 
 from __future__ import annotations
 
+import bisect
 import math
 import time
 from dataclasses import dataclass
@@ -103,14 +104,41 @@ def polar_guess(pol: LevelPolar, spec: TrimSpec, sa: eq.SpecArrays, rho: float) 
     if pol.airspeed_mps.size == 0:
         return crude_guess(spec.airspeed_mps, pol.v_ref)[None, :]
     Ve = spec.airspeed_mps * math.sqrt(rho / pol.rho)
-    zi = np.array([np.interp(Ve, pol.airspeed_mps, pol.z[:, k]) for k in range(6)])
-    air = sa.v_ground_ned_mps[0] - sa.wind_ned_mps[0]
+    z = interp_columns(float(Ve), pol.airspeed_mps.tolist(), pol.z.T.tolist())
+    air = (sa.v_ground_ned_mps[0] - sa.wind_ned_mps[0]).tolist()
     gamma_air = math.atan2(-air[2], math.hypot(air[0], air[1]))
     heading = spec.track_rad + float(wrap_angle(math.atan2(air[1], air[0]) - spec.track_rad))
-    z = zi.copy()
-    z[0] = gamma_air + zi[0]
+    z[0] = gamma_air + z[0]
     z[1] = heading if spec.lateral == "crab" else 0.0
-    return z[None, :]
+    return np.array([z])
+
+
+def interp_columns(x: float, xp: list[float], columns: list[list[float]]) -> list[float]:
+    """``[np.interp(x, xp, c) for c in columns]`` at one float ``x`` on Python floats, the same
+    bits (numpy's ``arr_interp`` for one value: NaN kept (one node: its value), the end
+    values outside ``xp``, a node's value at a node, else ``slope * (x - xp[j]) + fp[j]``
+    with the slope ``(fp[j+1] - fp[j]) / (xp[j+1] - xp[j])``, from the other end where that
+    is NaN; IEEE ``+ - * /`` alike): 6 calls of np.interp on a scalar cost ~20 us a trim.
+    ``xp`` increasing, at least one node."""
+    if len(xp) == 1 or x <= xp[0]:   # (one node: numpy's fp[0] for any x, NaN too)
+        return [c[0] for c in columns]
+    if x != x:
+        return [x for _ in columns]
+    if x >= xp[-1]:
+        return [c[-1] for c in columns]
+    j = bisect.bisect_right(xp, x) - 1
+    if xp[j] == x:
+        return [c[j] for c in columns]
+    out = []
+    for c in columns:
+        slope = (c[j + 1] - c[j]) / (xp[j + 1] - xp[j])
+        v = slope * (x - xp[j]) + c[j]
+        if v != v:
+            v = slope * (x - xp[j + 1]) + c[j + 1]
+            if v != v and c[j] == c[j + 1]:
+                v = c[j]
+        out.append(v)
+    return out
 
 
 def limit_search(solver: "JSBSimSolver", make_spec: Callable[[float], TrimSpec], values: Iterable[float],

@@ -53,7 +53,7 @@ from ..jsbsim.properties import P
 from ..model import atmosphere as atm
 from ..model.airframe import ControlLimits
 from ..model.atmosphere import G0_MPS2
-from . import envelope
+from . import envelope, one_spec
 from . import equations as eq
 from .envelope import LevelPolar
 from .jsbsim_fast import ROOT_TOL, TimeLimit, check_time
@@ -373,6 +373,32 @@ def polar_density(solver: "JSBSimSolver", polar: LevelPolar, altitude_m: float) 
 
 #: `polar_density`'s factor per solver (JSBSim's density at the polar over the standard's)
 _POLAR_RHO: "weakref.WeakKeyDictionary[JSBSimSolver, tuple[LevelPolar, float]]" = weakref.WeakKeyDictionary()
+
+
+def spec_arrays_and_bounds(spec: TrimSpec,
+                           limits: ControlLimits) -> tuple[eq.SpecArrays, np.ndarray, np.ndarray]:
+    """``SpecArrays.from_specs([spec])`` and `equations.bounds` there, the same bits, for
+    `JSBSimSolver._solve_root`'s engine branch (numpy on one spec cost ~60 us a trim): the
+    arrays by `one_spec.spec_arrays` (where `one_spec.agrees`; the batched path where a
+    value raises where numpy gives inf or NaN), the bounds' rows from their floats (a crab's
+    heading bounds the track -+ ANGLE_BOUND: one IEEE sum, as numpy's on the array)."""
+    sa = None
+    if one_spec.agrees():
+        try:
+            sa = one_spec.spec_arrays(spec, None)
+        except (ArithmeticError, ValueError):
+            sa = None
+    if sa is None:
+        sa = eq.SpecArrays.from_specs([spec])
+    a, de, da, dr = (float(x) for x in (eq.ANGLE_BOUND, limits.elevator_max_rad, limits.aileron_max_rad,
+                                        limits.rudder_max_rad))
+    lo1, hi1 = -a, a
+    if bool(sa.crab[0]):
+        track = float(sa.track_rad[0])
+        lo1, hi1 = track - a, track + a
+    lo = np.array([[-a, lo1, -de, -da, -dr, 0.0]])
+    hi = np.array([[a, hi1, de, da, dr, 1.0]])
+    return sa, lo, hi
 
 
 def solve(solver: "JSBSimSolver", spec: TrimSpec, sa: eq.SpecArrays, z0: np.ndarray | None, lo: np.ndarray,

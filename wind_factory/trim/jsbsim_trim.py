@@ -242,11 +242,16 @@ class JSBSimSolver:
                     time_limit_s: float | None | str = "solver") -> TrimResult:
         t0 = time.perf_counter()
         limit = self.time_limit_s if time_limit_s == "solver" else time_limit_s
-        sa = eq.SpecArrays.from_specs([spec])
+        lim = self.limits
+        engine_branch = self.steady_engines and not self._fast
+        if engine_branch:   # (on floats: `jsbsim_engines.spec_arrays_and_bounds`, the same bits)
+            sa, lo, hi = jsbsim_engines.spec_arrays_and_bounds(spec, ControlLimits(*lim))
+        else:
+            sa = eq.SpecArrays.from_specs([spec])
         if not np.isfinite(sa.ground_speed_mps[0]):
             return self._fail(spec, "jsbsim-root", "wind stronger than airspeed along the flight path", t0)
-        lim = self.limits
-        lo, hi = eq.bounds(ControlLimits(*lim), sa)
+        if not engine_branch:
+            lo, hi = eq.bounds(ControlLimits(*lim), sa)
         if self._fast:
             return self._solve_root_fast(spec, fast.prepare(self.fast_path, [spec]), 0, z0,
                                          time_limit_s=time_limit_s)
