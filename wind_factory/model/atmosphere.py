@@ -43,6 +43,7 @@ relative, above the kinetic temperature at 86 km).
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 from typing import Any
 
@@ -278,6 +279,36 @@ def density_kgpm3(altitude_m: Any) -> Any:
     z, scalar = _check(altitude_m)
     _, tm, p = _tm_p(z)
     return _out(_density(tm, p), scalar)
+
+
+_H_BASE_LIST, _LAPSE_LIST = _H_BASE_M.tolist(), _LAPSE_K_PER_M.tolist()
+_T_BASE_LIST, _P_BASE_LIST = _T_BASE_K.tolist(), _P_BASE_PA.tolist()
+
+
+def density_float_kgpm3(altitude_m: float) -> float:
+    """`density_kgpm3` of one float altitude on Python floats, the same bits (its numpy on a
+    0-d array costs ~30 us, its input check alone ~8 us): `_tm_p`'s and `_density`'s
+    expressions in their order (IEEE ``+ - * /``; ``**`` C's pow either side, as numpy's
+    on a scalar; the isothermal layers' exp numpy's own, on the scalar). Anything but a
+    float in the valid range (NaN, a numpy array, out of range) goes to `density_kgpm3`,
+    which raises as it does. The bits are those of a scalar altitude's: on an array numpy
+    may take its SIMD pow (here ~4 % of altitudes in the gradient layers differ, <= 7e-16
+    relative), as `density_kgpm3` itself does on a scalar and an array.
+    tests/test_density_float.py checks it against `density_kgpm3` on scalars."""
+    if not (isinstance(altitude_m, float) and ALTITUDE_MIN_M <= altitude_m <= ALTITUDE_MAX_M):
+        return float(density_kgpm3(altitude_m))
+    z = float(altitude_m)
+    h = R0_M * z / (R0_M + z)                                             # Eq. 18
+    b = min(max(bisect.bisect_right(_H_BASE_LIST, h) - 1, 0), len(_H_BASE_LIST) - 1)
+    dh = h - _H_BASE_LIST[b]
+    lapse, t_base = _LAPSE_LIST[b], _T_BASE_LIST[b]
+    tm = t_base + lapse * dh                                              # Eq. 23
+    if lapse == 0.0:
+        ratio = float(np.exp(-_GMR_K_PER_M * dh / t_base))               # Eq. 33b
+    else:
+        ratio = (t_base / tm) ** (_GMR_K_PER_M / lapse)                   # Eq. 33a
+    p = _P_BASE_LIST[b] * ratio
+    return p * MOLAR_MASS_KG_PER_KMOL / (R_STAR_J_PER_KMOL_K * tm)       # Eq. 42
 
 
 def speed_of_sound_mps(altitude_m: Any) -> Any:

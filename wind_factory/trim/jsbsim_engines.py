@@ -368,7 +368,7 @@ def polar_density(solver: "JSBSimSolver", polar: LevelPolar, altitude_m: float) 
     got = _POLAR_RHO.get(solver)
     if got is None or got[0] is not polar:
         got = _POLAR_RHO[solver] = (polar, polar.rho / float(atm.density_kgpm3(polar.altitude_m)))
-    return got[1] * float(atm.density_kgpm3(altitude_m))
+    return got[1] * atm.density_float_kgpm3(altitude_m)   # (`density_kgpm3`'s bits, on floats)
 
 
 #: `polar_density`'s factor per solver (JSBSim's density at the polar over the standard's)
