@@ -9,8 +9,11 @@ trims a chunk a user's 4,000-sample build showed it only in its last chunks. So 
 here is 4,000 samples in chunks of 250 (16 chunks, 8 a worker), the paper's default envelope,
 and every column but solve_time_s is compared exactly (NaN equal to NaN). On the code before
 the fix the root-finder's datasets differed in 40-300 values (workers 1 vs 2, repeats).
+Each case's 2-worker build is compared with its one-worker build (a rerun in which every
+chunk has a longer history) and, for the root-finder, with an undisturbed repeat of it; the
+JSBSim-trim method's rerun is its one-worker build (`builds` says why that covers a repeat).
 
-Run: .venv/bin/python -m pytest tests/test_factory_determinism.py -q   (~3-4 min on 2 cores)
+Run: .venv/bin/python -m pytest tests/test_factory_determinism.py -q   (~3 min on 2 cores)
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ import pytest
 from wind_factory import dataset as ds
 from wind_factory.factory import BuildConfig, build_dataset
 
-pytestmark = pytest.mark.slow  # 13 JSBSim builds of 4,000 trims
+pytestmark = pytest.mark.slow  # 11 JSBSim builds of 4,000 trims
 
 SAMPLES = 4000
 CHUNK = 250
@@ -64,24 +67,51 @@ def differing_values(a: pl.DataFrame, b: pl.DataFrame) -> dict[str, int]:
     return out
 
 
-@pytest.fixture(scope="module", params=[("root", "paper"), ("root", "full"), ("jsbsim", "paper"),
-                                        ("jsbsim", "full")], ids=lambda p: f"{p[0]}-{p[1]}")
-def builds(request, tmp_path_factory):
+CASES = [("root", "paper"), ("root", "full"), ("jsbsim", "paper"), ("jsbsim", "full")]
+KILLED_CASE = ("root", "paper")     # the user's case (issue 10)
+REPEATED = ("root",)                # methods with an undisturbed repeat of the 2-worker build
+
+
+@pytest.fixture(scope="module")
+def one_worker_builds(tmp_path_factory):
+    """Every case's one-worker build, run beside the module's 2-worker builds, and the
+    killed-worker build (run first, alone: its fault hook is an environment variable, which
+    the workers of any build started meanwhile would inherit).
+
+    Two threads solve the one-worker builds, the cheap root-finder ones first: each alone
+    keeps one core busy and holds the two 2-worker builds of its case waiting at the end;
+    two of them beside a 2-worker build keep both cores busy for the whole module (4 worker
+    processes share 2 cores). Each worker is its own process with its own solver, and which
+    process runs when is exactly what the dataset must not depend on (what this module checks)."""
+    d = tmp_path_factory.mktemp("det_one_worker")
+    method, fidelity = KILLED_CASE
+    killed = _build(d / "k.parquet", workers=2, kill_chunk=KILL_CHUNK, method=method, fidelity=fidelity)
+    with ThreadPoolExecutor(max_workers=2) as beside:
+        yield killed, {(m, f): beside.submit(_build, d / f"w1_{m}_{f}.parquet", workers=1, method=m,
+                                             fidelity=f) for m, f in CASES}
+
+
+@pytest.fixture(scope="module", params=CASES, ids=lambda p: f"{p[0]}-{p[1]}")
+def builds(request, one_worker_builds, tmp_path_factory):
+    """The 2-worker build each comparison is against, an undisturbed repeat of it (the
+    root-finder), the one-worker build and (the user's case) the killed-worker build.
+
+    The JSBSim-trim method has no repeat: its one-worker build is itself an undisturbed
+    rerun, each chunk solved after a longer history and in another process, so whatever can
+    move a rerun's values (which worker runs a chunk, process timing, addresses, a state a
+    reused FDM carries over) acts between it and the 2-worker build too. The repeat's
+    comparison at the same history (~2,000 trims a worker) stays for the root-finder, at
+    both levels; the one-worker builds (up to 3,750 trims of history) for all four cases."""
     method, fidelity = request.param
+    killed, one = one_worker_builds
     d = tmp_path_factory.mktemp(f"det_{method}_{fidelity}")
     kw = dict(method=method, fidelity=fidelity)
-    # the one-worker build runs in a thread beside the two 2-worker builds: alone it keeps one
-    # core of two busy, beside them 3 worker processes share 2 cores (~25 % less wall time for
-    # the same trims). Each worker is its own process with its own solver, and which process
-    # runs when is exactly what the dataset must not depend on (what this module checks).
-    with ThreadPoolExecutor(max_workers=1) as beside:
-        one = beside.submit(_build, d / "w1.parquet", workers=1, **kw)
-        out = {"two": _build(d / "w2.parquet", workers=2, **kw),
-               "repeat": _build(d / "w2b.parquet", workers=2, **kw),
-               "one": one.result()}
-    if (method, fidelity) == ("root", "paper"):     # the user's case (issue 10)
-        # alone: its fault hook is an environment variable, which any build's workers inherit
-        out["killed"] = _build(d / "k.parquet", workers=2, kill_chunk=KILL_CHUNK, **kw)
+    out = {"two": _build(d / "w2.parquet", workers=2, **kw)}
+    if method in REPEATED:
+        out["repeat"] = _build(d / "w2b.parquet", workers=2, **kw)
+    out["one"] = one[request.param].result()
+    if request.param == KILLED_CASE:
+        out["killed"] = killed
     return out
 
 
