@@ -181,7 +181,7 @@ def _domain_classifier(xa: np.ndarray, xb: np.ndarray, *, seed: int, folds: int,
             s = clf.predict_proba(x[te])[:, 1]
             oof[te] = s
             aucs.append(float(roc_auc_score(y[te], s)))
-            pi = permutation_importance(clf, x[te], y[te], scoring="roc_auc",
+            pi = permutation_importance(clf, x[te], y[te], scoring=_auc_scorer,
                                         n_repeats=importance_repeats, random_state=seed + k)
             imps.append(pi.importances_mean)
         imp = np.mean(imps, axis=0)
@@ -197,6 +197,33 @@ def _domain_classifier(xa: np.ndarray, xb: np.ndarray, *, seed: int, folds: int,
     # the best of several classifiers: Bonferroni over them
     out.pvalue = min(1.0, head.mannwhitney_pvalue * len(out.classifiers))
     return out
+
+
+def _roc_auc(y: np.ndarray, score: np.ndarray) -> float:
+    """scikit-learn's ``roc_auc_score(y, score)`` for 0/1 labels of both classes, bit for bit
+    (its ROC curve: thresholds at the distinct scores, collinear points dropped, (0, 0)
+    prepended, the trapezoid rule), without its input checks, which cost ~5 ms a call on
+    ~600 rows and a domain classifier makes 250 calls for its permutation importances
+    (tests/test_shift_auc.py compares the two). The order within tied scores does not
+    matter: the counts at each threshold are sums of whole tie blocks, exact in float."""
+    from scipy.integrate import trapezoid
+
+    order = np.argsort(score, kind="stable")[::-1]
+    s, t = score[order], y[order].astype(np.float64)
+    thr = np.r_[np.flatnonzero(np.diff(s)), s.size - 1]
+    tps = np.cumsum(t)[thr]
+    fps = 1 + thr.astype(np.float64) - tps
+    if fps.size > 2:
+        keep = np.flatnonzero(np.r_[True, np.logical_or(np.diff(fps, 2), np.diff(tps, 2)), True])
+        fps, tps = fps[keep], tps[keep]
+    fps, tps = np.r_[0.0, fps], np.r_[0.0, tps]
+    return float(trapezoid(tps / tps[-1], fps / fps[-1]))
+
+
+def _auc_scorer(estimator, x: np.ndarray, y: np.ndarray) -> float:
+    """What scikit-learn's ``scoring="roc_auc"`` computes for a binary classifier (label 1
+    positive): the ROC AUC of its decision function."""
+    return _roc_auc(y, estimator.decision_function(x))
 
 
 def distribution_shift(a: Source, b: Source, *, paired: bool, seed: int, alpha: float,
