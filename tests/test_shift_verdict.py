@@ -46,9 +46,33 @@ def sets(seeds, tmp_path_factory):
             "404x1.05": with_throttle_gain(seeds[404], d / "s404_thr105.parquet", 1.05)}
 
 
+def _pair_statistics(a_path, b_path, out):
+    """One pair through the pipeline (`cli.run` without training): (verdict says shift, its
+    below-minimum notes). Module level: it runs in a pool process."""
+    rep, _ = cli.run(a_path, b_path, cli.ShiftOptions(out=out, paired=False, skip_training=True,
+                                                      figures=False))
+    return bool(rep.flags.shift_detected), list(rep.flags.below_minimum_effect)
+
+
 @pytest.fixture(scope="module")
-def null_run(sets, tmp_path_factory):
-    """The reported pair through the command line, with training and the verdict gate."""
+def pair_statistics(seeds, tmp_path_factory):
+    """The statistics of the 20 same-distribution pairs (`_pair_statistics`, each
+    single-threaded), futures in pair order, on two spawned processes started before the
+    reported pair's CNN trains (`null_run`, single-threaded): they use the core it leaves,
+    there and in the module's other trainings."""
+    d = tmp_path_factory.mktemp("pairs")
+    pool = ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("spawn"))
+    try:
+        yield [pool.submit(_pair_statistics, seeds[404 + 2 * k], seeds[405 + 2 * k], d / f"p{k}")
+               for k in range(PAIRS)]
+    finally:  # pairs not started yet are dropped when no test of this run waited for them
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+@pytest.fixture(scope="module")
+def null_run(sets, pair_statistics, tmp_path_factory):
+    """The reported pair through the command line, with training and the verdict gate (after
+    `pair_statistics` started: they run beside it)."""
     out = tmp_path_factory.mktemp("null_run")
     so, se = io.StringIO(), io.StringIO()  # capsys is function-scoped: capture by hand
     with contextlib.redirect_stdout(so), contextlib.redirect_stderr(se):
@@ -96,48 +120,6 @@ def _ratio_flag(model, a_path, b_path, gain=1.0):
     return cost_criterion(t.ratio, t.pvalue, th, th.alpha / 3), t  # 3 criteria: KS, classifier, cost
 
 
-def _pair(a_path, b_path, model_path, out):
-    """One pair through the pipeline (`cli.run` without training) and the cost criterion,
-    also with B's throttle 5 % high: (verdict says shift, its below-minimum notes, cost
-    criterion says shift, RMSE ratio, cost criterion says shift at 5 % gain). Module level:
-    it runs in a pool process."""
-    from cnn.export import load_exported
-
-    model = load_exported(model_path)
-    rep, _ = cli.run(a_path, b_path, cli.ShiftOptions(out=out, paired=False, skip_training=True,
-                                                      figures=False))
-    cost_flag, t = _ratio_flag(model, a_path, b_path)
-    return (bool(rep.flags.shift_detected), list(rep.flags.below_minimum_effect), bool(cost_flag),
-            float(t.ratio), bool(_ratio_flag(model, a_path, b_path, gain=1.05)[0]))
-
-
-@pytest.mark.slow
-def test_same_distribution_pairs_are_flagged_at_most_once_in_twenty(seeds, null_run, tmp_path):
-    """20 disjoint pairs of seeds (404, 405), (406, 407), ...: the statistics through the whole
-    pipeline (KS, classifier, the verdict without training, so at alpha / 2 where a trained run
-    would use alpha / 3), and the cost criterion with the CNN the reported pair trained on 404's
-    train split (every other dataset is new to it, 404's test split too); a pair counts as
-    flagged when either says shift (measured: none; today's verdict flags 3). The same pairs
-    with B's throttle 5 % high: the cost criterion is the only one that can see that error
-    without pairs, and with ~195 test rows a side and a 50-epoch CNN its power is well below 1
-    (measured: 15 of 20); at least half must be flagged."""
-    # the pairs are independent: two processes share them (each pair is single-threaded)
-    args = [(seeds[404 + 2 * k], seeds[405 + 2 * k], null_run[3] / "model_a.onnx", tmp_path / f"p{k}")
-            for k in range(PAIRS)]
-    with ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("spawn")) as pool:
-        results = list(pool.map(_pair, *zip(*args, strict=True)))
-    flagged, small, thr_flagged, ratios = [], 0, 0, []
-    for k, (shift_detected, below_minimum_effect, cost_flag, ratio, thr_flag) in enumerate(results):
-        ratios.append(ratio)
-        if shift_detected or cost_flag:
-            flagged.append((k, below_minimum_effect, ratio))
-        small += bool(below_minimum_effect)
-        thr_flagged += thr_flag
-    assert len(flagged) <= 1, (flagged, ratios)
-    assert small >= 1  # the floors are what keeps some of them unflagged (p-values alone flag them)
-    assert thr_flagged >= PAIRS // 2, thr_flagged
-
-
 @pytest.mark.slow
 def test_five_percent_throttle_gain_is_a_shift_the_auc_gate_misses(sets, tmp_path, capsys):
     a, b = sets[404], sets["404x1.05"]
@@ -168,6 +150,35 @@ def test_fail_if_shifted_on_the_cost_alone_unpaired(sets, null_run, tmp_path, ca
     fl = read_report(tmp_path / "cost")["flags"]
     assert fl["cost_shift"] and not fl["distribution_shift"]
     assert "CNN cost (RMSE ratio" in stdout and "most to blame: not identified" in stdout
+
+
+@pytest.mark.slow
+def test_same_distribution_pairs_are_flagged_at_most_once_in_twenty(seeds, null_run, pair_statistics):
+    """20 disjoint pairs of seeds (404, 405), (406, 407), ...: the statistics through the whole
+    pipeline (KS, classifier, the verdict without training, so at alpha / 2 where a trained run
+    would use alpha / 3), and the cost criterion with the CNN the reported pair trained on 404's
+    train split (every other dataset is new to it, 404's test split too); a pair counts as
+    flagged when either says shift (measured: none; today's verdict flags 3). The same pairs
+    with B's throttle 5 % high: the cost criterion is the only one that can see that error
+    without pairs, and with ~195 test rows a side and a 50-epoch CNN its power is well below 1
+    (measured: 15 of 20); at least half must be flagged. (Last in this section: the pairs'
+    statistics run in two processes beside the module's trainings, `pair_statistics`.)"""
+    from cnn.export import load_exported
+
+    model = load_exported(null_run[3] / "model_a.onnx")
+    flagged, small, thr_flagged, ratios = [], 0, 0, []
+    for k, statistics in enumerate(pair_statistics):
+        shift_detected, below_minimum_effect = statistics.result()
+        a, b = seeds[404 + 2 * k], seeds[405 + 2 * k]
+        cost_flag, t = _ratio_flag(model, a, b)
+        ratios.append(float(t.ratio))
+        if shift_detected or cost_flag:
+            flagged.append((k, below_minimum_effect, float(t.ratio)))
+        small += bool(below_minimum_effect)
+        thr_flagged += bool(_ratio_flag(model, a, b, gain=1.05)[0])
+    assert len(flagged) <= 1, (flagged, ratios)
+    assert small >= 1  # the floors are what keeps some of them unflagged (p-values alone flag them)
+    assert thr_flagged >= PAIRS // 2, thr_flagged
 
 
 # --------------------------------------------------------------------------- the rule itself
