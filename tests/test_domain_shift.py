@@ -5,8 +5,13 @@ Datasets: the in-house model (batched trims, a few thousand rows, seconds to bui
 fixtures: a solver or factory that cannot build them is a failure, not a skip.
 """
 
+import contextlib
+import io
+import multiprocessing
 import subprocess
 import sys
+import warnings
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -39,10 +44,56 @@ def data(tmp_path_factory):
     return paths
 
 
+def _cli_runs(runs):
+    """wf-domain-shift runs one after the other, in this process: (exit code, stdout, stderr)
+    each, stderr as the tests' capsys sees it (warnings recorded, not printed). Module level:
+    it runs in a pool process."""
+    from shift import cli
+
+    out = []
+    for args in runs:
+        so, se = io.StringIO(), io.StringIO()
+        with contextlib.redirect_stdout(so), contextlib.redirect_stderr(se), \
+                warnings.catch_warnings(record=True):
+            rc = cli.main([str(a) for a in args])
+        out.append((rc, so.getvalue(), se.getvalue()))
+    return out
+
+
+@pytest.fixture(scope="module")
+def trainings(data, tmp_path_factory):
+    """The CNN-training runs of the cost tests, started on one spawned process when the
+    first statistics test asks for this (each run is single-threaded, so they use the core
+    the statistics tests leave); {test: (its folder, future of `_cli_runs`)}. The same
+    command lines the tests ran in this process before; each test asserts on its own."""
+    d = {k: tmp_path_factory.mktemp(k) for k in ("cost_table", "no_shift")}
+    t = d["cost_table"]
+    train = ["--epochs", "20", "--cv-folds", "2"]
+    runs = {
+        "cost_table": [
+            ["--a", data["s0"], "--b", data["thr"], *train, "--out", t / "cost", "--fail-if-rmse-ratio-above",
+             "1000"],
+            ["--a", data["s0"], "--b", data["thr"], *train, "--no-figures", "--out", t / "cost2",
+             "--fail-if-rmse-ratio-above", "1.0"],
+            ["--a", data["s0"], "--b", data["thr"], "--epochs", "1", "--no-figures", "--cv-folds", "2",
+             "--model", t / "cost" / "model_a.onnx", "--out", t / "cost3"]],
+        "no_shift": [
+            ["--a", data["s0"], "--b", data["s0"], "--epochs", "2", "--cv-folds", "2", "--no-figures",
+             "--out", d["no_shift"] / "same", "--fail-if-rmse-ratio-above", "1.0"],
+            ["--a", data["s0"], "--b", data["s1"], "--unpaired", "--epochs", "2", "--cv-folds", "2",
+             "--no-figures", "--out", d["no_shift"] / "unpaired"]],
+    }
+    pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+    try:
+        yield {k: (d[k], pool.submit(_cli_runs, r)) for k, r in runs.items()}
+    finally:  # runs not started yet are dropped when no test of this run waited for them
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
 # --------------------------------------------------------------------------- sanity
 
 @pytest.mark.slow
-def test_same_source_different_seeds_is_not_flagged(data, tmp_path, capsys):
+def test_same_source_different_seeds_is_not_flagged(data, trainings, tmp_path, capsys):
     out = tmp_path / "null"
     rc, stdout, err = run_cli(capsys, "--a", data["s0"], "--b", data["s1"], "--unpaired",
                            "--skip-training", "--out", out, "--fail-if-auc-above", "0.57")
@@ -62,7 +113,7 @@ def test_same_source_different_seeds_is_not_flagged(data, tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_injected_throttle_shift_is_flagged_and_blamed_paired(data, tmp_path, capsys):
+def test_injected_throttle_shift_is_flagged_and_blamed_paired(data, trainings, tmp_path, capsys):
     out = tmp_path / "thr"
     rc, stdout, err = run_cli(capsys, "--a", data["s0"], "--b", data["thr"], "--skip-training",
                            "--out", out)
@@ -96,7 +147,8 @@ def test_injected_throttle_shift_is_flagged_and_blamed_paired(data, tmp_path, ca
 
 
 @pytest.mark.slow
-def test_injected_throttle_shift_unpaired_statistics_only_is_below_the_minimum_effect(data, tmp_path, capsys):
+def test_injected_throttle_shift_unpaired_statistics_only_is_below_the_minimum_effect(data, trainings,
+                                                                                      tmp_path, capsys):
     # unpaired and without the CNN only the marginals speak; a 5 % throttle gain moves
     # throttle by 0.09 sigma (KS D ~0.04, AUC ~0.53): significant perhaps, not material.
     # (With training the cost criterion flags it: tests/test_shift_verdict.py.)
@@ -113,7 +165,7 @@ def test_injected_throttle_shift_unpaired_statistics_only_is_below_the_minimum_e
 
 
 @pytest.mark.slow
-def test_auc_gate_fails_on_a_large_shift(data, tmp_path, capsys):
+def test_auc_gate_fails_on_a_large_shift(data, trainings, tmp_path, capsys):
     # throttle x 1.5 is far outside the spread the winds give it: AUC well above 0.5
     df = ds.read_dataset(data["s0"])
     big = tmp_path / "thr150.parquet"
@@ -130,10 +182,10 @@ def test_auc_gate_fails_on_a_large_shift(data, tmp_path, capsys):
 # --------------------------------------------------------------------------- cost
 
 @pytest.mark.slow
-def test_cost_table_attribution_and_ratio_gate(data, tmp_path, capsys):
+def test_cost_table_attribution_and_ratio_gate(trainings):
+    tmp_path, runs = trainings["cost_table"]
+    (rc, stdout, err), gate, loaded = runs.result()
     out = tmp_path / "cost"
-    rc, stdout, err = run_cli(capsys, "--a", data["s0"], "--b", data["thr"], "--epochs", "20",
-                           "--cv-folds", "2", "--out", out, "--fail-if-rmse-ratio-above", "1000")
     assert rc == 0, err
     rep = read_report(out)
     cost = rep["cost"]
@@ -157,15 +209,13 @@ def test_cost_table_attribution_and_ratio_gate(data, tmp_path, capsys):
     assert "RMSE all" in stdout
 
     # the ratio gate
-    rc, _, err = run_cli(capsys, "--a", data["s0"], "--b", data["thr"], "--epochs", "20", "--no-figures",
-                      "--cv-folds", "2", "--out", tmp_path / "cost2", "--fail-if-rmse-ratio-above", "1.0")
+    rc, _, err = gate
     assert rc == 1 and err.count("\n") == 1 and "RMSE ratio" in err
     # the same config gives the same numbers
     assert read_report(tmp_path / "cost2")["cost"]["rmse_mps"] == cost["rmse_mps"]
 
     # --model: the A-trained model exported above, evaluated on the same test split
-    rc, _, err = run_cli(capsys, "--a", data["s0"], "--b", data["thr"], "--epochs", "1", "--no-figures",
-                      "--cv-folds", "2", "--model", out / "model_a.onnx", "--out", tmp_path / "cost3")
+    rc, _, err = loaded
     assert rc == 0, err
     c3 = read_report(tmp_path / "cost3")["cost"]
     assert c3["models"]["A"]["origin"].startswith("loaded from")
@@ -212,11 +262,10 @@ def test_script_wrapper_help():
 
 
 @pytest.mark.slow
-def test_cost_of_no_shift_and_unpaired_cost(data, tmp_path, capsys):
+def test_cost_of_no_shift_and_unpaired_cost(trainings):
     # one dataset against itself: the two models are the same, the gap is 0, nothing to blame
-    rc, stdout, err = run_cli(capsys, "--a", data["s0"], "--b", data["s0"], "--epochs", "2",
-                              "--cv-folds", "2", "--no-figures", "--out", tmp_path / "same",
-                              "--fail-if-rmse-ratio-above", "1.0")
+    tmp_path, runs = trainings["no_shift"]
+    (rc, stdout, err), unpaired = runs.result()
     assert rc == 0, err
     rep = read_report(tmp_path / "same")
     assert rep["cost"]["gate_ratio"] == pytest.approx(1.0, abs=1e-12)
@@ -225,8 +274,7 @@ def test_cost_of_no_shift_and_unpaired_cost(data, tmp_path, capsys):
     assert rep["paired_differences"]["shifted"] == [] and not rep["flags"]["shift_detected"]
     assert "nothing to attribute" in stdout
     # unpaired: each source split by its own ids, no attribution
-    rc, _, err = run_cli(capsys, "--a", data["s0"], "--b", data["s1"], "--unpaired", "--epochs", "2",
-                      "--cv-folds", "2", "--no-figures", "--out", tmp_path / "unpaired")
+    rc, _, err = unpaired
     assert rc == 0, err
     cost = read_report(tmp_path / "unpaired")["cost"]
     assert cost["attribution"] is None and cost["n_test"]["A"] > 0 and cost["n_test"]["B"] > 0
