@@ -163,13 +163,23 @@ def _wait_for_part(parts: Path, proc: subprocess.Popen, timeout=60.0):
     raise AssertionError("no part appeared")
 
 
+SIGNALLED = ["--samples", "120", "--chunk-size", "6", "--workers", "2", "--no-progress", *FAKE]
+
+
+@pytest.fixture(scope="module")
+def undisturbed(tmp_path_factory):
+    """The undisturbed run of SIGNALLED, the reference of both signals' resumed runs (the
+    same command line: one run)."""
+    d = tmp_path_factory.mktemp("undisturbed")
+    ref = _cli([*SIGNALLED, "--out", "ref.parquet"], d)
+    assert ref.returncode == 0, ref.stderr
+    return ds.read_dataset(d / "ref.parquet")
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
-def test_signal_then_resume_equals_an_undisturbed_run(tmp_path, sig):
-    args = ["--samples", "120", "--chunk-size", "6", "--workers", "2", "--no-progress", *FAKE]
-    ref = _cli([*args, "--out", "ref.parquet"], tmp_path)
-    assert ref.returncode == 0, ref.stderr
-
+def test_signal_then_resume_equals_an_undisturbed_run(tmp_path, sig, undisturbed):
+    args = SIGNALLED
     out = tmp_path / "run.parquet"
     parts = tmp_path / "run.parquet.parts"
     proc = subprocess.Popen([sys.executable, str(REPO_ROOT / "scripts" / "build_dataset.py"), *args,
@@ -199,8 +209,7 @@ def test_signal_then_resume_equals_an_undisturbed_run(tmp_path, sig):
     assert r.returncode == 0, r.stderr
     assert "reused" in r.stdout
     assert not parts.exists()
-    a, b = ds.read_dataset(out), ds.read_dataset(tmp_path / "ref.parquet")
-    assert ds.comparable(a).equals(ds.comparable(b))
+    assert ds.comparable(ds.read_dataset(out)).equals(ds.comparable(undisturbed))
 
 
 @pytest.mark.slow
