@@ -72,23 +72,31 @@ KILLED_CASE = ("root", "paper")     # the user's case (issue 10)
 REPEATED = ("root",)                # methods with an undisturbed repeat of the 2-worker build
 
 
+def _case(item) -> tuple[str, str] | None:
+    """The case (method, fidelity) a collected test of this module runs on."""
+    spec = getattr(item, "callspec", None)
+    return None if spec is None else spec.params.get("builds")
+
+
 @pytest.fixture(scope="module")
-def one_worker_builds(tmp_path_factory):
-    """Every case's one-worker build, run beside the module's 2-worker builds, and the
-    killed-worker build (run first, alone: its fault hook is an environment variable, which
-    the workers of any build started meanwhile would inherit).
+def one_worker_builds(request, tmp_path_factory):
+    """The one-worker build of every case this run selected, run beside the module's 2-worker
+    builds, and the killed-worker build (run first, alone: its fault hook is an environment
+    variable, which the workers of any build started meanwhile would inherit).
 
     Two threads solve the one-worker builds, the cheap root-finder ones first: each alone
     keeps one core busy and holds the two 2-worker builds of its case waiting at the end;
     two of them beside a 2-worker build keep both cores busy for the whole module (4 worker
     processes share 2 cores). Each worker is its own process with its own solver, and which
     process runs when is exactly what the dataset must not depend on (what this module checks)."""
+    selected = {_case(i) for i in request.session.items if i.module is request.module} - {None}
     d = tmp_path_factory.mktemp("det_one_worker")
     method, fidelity = KILLED_CASE
-    killed = _build(d / "k.parquet", workers=2, kill_chunk=KILL_CHUNK, method=method, fidelity=fidelity)
+    killed = (_build(d / "k.parquet", workers=2, kill_chunk=KILL_CHUNK, method=method, fidelity=fidelity)
+              if KILLED_CASE in selected else None)
     with ThreadPoolExecutor(max_workers=2) as beside:
         yield killed, {(m, f): beside.submit(_build, d / f"w1_{m}_{f}.parquet", workers=1, method=m,
-                                             fidelity=f) for m, f in CASES}
+                                             fidelity=f) for m, f in CASES if (m, f) in selected}
 
 
 @pytest.fixture(scope="module", params=CASES, ids=lambda p: f"{p[0]}-{p[1]}")
