@@ -38,25 +38,7 @@ def restart_values(fz: Frozen, head, uvw, pqr, surfaces, throttle: float, wind_n
     `Frozen.start_values` between its reset and its engine start (`Frozen._start_plan`),
     which are those of `Frozen.set_ic`, `Frozen.set_controls`, `Frozen.set_wind`,
     run_ic(), `Frozen.set_wind` and the IC wind zeroed."""
-    zero, varied, consts, engines, magneto, gusts, _after = fz._start_plan()
-    for set_ in zero:
-        set_(0.0)
-    for (set_, f), x in zip(varied, (*head, *uvw, *pqr, *surfaces), strict=True):
-        set_(x / f)
-    for set_, v in consts:
-        set_(v)
-    for set_, f, others in engines:
-        set_(throttle / f)
-        for set2, v in others:
-            set2(v)
-    for set_, v in magneto:
-        set_(v)
-    gust = [(set_, float(x) / f) for (set_, f), x in zip(gusts, wind_ned, strict=True)]
-    for set_, v in gust:
-        set_(v)
-    fz.fdm.run_ic()
-    for set_, v in gust:
-        set_(v)
+    fz.write_values(head, uvw, pqr, surfaces, throttle, wind_ned)
     for set_ in fz._writes()["wind_ic"]:
         set_(0.0)
 
@@ -64,17 +46,10 @@ def restart_values(fz: Frozen, head, uvw, pqr, surfaces, throttle: float, wind_n
 def _controls_values(fz: Frozen, surfaces, throttle: float) -> None:
     """`Frozen.set_controls` (the default propeller lever) on plain values, through
     `Frozen._start_plan`'s setters: the same writes and values in the same order."""
-    _zero, varied, consts, engines, magneto, _gusts, _after = fz._start_plan()
+    varied = fz._start_plan()[1]
     for (set_, f), x in zip(varied[-3:], surfaces, strict=True):
         set_(x / f)
-    for set_, v in consts:
-        set_(v)
-    for set_, f, others in engines:
-        set_(throttle / f)
-        for set2, v in others:
-            set2(v)
-    for set_, v in magneto:
-        set_(v)
+    fz.write_commands(throttle)
 
 
 #: `carried_accelerations`' settling tolerance [m/s^2, rad/s^2]: passes until no

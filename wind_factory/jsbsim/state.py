@@ -24,17 +24,12 @@ CANONICAL_IC = Path(__file__).with_name("zero_ic.xml")
 def load_canonical_ic(fdm) -> None:
     """FGInitialCondition back to a canonical state: position, attitude, ground and air
     velocity exactly zero, hence an exactly zero IC wind (`CANONICAL_IC`, ~30-40 us).
-
-    FGInitialCondition holds the IC wind only implicitly, as the air velocity (airspeed,
-    alpha, beta, attitude) less the ground velocity; every IC setter re-derives it from
-    them and keeps it, adding ~1e-14 ft/s of round-off. No IC property can zero its
-    vertical part (``ic/vw-down-fps`` is read-only), so it random-walks over all the cases
-    an FDM has seen (2.9e-12 ft/s after 3,750 trims). run_ic() flies its first pass in that
-    wind (zeroed afterwards), and the one-frame lags that `settle` iterates to a bit-exact
-    repeat start from that pass: on about 1 trim in 50 the floating-point fixed point they
-    reach moved by an ulp or more, so a dataset depended on what each worker had solved
-    before (issue 10, item 11). Loading an initialisation file without a velocity is the
-    one way JSBSim offers to zero both velocities again (FGInitialCondition::Load_v2)."""
+    FGInitialCondition holds the IC wind implicitly (air less ground velocity); every IC
+    setter re-derives it with ~1e-14 ft/s of round-off and no IC property zeroes its vertical
+    part, so it random-walks over the cases an FDM has seen (2.9e-12 ft/s after 3,750 trims).
+    run_ic()'s first pass flies in it, and on ~1 trim in 50 the bit-exact fixed point `settle`
+    reaches moved by an ulp: a dataset depended on what each worker solved before (issue 10,
+    item 11). Loading a file without a velocity (FGInitialCondition::Load_v2) zeroes both."""
     if not fdm.load_ic(str(CANONICAL_IC), False):
         raise RuntimeError(f"JSBSim could not load the canonical IC {CANONICAL_IC}")
 
@@ -346,32 +341,43 @@ class Frozen:
         values in the same order as `set_ic`, `set_controls`, `set_wind`, run_ic(),
         `set_wind` and `engines.start_engines`, through the nodes looked up once, in one
         flat sequence (`_start_plan`: the constant writes' values computed once)."""
-        zero, varied, consts, engines, magneto, gusts, after = self._start_plan()
         fdm = self.fdm
         fdm.reset_to_initial_conditions(DONT_EXECUTE_RUN_IC)   # (as `_write_ic`)
         if params:
             self._write_parameters(params)
         if canonical:
             load_canonical_ic(fdm)
+        self.write_values(head, uvw, pqr, surfaces, throttle, wind_ned)
+        for set_, v in self._start_plan()[6]:
+            set_(v)
+
+    def write_values(self, head, uvw, pqr, surfaces, throttle: float, wind_ned) -> None:
+        """`start_values`' writes after its reset, up to its engine start (run_ic() included),
+        as `set_ic`, `set_controls`, `set_wind`, run_ic(), `set_wind` (`carried` uses it too)."""
+        zero, varied, _consts, _engines, _magneto, gusts, _after = self._start_plan()
         for set_ in zero:
             set_(0.0)
         for (set_, f), x in zip(varied, (*head, *uvw, *pqr, *surfaces), strict=True):
             set_(x / f)
+        self.write_commands(throttle)
+        gust = [(set_, float(x) / f) for (set_, f), x in zip(gusts, wind_ned, strict=True)]
+        for set_, v in gust:
+            set_(v)
+        self.fdm.run_ic()
+        for set_, v in gust:
+            set_(v)
+
+    def write_commands(self, throttle: float) -> None:
+        """`set_controls`' writes after the surfaces (`_start_plan`): the trim commands, each
+        engine's throttle and levers, then the magneto (after every engine's)."""
+        _zero, _varied, consts, engines, magneto, _gusts, _after = self._start_plan()
         for set_, v in consts:
             set_(v)
         for set_, f, others in engines:
             set_(throttle / f)
             for set2, v in others:
                 set2(v)
-        for set_, v in magneto:   # (after every engine's, as `set_controls`)
-            set_(v)
-        gust = [(set_, float(x) / f) for (set_, f), x in zip(gusts, wind_ned, strict=True)]
-        for set_, v in gust:
-            set_(v)
-        fdm.run_ic()
-        for set_, v in gust:
-            set_(v)
-        for set_, v in after:
+        for set_, v in magneto:
             set_(v)
 
     def _start_plan(self):
