@@ -91,13 +91,13 @@ def bare_jsbsim_loop(specs, model):
     return _trim_loop(specs, model, lambda s: 1 if s.lateral == "sideslip" else 5)
 
 
-def _trim_loop(specs, model, mode_of, fdm=None):
+def _trim_loop(specs, model, mode_of, fdm=None, reps=None):
     """(seconds, trims JSBSim reported as done) of JSBSim's own trim, mode ``mode_of(spec)``
     (on ``fdm``, else a new FDM of ``model``); a spec's airframe parameters (`TrimSpec.params`,
     SI as declared) written before its IC, as a user would set them."""
     fdm = open_fdm(model) if fdm is None else fdm
     best = None
-    for _ in range(REPEAT):
+    for _ in range(REPEAT if reps is None else reps):
         ok = 0
         t0 = CLOCK()
         for s in specs:
@@ -115,10 +115,10 @@ def _trim_loop(specs, model, mode_of, fdm=None):
     return best, ok
 
 
-def rate(solver, specs):
+def rate(solver, specs, reps=None):
     """(trims/s, converged fraction) of ``solver.solve_many(specs)``, the fastest of REPEAT runs."""
     best = None
-    for _ in range(REPEAT):
+    for _ in range(REPEAT if reps is None else reps):
         t0 = CLOCK()
         res = solver.solve_many(specs)
         dt = CLOCK() - t0
@@ -136,24 +136,31 @@ BATCH = DEFAULT_BATCH
 
 def side_by_side(specs, model, mode_of, solvers, chunk=None):
     """The reference loop (`_trim_loop`, mode ``mode_of(spec)``) and each solver timed in turn on
-    the same chunks of ``chunk`` specs (default BATCH, the solve_many batch), each
-    chunk's fastest of REPEAT runs, summed: on a shared machine the load then weighs on the
-    reference and the solvers alike. Returns [(trims/s, converged fraction)] for the
-    reference, then the solvers."""
+    the same chunks of ``chunk`` specs (default BATCH, the solve_many batch), REPEAT rounds
+    over all the chunks, each chunk's and method's fastest round, summed: on a shared machine
+    the load then weighs on the reference and the solvers alike. The rounds, not back-to-back
+    repeats: this machine's CPU time for the same trims flips between two rates for seconds
+    at a time (150 sideslip specs solved 30 times in one process: 1,524-2,240 and 2,850-3,359
+    trims/s, no page faults or context switches between them), and five back-to-back repeats
+    of a 0.05 s solve could all fall in the slow state while the reference's 0.7 s chunks
+    average over it (sideslip 7.97x-18.1x over identical runs). Returns [(trims/s, converged
+    fraction)] for the reference, then the solvers."""
     chunk = chunk or BATCH
     fdm = open_fdm(model)
-    seconds = [0.0] * (1 + len(solvers))
-    ok = [0] * (1 + len(solvers))
-    for c0 in range(0, len(specs), chunk):
-        part = specs[c0:c0 + chunk]
-        dt, n_ok = _trim_loop(part, model, mode_of, fdm)
-        seconds[0] += dt
-        ok[0] += n_ok
-        for k, solver in enumerate(solvers, start=1):
-            r = rate(solver, part)
-            seconds[k] += len(part) / r[0]
-            ok[k] += round(r[1] * len(part))
-    return [(len(specs) / t, n / len(specs)) for t, n in zip(seconds, ok, strict=True)]
+    parts = [specs[c0:c0 + chunk] for c0 in range(0, len(specs), chunk)]
+    best = [[math.inf] * (1 + len(solvers)) for _ in parts]
+    ok = [[0] * (1 + len(solvers)) for _ in parts]
+    for _ in range(REPEAT):
+        for p, part in enumerate(parts):
+            dt, ok[p][0] = _trim_loop(part, model, mode_of, fdm, reps=1)
+            best[p][0] = min(best[p][0], dt)
+            for k, solver in enumerate(solvers, start=1):
+                r = rate(solver, part, reps=1)
+                best[p][k] = min(best[p][k], len(part) / r[0])
+                ok[p][k] = round(r[1] * len(part))
+    seconds = [sum(b[k] for b in best) for k in range(1 + len(solvers))]
+    done = [sum(o[k] for o in ok) for k in range(1 + len(solvers))]
+    return [(len(specs) / t, n / len(specs)) for t, n in zip(seconds, done, strict=True)]
 
 
 def randomised_line(path, sides, n):
