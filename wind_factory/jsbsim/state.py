@@ -15,9 +15,8 @@ from . import engines as eng
 from .fdmexec import DONT_EXECUTE_RUN_IC, suspended
 from .properties import ACCELERATIONS, P, get, has
 
-#: The canonical IC (`load_canonical_ic`): an initialisation file (format 2) with a zero
-#: position and attitude and no <velocity>, so that FGInitialCondition::Load_v2 sets the
-#: ground and the air velocity to exactly zero (kept short: it is parsed at every trim)
+#: The canonical IC (`load_canonical_ic`): an initialisation file (format 2), zero position and
+#: attitude, no <velocity>: Load_v2 zeroes ground and air velocity (short: parsed every trim)
 CANONICAL_IC = Path(__file__).with_name("zero_ic.xml")
 
 
