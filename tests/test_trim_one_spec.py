@@ -34,6 +34,8 @@ from dataclasses import fields, replace
 
 import numpy as np
 import pytest
+from trim_helpers import result_key as _key
+from trim_helpers import value_bits as _bits
 
 from wind_factory.factory.sampling import SamplingConfig, sample_specs
 from wind_factory.model import atmosphere, scalar
@@ -45,10 +47,6 @@ from wind_factory.trim import jacobian as jac
 from wind_factory.trim import jsbsim_fast as fast
 
 RANDOMISE = "aircraft/maraal/randomise.toml"
-
-
-def _bits(a) -> bytes:
-    return np.asarray(a, dtype=float).tobytes()
 
 
 def _specs(n: int, seed: int) -> list:
@@ -117,18 +115,6 @@ def test_the_twin_check_fails_with_math_atan2(full, monkeypatch):
     bad, _ = _twin_mismatches(full.fast_path.airframe, _specs(1500, 3), 3)
     assert bad[2] > 0 and bad[3] > 0, bad      # (the guess and spec arrays use no atan2 of TWIN)
     assert not one_spec.agrees.__wrapped__()   # (the probe sees it: `prepare` would not use the twins)
-
-
-def _key(r):
-    """Every field of a result but its timing (floats and tuples of floats by their bits)."""
-    out = []
-    for f in fields(r):
-        if f.name in ("spec", "solve_time_s", "solver_result"):
-            continue
-        v = getattr(r, f.name)
-        numeric = isinstance(v, float) or (isinstance(v, tuple) and v and isinstance(v[0], float))
-        out.append(_bits(v) if numeric else v)
-    return tuple(out)
 
 
 def _solve_mismatches(solver, specs):

@@ -29,6 +29,8 @@ from dataclasses import fields
 
 import numpy as np
 import pytest
+from trim_helpers import result_key as _key
+from trim_helpers import value_bits as _bits
 
 from wind_factory.factory.sampling import SamplingConfig, sample_specs
 from wind_factory.jsbsim.properties import Declared, P
@@ -40,10 +42,6 @@ from wind_factory.trim.jsbsim_fast import WARM_TOL
 
 TURNS = SamplingConfig(lateral="coordinated", turn_rate_range_degps=(-25.0, 25.0), track_mode="uniform",
                        wind_h_max_mps=8.0)
-
-
-def _bits(a) -> bytes:
-    return np.asarray(a, dtype=float).tobytes()
 
 
 @pytest.fixture(scope="module")
@@ -166,18 +164,6 @@ def test_the_twin_check_fails_with_maths_functions_or_pow(airframes, monkeypatch
         monkeypatch.setattr(one_turn, swap, getattr(math, swap))
     bad = _twin_mismatches(af, 1200, 7)
     assert bad.pop("raised") == 0 and sum(bad.values()) > 0, bad
-
-
-def _key(r):
-    """Every field of a result but its timing (floats and tuples of floats by their bits)."""
-    out = []
-    for f in fields(r):
-        if f.name in ("spec", "solve_time_s", "solver_result"):
-            continue
-        v = getattr(r, f.name)
-        numeric = isinstance(v, float) or (isinstance(v, tuple) and v and isinstance(v[0], float))
-        out.append(_bits(v) if numeric else v)
-    return tuple(out)
 
 
 def _solve_mismatches(solver, specs) -> tuple[int, int]:

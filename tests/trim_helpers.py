@@ -1,6 +1,7 @@
 """Shared helpers of the trim tests."""
 
 import math
+from dataclasses import fields
 
 import numpy as np
 
@@ -68,3 +69,21 @@ def frozen_accelerations(fdm, max_passes: int):
             break
         last = acc
     return acc
+
+
+def value_bits(a) -> bytes:
+    """A float, or an array or sequence of them, by its IEEE bytes (exact identity)."""
+    return np.asarray(a, dtype=float).tobytes()
+
+
+def result_key(r) -> tuple:
+    """Every field of a TrimResult but its spec and timing, floats and tuples of floats by
+    their bits: two results are the same trim bit for bit when their keys are equal."""
+    out = []
+    for f in fields(r):
+        if f.name in ("spec", "solve_time_s", "solver_result"):
+            continue
+        v = getattr(r, f.name)
+        numeric = isinstance(v, float) or (isinstance(v, tuple) and v and isinstance(v[0], float))
+        out.append(value_bits(v) if numeric else v)
+    return tuple(out)
